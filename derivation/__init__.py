@@ -1,0 +1,1 @@
+"""SymPy derivation of the paper's Section III (installed as kinegen.derivation)."""
