@@ -206,8 +206,18 @@ R1 = "rod_lengths = [250.0, 200.0, 200.0]"
 
 BAD_CASES = [
     # id, (old, new) edit or full text, fragments the message must contain
-    ("invalid-toml", ("p_x = 0.0", "p_x = = 0.0"), ["invalid TOML", "line 23"]),
+    ("invalid-toml", ("p_x = 0.0", "p_x = = 0.0"), ["invalid TOML", "line 24"]),
     ("missing-key", ("needle_length = 120.0", ""), ["needle_length", "missing key"]),
+    (
+        "rod-side-not-sign",
+        ("rod_sides = [1, -1, 1]", "rod_sides = [1, 0, 1]"),
+        ["bottom.rod_sides[1]", "+1 or -1"],
+    ),
+    (
+        "home-slider-outside-stroke-on-its-side",
+        ("[-400.0, 400.0]]", "[-100.0, 400.0]]"),
+        ["bottom.stroke[2]", "outside the stroke"],
+    ),
     ("missing-table", ("[home]", "[homme]"), ["homme", "unknown key"]),
     ("unknown-key", (R1, R1 + "\nrod_lenghts = [1.0]"), ["bottom.rod_lenghts", "unknown key"]),
     ("bool-not-number", ("needle_length = 120.0", "needle_length = true"), ["needle_length"]),

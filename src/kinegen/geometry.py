@@ -64,6 +64,7 @@ class BottomGeometry:
     platform_joints: tuple[Pair, Pair, Pair]  # b_i in {b}
     rod_lengths: Triple
     stroke: tuple[Pair, Pair, Pair]  # (min, max) of d_i
+    rod_sides: tuple[int, int, int]  # sign((B_i - s_i) . u) in the working mode
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,7 @@ _TABLES = {
         "platform_joints": ("points", 3, 2),
         "rod_lengths": ("lengths", 3),
         "stroke": ("ranges", 3),
+        "rod_sides": ("sides", 3),
     },
     "top": {
         "base_radius": "length",
@@ -228,6 +230,12 @@ class _Reader:
         if tag == "lengths":
             arr = self.array(x, kind[1], key, "lengths")
             return tuple(self.length(v, f"{key}[{i}]") for i, v in enumerate(arr))
+        if tag == "sides":
+            arr = self.array(x, kind[1], key, "signs (+1 or -1)")
+            for i, v in enumerate(arr):
+                if isinstance(v, bool) or v not in (1, -1):
+                    raise self.fail(f"{key}[{i}]", f"must be +1 or -1, got {v!r}")
+            return tuple(int(v) for v in arr)
         if tag == "ranges":
             arr = self.array(x, kind[1], key, "[min, max] ranges")
             return tuple(self.range_(r, f"{key}[{i}]") for i, r in enumerate(arr))
@@ -267,6 +275,7 @@ def geometry_from_dict(data: dict, source: str, sha256: str) -> Geometry:
         platform_joints=b["platform_joints"],
         rod_lengths=b["rod_lengths"],
         stroke=b["stroke"],
+        rod_sides=b["rod_sides"],
     )
     top = TopGeometry(
         base_radius=t["base_radius"],
@@ -403,13 +412,14 @@ def _check_home_assembly(g: Geometry) -> None:
                 f"(rod {g.bottom.rod_lengths[i]!r} is shorter than the joint's distance "
                 f"from the rail line, {math.sqrt(g.bottom.rod_lengths[i] ** 2 - disc)!r})",
             )
-        roots = (wu - math.sqrt(disc), wu + math.sqrt(disc))
-        if not any(lo <= d <= hi for d in roots):
+        d_home = wu - g.bottom.rod_sides[i] * math.sqrt(disc)
+        if not lo <= d_home <= hi:
             raise GeometryError(
                 src,
                 f"bottom.stroke[{i}]",
-                f"leg {i + 1}: neither home slider displacement "
-                f"({roots[0]:.4f}, {roots[1]:.4f}) lies within the stroke [{lo}, {hi}]",
+                f"leg {i + 1}: the home slider displacement {d_home:.4f} (on the side "
+                f"bottom.rod_sides[{i}] = {g.bottom.rod_sides[i]:+d}) lies outside the "
+                f"stroke [{lo}, {hi}]",
             )
     t = g.top
     lo, hi = t.active_angle
@@ -434,7 +444,7 @@ def _check_home_assembly(g: Geometry) -> None:
 
 
 def home_actuators(
-    geometry: Geometry, sides: tuple[int, int, int] = DEFAULT_HOME_SIDES
+    geometry: Geometry, sides: tuple[int, int, int] | None = None
 ) -> tuple[float, float, float, float, float, float]:
     """Actuator values at the home pose: (d_1, d_2, d_3, theta_11, theta_21, theta_31).
 
@@ -442,6 +452,7 @@ def home_actuators(
     (ROBOT.md's home sides, (+1, -1, +1) for the default geometry). theta_i1 is in
     radians with the paper's sign (knee outward). Uses the loader's own home math.
     """
+    sides = geometry.bottom.rod_sides if sides is None else sides
     if len(sides) != 3 or any(s not in (1, -1) for s in sides):
         raise ValueError(f"sides must be three of +1/-1, got {sides!r}")
     ds = []
