@@ -1,0 +1,69 @@
+"""Numbers the solvers need besides the kernels: limits, and the working mode at home.
+
+ROBOT.md defines the working mode as the mode of the home pose, so the signs the
+solvers must keep (det A, det dD/dtheta_i2) and the S joints' home directions are
+evaluated here, once, from the lowered kernels at the home pose.
+"""
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from kinegen.geometry import home_actuators
+
+
+def evaluate(kernel, **inputs):
+    """Evaluate a lowered kernel numerically (float64) on named input arrays."""
+    env = {}
+    for port in kernel.inputs:
+        for sym, v in zip(port.items, np.ravel(inputs[port.name]), strict=True):
+            env[sym] = sp.Float(float(v), 17)
+    for sym, expr in kernel.body:
+        env[sym] = sp.Float(_number(expr, env), 17)
+    return {
+        port.name: np.array([_number(e, env) for e in port.items]).reshape(port.shape)
+        for port in kernel.outputs
+    }
+
+
+def _number(expr, env):
+    return float(sp.sympify(expr).xreplace(env).evalf(17))  # xreplace: no re-simplify
+
+
+def solver_constants(geometry, desc):
+    g, home = geometry, geometry.home
+    act = home_actuators(g)
+    d_home, th1_home = np.array(act[:3]), np.array(act[3:])
+    top_home = np.array(home[3:])
+    ik = evaluate(desc.kernel("top_ik_terms"), pose=top_home)
+    th2_home = -np.arccos(ik["k2"]) - ik["elev"]
+    par = evaluate(desc.kernel("top_parasitic"), pose=top_home)["parasitic"]
+    modes_b = evaluate(desc.kernel("bottom_mode_terms"), d=d_home, pose=np.array(home[:3]))
+    det_top = evaluate(desc.kernel("top_constraints"), theta1=th1_home, theta2=th2_home)["det"]
+    psi = np.array([home[4], home[5], par[2]])
+    modes_t = evaluate(desc.kernel("top_mode_terms"), theta1=th1_home, theta2=th2_home, psi=psi)
+    n = np.array([g.bottom.rail_direction[1], -g.bottom.rail_direction[0]])
+    rails = [float(np.dot(n, a)) for a in g.bottom.slider_reference]
+    b_mean = float(np.mean([math.hypot(*b) for b in g.bottom.platform_joints]))
+    return {
+        "poly_degree": desc.info["poly_degree"] if desc.info else None,
+        "rod_sides": list(g.bottom.rod_sides),
+        "stroke_min": [s[0] for s in g.bottom.stroke],
+        "stroke_max": [s[1] for s in g.bottom.stroke],
+        "theta_min": g.top.active_angle[0],
+        "theta_max": g.top.active_angle[1],
+        "cos_tilt_limit": math.cos(g.top.tilt_limit),
+        "cos_cone_limit": math.cos(g.top.s_joint_cone),
+        "rail_offset_min": min(rails),
+        "rail_offset_max": max(rails),
+        "home_pose": list(home),
+        "home_actuators": [float(x) for x in act],
+        "home_theta2": [float(x) for x in th2_home],
+        "home_det_a_sign": int(np.sign(modes_b["det_a"][0])),
+        "home_det_top_sign": int(np.sign(det_top[0])),
+        "home_link_c": [float(x) for x in modes_t["link_c"].ravel()],
+        "metric_b": b_mean,
+        "metric_r_c": g.top.platform_radius,
+        "needle_length": g.needle_length,
+    }

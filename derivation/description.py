@@ -1,0 +1,312 @@
+"""The backend-neutral description of one geometry's kinematics.
+
+Each ``Kernel`` is a straight-line function: named inputs (each a list of symbols),
+named outputs (each a list of expressions, row-major), and the body of common
+subexpressions SymPy's ``cse`` found. Geometry numbers are substituted here. The
+``Description`` adds the numbers the solvers need (limits, working-mode signs at
+home, seeds). Templates read only this: nothing here knows C, NumPy or CasADi.
+"""
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import sympy as sp
+
+from . import bottom, robot, top, velocity
+from .symbols import d, p_x, p_y, phi, psi_x, psi_y, psi_z, q_z, t, theta1, theta2
+
+
+@dataclass
+class Port:
+    """A named array of a kernel: its symbols (inputs) or expressions (outputs)."""
+
+    name: str
+    shape: tuple
+    items: list
+    doc: str
+
+    @property
+    def size(self):
+        return len(self.items)
+
+
+@dataclass
+class Kernel:
+    name: str
+    doc: str
+    inputs: list
+    outputs: list
+    body: list = field(default_factory=list)  # [(temporary symbol, expression)]
+
+    def op_count(self):
+        """Counts of each operation (ADD, MUL, DIV, POW, SIN, ...) over the body."""
+        exprs = [e for _, e in self.body] + [e for p in self.outputs for e in p.items]
+        counts = {}
+        for e in exprs:
+            visual = sp.count_ops(e, visual=True)
+            for term in sp.Add.make_args(visual):
+                coeff, op = term.as_coeff_Mul()
+                if op != 0 and op.is_Symbol:
+                    counts[op.name] = counts.get(op.name, 0) + int(coeff)
+        return dict(sorted(counts.items()))
+
+
+@dataclass
+class Description:
+    name: str
+    geometry_sha256: str
+    kernels: list
+    constants: dict  # name -> float, int or list of them
+    info: dict  # derivation facts for reports (degrees, removed factors)
+
+    def kernel(self, name):
+        return next(k for k in self.kernels if k.name == name)
+
+
+def _port(name, items, doc):
+    items = list(items)
+    if isinstance(items[0], sp.MatrixBase) or hasattr(items[0], "shape"):
+        raise TypeError("flatten matrices before making a port")
+    return Port(name, (len(items),), items, doc)
+
+
+def _matrix_port(name, matrix, doc):
+    m = sp.Matrix(matrix)
+    return Port(name, tuple(m.shape), list(m), doc)
+
+
+def _lower(kernel, values):
+    """Substitute the geometry's numbers, then share common subexpressions."""
+    subs = {sp.Symbol(k, **_assumptions(k)): sp.Float(v, 17) for k, v in values.items()}
+    exprs = [e.xreplace(subs) for p in kernel.outputs for e in p.items]
+    body, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"), order="none")
+    kernel.body = body
+    k = 0
+    for port in kernel.outputs:
+        port.items, k = reduced[k : k + port.size], k + port.size
+    return kernel
+
+
+def _assumptions(name):
+    # Symbols compare by name and assumptions: mirror those of symbols.py.
+    if name.startswith(("rho_", "r_", "l_", "needle")):
+        return {"positive": True}
+    return {"real": True}
+
+
+POSE_B = ("pose", (p_x, p_y, phi), "bottom pose p_x, p_y [mm], phi [rad]")
+SLIDERS = ("d", tuple(d), "slider displacements d_1..d_3 [mm]")
+POSE_T = ("pose", (q_z, psi_x, psi_y), "top pose q_z [mm], psi_x, psi_y [rad]")
+ACTIVE = ("theta1", tuple(theta1), "active angles theta_11..theta_31 [rad]")
+PASSIVE = ("theta2", tuple(theta2), "passive angles theta_12..theta_32 [rad]")
+POSE6 = ("pose", robot.POSE, "p_x, p_y [mm], phi [rad], q_z [mm], psi_x, psi_y [rad]")
+
+
+def _inputs(*ports):
+    # A port named like one of its symbols would be shadowed when unpacked.
+    assert all(n not in {str(x) for x in s} for n, s, _ in ports)
+    return [Port(n, (len(s),), list(s), doc) for n, s, doc in ports]
+
+
+@lru_cache(maxsize=1)
+def symbolic_kernels():
+    """The geometry-independent part: every kernel in the geometry's symbols."""
+    ks = []
+    proj, disc = bottom.inverse_kinematics_terms()
+    ks.append(
+        Kernel(
+            "bottom_ik_terms",
+            "Per leg, d_i = proj_i - side_i sqrt(disc_i) (Eqs. 3-5); disc < 0: unreachable.",
+            _inputs(POSE_B),
+            [_port("proj", proj, "w_i . u [mm]"), _port("disc", disc, "rho^2 - (w x u)^2")],
+        )
+    )
+    fx, fd = bottom.constraint_jacobians()
+    ks.append(
+        Kernel(
+            "bottom_residual",
+            "Loop closure F_i = |c_i|^2 - rho_i^2 and dF/dpose, for Newton polishing.",
+            _inputs(SLIDERS, POSE_B),
+            [
+                _port("F", bottom.loop_closure(), "residuals [mm^2]"),
+                _matrix_port("F_pose", fx, "dF/d(p_x, p_y, phi)"),
+            ],
+        )
+    )
+    ks.append(
+        Kernel(
+            "bottom_mode_terms",
+            "ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.",
+            _inputs(SLIDERS, POSE_B),
+            [
+                _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
+                _port("det_a", [bottom.type2_matrix().det(method="berkowitz")], "det A"),
+                _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
+            ],
+        )
+    )
+    jb, det_bx, det_bd = velocity.implicit_jacobian(fx, fd, "b")
+    ks.append(
+        Kernel(
+            "bottom_jacobian",
+            "pose_dot = J d_dot; det_pose = 0: type II singular, det_d = 0: type I.",
+            _inputs(SLIDERS, POSE_B),
+            [
+                _matrix_port("J", jb, "d(p_x, p_y, phi)/d(d_1, d_2, d_3)"),
+                _port("det_pose", [det_bx], "det dF/dpose"),
+                _port("det_d", [det_bd], "det dF/dd"),
+            ],
+        )
+    )
+    qx, qy, pz, _ = top.parasitic_motion()
+    ks.append(
+        Kernel(
+            "top_parasitic",
+            "Parasitic q_x, q_y, psi_z of the top pose (Eqs. 13-15, as derived).",
+            _inputs(POSE_T),
+            [_port("parasitic", [qx.subs(psi_z, pz), qy.subs(psi_z, pz), pz], "q_x, q_y, psi_z")],
+        )
+    )
+    legs = top.ik_leg_terms()
+    ks.append(
+        Kernel(
+            "top_ik_terms",
+            "theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).",
+            _inputs(POSE_T),
+            [
+                _port("k1", [leg[2] for leg in legs], "law-of-cosines argument, knee"),
+                _port("k2", [leg[3] for leg in legs], "law-of-cosines argument, S joint"),
+                _port("elev", [sp.atan2(leg[1], leg[0]) for leg in legs], "atan2(h, rho)"),
+            ],
+        )
+    )
+    F, JF = top.distance_constraints()
+    ks.append(
+        Kernel(
+            "top_constraints",
+            "D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.",
+            _inputs(ACTIVE, PASSIVE),
+            [
+                _port("D", list(F), "squared S-joint distances - 3 r_c^2 [mm^2]"),
+                _matrix_port("D_theta2", JF, "dD/dtheta_i2"),
+                _port("det", [JF.det(method="berkowitz")], "det dD/dtheta_i2"),
+            ],
+        )
+    )
+    qc, rot, psi = top.pose_from_joints()
+    ks.append(
+        Kernel(
+            "top_pose_from_joints",
+            "(q, psi) of the platform from the spherical joints O_i3 of the legs.",
+            _inputs(ACTIVE, PASSIVE),
+            [_port("pose6", list(qc) + list(psi), "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z")],
+        )
+    )
+    ks.append(
+        Kernel(
+            "top_mode_terms",
+            "ROBOT.md's top working-mode and limit quantities for a solved leg set.",
+            _inputs(ACTIVE, PASSIVE, ("psi", (psi_x, psi_y, psi_z), "psi_x, psi_y, psi_z")),
+            [
+                _port("knee", top.knee_signs(), "sin(theta_i1 - theta_i2), > 0: outward"),
+                _port("s_above", top.s_joint_heights(), "O_i3 above O_i2 [mm]"),
+                _port("cos_tilt", [top.rotation()[2, 2]], "z_c . z_b"),
+                _matrix_port("link_c", top.upper_links_in_platform(), "r_i2 / l_2 in {c}"),
+            ],
+        )
+    )
+    gx, gt = top.constraint_jacobians()
+    jt, det_tx, det_tt = velocity.implicit_jacobian(gx, gt, "t")
+    ks.append(
+        Kernel(
+            "top_jacobian",
+            "pose_dot = J theta1_dot; det_pose = 0: type II singular, det_theta = 0: type I.",
+            _inputs(ACTIVE, POSE_T),
+            [
+                _matrix_port("J", jt, "d(q_z, psi_x, psi_y)/d(theta_11, theta_21, theta_31)"),
+                _port("det_pose", [det_tx], "det dG/dpose"),
+                _port("det_theta", [det_tt], "det dG/dtheta1"),
+            ],
+        )
+    )
+    t_sc = robot.transform()
+    ks.append(
+        Kernel(
+            "robot_transform",
+            "T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.",
+            _inputs(POSE6),
+            [
+                _matrix_port("T_sc", t_sc, "end-effector pose in {s}"),
+                _port("tip", list(robot.needle_tip(t_sc)), "needle tip in {s} [mm]"),
+            ],
+        )
+    )
+    ks.append(
+        Kernel(
+            "robot_twist_map",
+            "M with (omega_s, v_tip) = M pose_dot; the whole-robot Jacobian is M diag(J_b, J_t).",
+            _inputs(POSE6),
+            [_matrix_port("M", robot.twist_map(), "twist of {c} per pose rate")],
+        )
+    )
+    return ks
+
+
+def _geometry_kernels(values):
+    """Kernels that need the geometry's numbers before the derivation (Eqs. 6-9)."""
+    uni = bottom.univariate_polynomial(values, t)
+    poly = Kernel(
+        "bottom_poly",
+        f"Coefficients of the degree-{uni.degree} polynomial in t = tan(phi/2), highest "
+        "first, and the divided-out t-free factor (zero: degenerate elimination).",
+        _inputs(SLIDERS),
+        [
+            _port("coeffs", uni.coeffs, "polynomial coefficients"),
+            _port("content", [uni.removed_content], "removed factor"),
+        ],
+    )
+    back = Kernel(
+        "bottom_from_t",
+        "p = N / Delta at a root t (Cramer on F_2 - F_1, F_3 - F_1).",
+        _inputs(SLIDERS, ("tan_half", (t,), "t = tan(phi/2)")),
+        [_port("num", list(uni.p_num), "N_x, N_y"), _port("den", [uni.p_den], "Delta")],
+    )
+    return [poly, back], uni
+
+
+def describe(geometry):
+    """The full description of ``geometry`` (a kinegen.geometry.Geometry)."""
+    import copy
+
+    from .constants import solver_constants
+
+    values = geometry.numeric_values()
+    geo_kernels, uni = _geometry_kernels(values)
+    kernels = [copy.deepcopy(k) for k in symbolic_kernels()] + geo_kernels
+    kernels = [_lower(k, values) for k in kernels]
+    order = [
+        "bottom_ik_terms",
+        "bottom_poly",
+        "bottom_from_t",
+        "bottom_residual",
+        "bottom_mode_terms",
+        "bottom_jacobian",
+        "top_parasitic",
+        "top_ik_terms",
+        "top_constraints",
+        "top_pose_from_joints",
+        "top_mode_terms",
+        "top_jacobian",
+        "robot_transform",
+        "robot_twist_map",
+    ]
+    kernels.sort(key=lambda k: order.index(k.name))
+    info = {
+        "poly_degree": uni.degree,
+        "poly_raw_degree": uni.raw_degree,
+        "poly_removed_isotropic": uni.removed_isotropic,
+        "poly_removed_content": str(uni.removed_content),
+    }
+    desc = Description(geometry.name, geometry.sha256, kernels, {}, info)
+    desc.constants = solver_constants(geometry, desc)
+    return desc

@@ -1,0 +1,48 @@
+"""The symbols of the derivation: geometry parameters and the kinematic variables.
+
+Geometry symbols carry the names of ``Geometry.numeric_values()`` so that a geometry's
+numbers substitute by name. Variables are the inputs of the generated functions.
+"""
+
+import sympy as sp
+
+# Bottom 3-PRR geometry (ROBOT.md): rail direction u, slider references a_i,
+# platform joints b_i (in {b}), rod lengths rho_i = ||c_i||.
+u_x, u_y = sp.symbols("u_x u_y", real=True)
+a = [sp.Matrix(sp.symbols(f"a{i}_x a{i}_y", real=True)) for i in (1, 2, 3)]
+b = [sp.Matrix(sp.symbols(f"b{i}_x b{i}_y", real=True)) for i in (1, 2, 3)]
+rho = list(sp.symbols("rho_1 rho_2 rho_3", positive=True))
+
+# Top 3-RRS geometry: base radius r_b, platform radius r_c, lower/upper link l_1, l_2.
+r_b, r_c, l_1, l_2 = sp.symbols("r_b r_c l_1 l_2", positive=True)
+needle_length = sp.Symbol("needle_length", positive=True)
+
+# Bottom variables: slider displacements and the platform pose.
+d = list(sp.symbols("d_1 d_2 d_3", real=True))
+p_x, p_y, phi = sp.symbols("p_x p_y phi", real=True)
+t = sp.Symbol("t", real=True)  # tan(phi/2), Eq. 9
+
+# Top variables: active and passive joint angles, the platform pose.
+theta1 = list(sp.symbols("theta_11 theta_21 theta_31", real=True))
+theta2 = list(sp.symbols("theta_12 theta_22 theta_32", real=True))
+q_x, q_y, q_z = sp.symbols("q_x q_y q_z", real=True)
+psi_x, psi_y, psi_z = sp.symbols("psi_x psi_y psi_z", real=True)
+
+# Leg directions of the top module: alpha_i = 0, 2pi/3, 4pi/3 (paper, after Eq. 12).
+alpha = [sp.Integer(0), 2 * sp.pi / 3, 4 * sp.pi / 3]
+
+
+def u_vec():
+    """Rail direction u as a 2-vector (unit length is the geometry's job)."""
+    return sp.Matrix([u_x, u_y])
+
+
+def rot2(angle):
+    """Planar rotation R(phi) of T_sb (paper, before Eq. 1)."""
+    c, s = sp.cos(angle), sp.sin(angle)
+    return sp.Matrix([[c, -s], [s, c]])
+
+
+def cross2(v, w):
+    """Planar cross product v x w (a scalar)."""
+    return v[0] * w[1] - v[1] * w[0]

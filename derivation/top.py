@@ -1,0 +1,186 @@
+"""Top 3-RRS module: the paper's Section III-B (Eqs. 10-25).
+
+Leg i lies in the vertical plane through z_b and e_i = (cos alpha_i, sin alpha_i, 0).
+A link of length l at angle theta is l (cos(theta) e_i - sin(theta) z_b) (Eq. 24,
+ROBOT.md), so the spherical joint is O_i3 = (r_b + l_1 c1 + l_2 c2) e_i
+- (l_1 s1 + l_2 s2) z_b. The platform carries c_i = R_bc R_z(alpha_i) (r_c, 0, 0).
+"""
+
+import sympy as sp
+
+from .symbols import alpha, l_1, l_2, psi_x, psi_y, psi_z, q_x, q_y, q_z, r_b, r_c, theta1, theta2
+
+Z = sp.Matrix([0, 0, 1])
+
+
+def rot_x(x):
+    return sp.Matrix([[1, 0, 0], [0, sp.cos(x), -sp.sin(x)], [0, sp.sin(x), sp.cos(x)]])
+
+
+def rot_y(x):
+    return sp.Matrix([[sp.cos(x), 0, sp.sin(x)], [0, 1, 0], [-sp.sin(x), 0, sp.cos(x)]])
+
+
+def rot_z(x):
+    return sp.Matrix([[sp.cos(x), -sp.sin(x), 0], [sp.sin(x), sp.cos(x), 0], [0, 0, 1]])
+
+
+def rotation(px=psi_x, py=psi_y, pz=psi_z):
+    """R_bc = R_x(psi_x) R_y(psi_y) R_z(psi_z) (paper, after T_bc)."""
+    return rot_x(px) * rot_y(py) * rot_z(pz)
+
+
+def radial(i):
+    """e_i, the radial direction of leg i's plane."""
+    return sp.Matrix([sp.cos(alpha[i]), sp.sin(alpha[i]), 0])
+
+
+def tangent(i):
+    """The joint axis of leg i's revolute joints: normal to its leg plane."""
+    return sp.Matrix([-sp.sin(alpha[i]), sp.cos(alpha[i]), 0])
+
+
+def platform_point(i, rot=None, q=None):
+    """O_i3 = q + R_bc R_z(alpha_i) (r_c, 0, 0): the platform side of Eqs. 10-12."""
+    rot = rotation() if rot is None else rot
+    q = sp.Matrix([q_x, q_y, q_z]) if q is None else q
+    return q + rot * rot_z(alpha[i]) * sp.Matrix([r_c, 0, 0])
+
+
+def link(length, angle, i):
+    """A link vector of Eq. 24: length (cos(angle) e_i - sin(angle) z_b)."""
+    return length * (sp.cos(angle) * radial(i) - sp.sin(angle) * Z)
+
+
+def base_joint(i):
+    """O_i1 = r_b e_i (bb_i in the paper)."""
+    return r_b * radial(i)
+
+
+def knee(i):
+    """O_i2 = O_i1 + r_i1."""
+    return base_joint(i) + link(l_1, theta1[i], i)
+
+
+def leg_point(i):
+    """O_i3 = O_i1 + r_i1 + r_i2: the leg side of Eq. 16."""
+    return knee(i) + link(l_2, theta2[i], i)
+
+
+def leg_plane_constraints():
+    """O_i3 . tangent_i = 0: each spherical joint stays in its leg plane (3 equations)."""
+    return [sp.expand(platform_point(i).dot(tangent(i))) for i in range(3)]
+
+
+def parasitic_motion():
+    """q_x, q_y, psi_z from the leg-plane constraints (our Eqs. 13-15).
+
+    Leg 1 gives q_y directly. Legs 2 and 3, added and subtracted, give q_x and the
+    condition on psi_z; solved in the principal branch of ROBOT.md (rule 3).
+    Returns (q_x, q_y, psi_z) with q_x, q_y as functions of psi_x, psi_y, psi_z.
+    """
+    eqs = leg_plane_constraints()
+    qy = sp.solve(eqs[0], q_y)[0]
+    qx = sp.solve((eqs[1] - eqs[2]).subs(q_y, qy), q_x)[0]
+    # eqs[1] + eqs[2] is free of q_x; with q_y substituted it is a sin/cos relation in
+    # psi_z that reduces to tan(psi_z) = -s_x s_y / (c_x + c_y).
+    pz = sp.atan2(-sp.sin(psi_x) * sp.sin(psi_y), sp.cos(psi_x) + sp.cos(psi_y))
+    return sp.simplify(qx), sp.simplify(qy), pz, sp.expand(eqs[1] + eqs[2]).subs(q_y, qy)
+
+
+def full_pose(qz=q_z, px=psi_x, py=psi_y):
+    """(q, R_bc) with the parasitic terms substituted: a function of (q_z, psi_x, psi_y)."""
+    qx, qy, pz, _ = parasitic_motion()
+    sub = {psi_x: px, psi_y: py}
+    pz = pz.subs(sub)
+    q = sp.Matrix([qx.subs(sub).subs(psi_z, pz), qy.subs(sub).subs(psi_z, pz), qz])
+    return q, rotation(px, py, pz), pz
+
+
+def ik_leg_terms():
+    """Closed-form IK of each leg (our form of Eq. 20).
+
+    In leg i's plane the spherical joint sits at radial offset rho_i = O_i3.e_i - r_b
+    and height h_i = O_i3.z. Eliminating theta_i2 from Eqs. 17-19 leaves
+    2 l_1 rho cos(theta) - 2 l_1 h sin(theta) = rho^2 + h^2 + l_1^2 - l_2^2, whose
+    knee-outward root (ROBOT.md rule 1) is theta_i1 = acos(k_1) - atan2(h, rho), and then
+    theta_i2 = -acos(k_2) - atan2(h, rho), with the law-of-cosines arguments k_1, k_2.
+    Returns per leg (rho, h, k_1, k_2), in terms of (q_z, psi_x, psi_y).
+    """
+    q, rot, _ = full_pose()
+    out = []
+    for i in range(3):
+        o3 = platform_point(i, rot, q)
+        rho = o3.dot(radial(i)) - r_b
+        h = o3[2]
+        n2 = rho**2 + h**2
+        k1 = (l_1**2 + n2 - l_2**2) / (2 * l_1 * sp.sqrt(n2))
+        k2 = (l_2**2 + n2 - l_1**2) / (2 * l_2 * sp.sqrt(n2))
+        out.append((rho, h, k1, k2))
+    return out
+
+
+def distance_constraints():
+    """F = (D_1, D_2, D_3) of Eqs. 21-23 in theta_i2, and J = dF/dtheta_i2 (Eq. 25)."""
+    pts = [leg_point(i) for i in range(3)]
+    pairs = [(0, 1), (0, 2), (1, 2)]
+    F = sp.Matrix([(pts[i] - pts[j]).dot(pts[i] - pts[j]) - 3 * r_c**2 for i, j in pairs])
+    return F, F.jacobian(sp.Matrix(theta2))
+
+
+def pose_from_joints():
+    """(q, R_bc, psi) recovered from the three spherical joints O_i3.
+
+    q is their centroid (the c_i sum to zero), x_c points at O_13, z_c is the normal of
+    the joint triangle, and psi inverts R_x R_y R_z:
+    psi_y = atan2(R_02, hypot(R_12, R_22)), psi_x = atan2(-R_12, R_22),
+    psi_z = atan2(-R_01, R_00).
+    """
+    pts = [leg_point(i) for i in range(3)]
+    q = (pts[0] + pts[1] + pts[2]) / 3
+    xc = pts[0] - q
+    xc = xc / sp.sqrt(xc.dot(xc))
+    zc = (pts[1] - pts[0]).cross(pts[2] - pts[0])
+    zc = zc / sp.sqrt(zc.dot(zc))
+    yc = zc.cross(xc)
+    rot = sp.Matrix.hstack(xc, yc, zc)
+    py = sp.atan2(rot[0, 2], sp.sqrt(rot[1, 2] ** 2 + rot[2, 2] ** 2))
+    px = sp.atan2(-rot[1, 2], rot[2, 2])
+    pz = sp.atan2(-rot[0, 1], rot[0, 0])
+    return q, rot, (px, py, pz)
+
+
+def knee_signs():
+    """sin(theta_i1 - theta_i2): positive when the knee points outward (ROBOT.md rule 1)."""
+    return [sp.sin(theta1[i] - theta2[i]) for i in range(3)]
+
+
+def s_joint_heights():
+    """Height of O_i3 above the knee O_i2, -l_2 sin(theta_i2) (ROBOT.md rule 2)."""
+    return [-l_2 * sp.sin(theta2[i]) for i in range(3)]
+
+
+def upper_links_in_platform():
+    """Rows r_i2 / l_2 seen in {c}: R_bc^T times the upper link's unit vector.
+
+    The S-joint cone limit is the angle between this and its value at home (ROBOT.md).
+    """
+    rot = rotation()
+    rows = [(rot.T * link(1, theta2[i], i)).T for i in range(3)]
+    return sp.Matrix.vstack(*rows)
+
+
+def leg_length_constraints(qz=q_z, px=psi_x, py=psi_y):
+    """G_i = ||O_i3(pose) - O_i2(theta_i1)||^2 - l_2^2: the top's loop closure in pose."""
+    q, rot, _ = full_pose(qz, px, py)
+    out = []
+    for i in range(3):
+        v = platform_point(i, rot, q) - knee(i)
+        out.append(v.dot(v) - l_2**2)
+    return sp.Matrix(out)
+
+
+def constraint_jacobians():
+    """dG/d(q_z, psi_x, psi_y) (type II) and dG/dtheta_i1 (type I, diagonal)."""
+    G = leg_length_constraints()
+    return G.jacobian(sp.Matrix([q_z, psi_x, psi_y])), G.jacobian(sp.Matrix(theta1))

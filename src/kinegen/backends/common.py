@@ -1,0 +1,41 @@
+"""What every backend's context shares: kernels printed by a backend's printer."""
+
+import sympy as sp
+
+from ..status import LIMITS, STATUS
+
+
+def print_kernel(kernel, printer):
+    """A kernel as strings: inputs (name, size, symbol names), body, outputs."""
+    return {
+        "name": kernel.name,
+        "doc": kernel.doc,
+        "inputs": [
+            {"name": p.name, "size": p.size, "doc": p.doc, "symbols": [str(s) for s in p.items]}
+            for p in kernel.inputs
+        ],
+        "body": [(str(s), printer.doprint(e)) for s, e in kernel.body],
+        "outputs": [
+            {
+                "name": p.name,
+                "shape": list(p.shape),
+                "size": p.size,
+                "doc": p.doc,
+                "exprs": [printer.doprint(sp.sympify(e)) for e in p.items],
+            }
+            for p in kernel.outputs
+        ],
+        "ops": kernel.op_count(),
+    }
+
+
+def base_context(desc, printer):
+    return {
+        "name": desc.name,
+        "geometry_sha256": desc.geometry_sha256,
+        "kernels": [print_kernel(k, printer) for k in desc.kernels],
+        "constants": desc.constants,
+        "info": desc.info,
+        "status": [{"name": n, "code": i, "doc": d} for i, (n, d) in enumerate(STATUS)],
+        "limits": [{"name": n, "code": i, "doc": d} for i, (n, d) in enumerate(LIMITS)],
+    }
