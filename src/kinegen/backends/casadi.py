@@ -1,0 +1,94 @@
+"""CasADi backend: a module that builds casadi.Function objects (SX), and those Functions
+serialized as .casadi files that load with plain casadi (``casadi.Function.load``).
+
+The kernels are printed with ``CasadiPrinter`` (SymPy's Python printer with casadi.sin,
+casadi.atan2, ...), so every kernel body becomes an SX expression graph. The .casadi
+files are made here, at render time, by executing the rendered module and serializing
+its Functions: what is committed is exactly what the committed module builds.
+``Function.serialize`` is deterministic for SX Functions (same graph, same text), so
+the files are byte-reproducible and can live under generated/.
+"""
+
+import tempfile
+import types
+from pathlib import Path
+
+from sympy.printing.pycode import PythonCodePrinter, _known_functions_math
+
+from .common import base_context
+
+NAME = "casadi"
+
+# The Functions that are also saved as <name>_<function>.casadi (one template each,
+# because a template renders exactly one file).
+SAVED = (
+    "ik",
+    "fk",
+    "bottom_ik",
+    "top_ik",
+    "bottom_fk",
+    "top_fk",
+    "constraints",
+    "parasitic",
+    "needle_tip",
+    "jacobian",
+)
+MODULE_TEMPLATE = "kinematics.py.j2"
+TEMPLATES = {MODULE_TEMPLATE: "{name}_casadi.py"}
+TEMPLATES.update({f"{f}.casadi.j2": f"{{name}}_{f}.casadi" for f in SAVED})
+
+# CasADi spells every function SymPy's math printer knows the same way, except these.
+_RENAMED = {"ceiling": "ceil", "Sqrt": "sqrt", "loggamma": None, "factorial": None}
+
+
+class CasadiPrinter(PythonCodePrinter):
+    """SymPy expressions as casadi.* calls: the kernel bodies become SX expressions."""
+
+    _kf = {
+        k: f"casadi.{_RENAMED.get(k, v)}"
+        for k, v in _known_functions_math.items()
+        if _RENAMED.get(k, v) is not None
+    }
+    _kc = {"Pi": "casadi.pi", "E": "casadi.exp(1)"}
+
+    def __init__(self):
+        super().__init__({"fully_qualified_modules": True})
+
+    def _print_Pow(self, expr, rational=False):
+        return self._hprint_Pow(expr, rational=rational, sqrt="casadi.sqrt")
+
+    def _print_Abs(self, expr):
+        return f"casadi.fabs({self._print(expr.args[0])})"
+
+
+def build_module(ctx, source="<kinegen casadi backend>"):
+    """Render the module template with ``ctx`` and import the text as a module."""
+    from ..render import environment
+
+    header = {
+        "template": f"templates/{NAME}/{MODULE_TEMPLATE}",
+        "geometry": ctx["name"],
+        "geometry_source": source,
+        "geometry_sha256": ctx["geometry_sha256"],
+        "version": "",
+    }
+    text = environment(NAME).get_template(MODULE_TEMPLATE).render(**ctx, header=header)
+    module = types.ModuleType(f"{ctx['name']}_casadi")
+    exec(compile(text, module.__name__, "exec"), module.__dict__)
+    return module
+
+
+def context(desc):
+    ctx = base_context(desc, CasadiPrinter())
+    ctx["saved"] = list(SAVED)
+    functions = build_module(ctx).functions()
+    ctx["serialized"] = {f: _saved_text(functions[f]) for f in SAVED}
+    return ctx
+
+
+def _saved_text(function):
+    """What ``Function.save`` writes (ASCII; ``serialize()`` lacks the file's type tag)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{function.name()}.casadi"
+        function.save(str(path))
+        return path.read_text(encoding="ascii")
