@@ -43,6 +43,7 @@ def solver_constants(geometry, desc):
     det_top = evaluate(desc.kernel("top_constraints"), theta1=th1_home, theta2=th2_home)["det"]
     psi = np.array([home[4], home[5], par[2]])
     modes_t = evaluate(desc.kernel("top_mode_terms"), theta1=th1_home, theta2=th2_home, psi=psi)
+    j_top = evaluate(desc.kernel("top_jacobian"), theta1=th1_home, pose=top_home)["J"]
     n = np.array([g.bottom.rail_direction[1], -g.bottom.rail_direction[0]])
     rails = [float(np.dot(n, a)) for a in g.bottom.slider_reference]
     b_mean = float(np.mean([math.hypot(*b) for b in g.bottom.platform_joints]))
@@ -63,7 +64,11 @@ def solver_constants(geometry, desc):
         "home_det_a_sign": int(np.sign(modes_b["det_a"][0])),
         "home_det_top_sign": int(np.sign(det_top[0])),
         "home_link_c": [float(x) for x in modes_t["link_c"].ravel()],
+        "home_top_jacobian": [float(x) for x in j_top.ravel()],
         "metric_b": b_mean,
         "metric_r_c": g.top.platform_radius,
+        "r_b": g.top.base_radius,
+        "l_1": g.top.lower_link,
+        "l_2": g.top.upper_link,
         "needle_length": g.needle_length,
     }
