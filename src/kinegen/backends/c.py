@@ -1,0 +1,210 @@
+"""C backend: one header, one source and a Makefile per geometry, for firmware.
+
+The kernels are printed by ``KinegenCPrinter`` (C99, every literal through ``KG_C``
+and every function through a ``KG_*`` macro, so one switch selects float or double);
+the solvers around them are in templates/c/kinematics.c.j2 and follow the NumPy
+template's semantics. ``check`` compiles the generated C and compares it with the
+NumPy module (used by ``kinegen build``).
+"""
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from .common import base_context
+
+NAME = "c"
+TEMPLATES = {
+    "kinematics.h.j2": "{name}_kinematics.h",
+    "kinematics.c.j2": "{name}_kinematics.c",
+    "example.c.j2": "{name}_example.c",
+    "Makefile.j2": "Makefile",
+}
+
+# Math functions the kernels may call, and the macro each one prints as.
+MACROS = {
+    "sin": "KG_SIN",
+    "cos": "KG_COS",
+    "tan": "KG_TAN",
+    "asin": "KG_ASIN",
+    "acos": "KG_ACOS",
+    "atan": "KG_ATAN",
+    "atan2": "KG_ATAN2",
+    "exp": "KG_EXP",
+    "log": "KG_LOG",
+    "Abs": "KG_FABS",
+}
+
+
+def c_real(value):
+    """A literal in the scalar type: KG_C(1.2345678901234567) (17 significant digits)."""
+    text = f"{float(value):.17g}"
+    if "e" not in text and "." not in text and "n" not in text:
+        text += ".0"
+    elif "e" in text and "." not in text.split("e")[0]:
+        mant, exp = text.split("e")
+        text = f"{mant}.0e{exp}"
+    return f"KG_C({text})"
+
+
+class KinegenCPrinter(C99CodePrinter):
+    """C99 printing for both scalar types: literals via KG_C, functions via KG_* macros,
+    small integer powers as products (no pow() on a microcontroller)."""
+
+    def _print_Float(self, expr):
+        return c_real(expr)
+
+    def _print_Integer(self, expr):
+        return c_real(int(expr))
+
+    def _print_Rational(self, expr):
+        return c_real(float(expr))
+
+    def _print_Zero(self, expr):
+        return c_real(0)
+
+    def _print_One(self, expr):
+        return c_real(1)
+
+    def _print_NegativeOne(self, expr):
+        return c_real(-1)
+
+    def _print_Half(self, expr):
+        return c_real(0.5)
+
+    def _print_Pi(self, expr):
+        return c_real(sp.pi.evalf(20))
+
+    def _macro(self, expr):
+        args = ", ".join(self._print(a) for a in expr.args)
+        return f"{MACROS[type(expr).__name__]}({args})"
+
+    _print_sin = _print_cos = _print_tan = _macro
+    _print_asin = _print_acos = _print_atan = _print_atan2 = _macro
+    _print_exp = _print_log = _print_Abs = _macro
+
+    def _product(self, base, n):
+        b = self._print(base)
+        if not (base.is_Symbol or base.is_Function):
+            b = f"({b})"
+        if n == 1:
+            return b
+        if n == 4:
+            return f"(({b}*{b})*({b}*{b}))"
+        return "(" + "*".join([b] * n) + ")"
+
+    def _print_Pow(self, expr):
+        base, e = expr.base, expr.exp
+        if not e.is_number:
+            raise ValueError(f"kinegen C printer: symbolic exponent in {expr}")
+        twice = float(2 * e)
+        if twice != round(twice) or abs(twice) > 16:
+            raise ValueError(f"kinegen C printer: exponent {e} is not a small half-integer")
+        twice = int(round(twice))
+        root = f"KG_SQRT({self._print(base)})" if twice % 2 else None
+        whole = abs(twice) // 2
+        factors = ([self._product(base, whole)] if whole else []) + ([root] if root else [])
+        value = "*".join(factors) if factors else c_real(1)
+        if len(factors) > 1:
+            value = f"({value})"
+        return f"({c_real(1)}/{value})" if twice < 0 else value
+
+
+def _kernel_extra(kernel, printed):
+    """Input symbols a kernel never reads (to be marked (void) for -Wunused)."""
+    exprs = [e for _, e in kernel.body] + [e for p in kernel.outputs for e in p.items]
+    used = set()
+    for e in exprs:
+        used |= {str(s) for s in sp.sympify(e).free_symbols}
+    printed["unused"] = [str(s) for p in kernel.inputs for s in p.items if str(s) not in used]
+    return printed
+
+
+# Which kernels each public C function evaluates, for the header's operation counts:
+# (kernel, how often) with "n" meaning once per Newton iteration / candidate root.
+PUBLIC_COSTS = {
+    "bottom_ik": [("bottom_ik_terms", "1")],
+    "bottom_fk_all": [
+        ("bottom_poly", "1"),
+        ("bottom_from_t", "per root"),
+        ("bottom_residual", "4 per root"),
+    ],
+    "bottom_fk": [
+        ("bottom_poly", "1"),
+        ("bottom_from_t", "per root"),
+        ("bottom_residual", "4 per root"),
+        ("bottom_mode_terms", "per root"),
+    ],
+    "top_ik": [("top_ik_terms", "1"), ("top_parasitic", "1"), ("top_mode_terms", "1")],
+    "top_fk": [
+        ("top_constraints", "per Newton iteration, + 1"),
+        ("top_pose_from_joints", "1"),
+        ("top_mode_terms", "1"),
+    ],
+    "ik": [
+        ("bottom_ik_terms", "1"),
+        ("top_ik_terms", "1"),
+        ("top_parasitic", "1"),
+        ("top_mode_terms", "1"),
+    ],
+    "fk": [
+        ("bottom_poly", "1"),
+        ("bottom_from_t", "per root"),
+        ("bottom_residual", "4 per root"),
+        ("bottom_mode_terms", "per root"),
+        ("top_constraints", "per Newton iteration, + 1"),
+        ("top_pose_from_joints", "1"),
+        ("top_mode_terms", "1"),
+    ],
+    "transform": [("robot_transform", "1")],
+    "jacobian": [("bottom_jacobian", "1"), ("top_jacobian", "1"), ("robot_twist_map", "1")],
+}
+
+
+def _costs(ops):
+    out = {}
+    for func, parts in PUBLIC_COSTS.items():
+        out[func] = [
+            {"kernel": k, "times": times, "ops": ops[k], "text": _ops_text(ops[k])}
+            for k, times in parts
+        ]
+    return out
+
+
+def _ops_text(ops):
+    """'ADD 3, MUL 4, DIV 0, SQRT 0, TRIG 2 (sin 1, cos 1)': what a firmware engineer asks."""
+    add = ops.get("ADD", 0) + ops.get("SUB", 0) + ops.get("NEG", 0)
+    trig_names = ["SIN", "COS", "TAN", "ASIN", "ACOS", "ATAN", "ATAN2"]
+    trig = {n.lower(): ops[n] for n in trig_names if ops.get(n)}
+    trig_text = ", ".join(f"{k} {v}" for k, v in trig.items())
+    text = f"add/sub {add}, mul {ops.get('MUL', 0)}, div {ops.get('DIV', 0)}, "
+    text += f"pow {ops.get('POW', 0)} (as mul/sqrt), trig {sum(trig.values())}"
+    return text + (f" ({trig_text})" if trig_text else "")
+
+
+def context(desc):
+    printer = KinegenCPrinter()
+    ctx = base_context(desc, printer)
+    for kernel, printed in zip(desc.kernels, ctx["kernels"], strict=True):
+        _kernel_extra(kernel, printed)
+        printed["ops_text"] = _ops_text(printed["ops"])
+    ops = {k["name"]: k["ops"] for k in ctx["kernels"]}
+    c = desc.constants
+    ctx.update(
+        prefix=desc.name,
+        PREFIX=desc.name.upper(),
+        modes=c["poly_degree"] + 1,
+        costs=_costs(ops),
+        lit={
+            k: ([c_real(x) for x in v] if isinstance(v, list) else c_real(v))
+            for k, v in c.items()
+            if isinstance(v, (int, float, list))
+        },
+    )
+    return ctx
+
+
+def check(folder, kin, rng, n):
+    """Compile the generated C and compare it with the NumPy module on n random rows."""
+    from .. import cbuild
+
+    return cbuild.check(folder, kin, rng, n)
