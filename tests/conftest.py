@@ -1,10 +1,10 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from kinegen.geometry import load_geometry
 from kinegen.robot import Robot, load_numpy_module
-
-from pathlib import Path
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-import reference as ref
+from kinegen import reference as ref
 
 
 def _fd(f, x, h):
@@ -21,7 +21,10 @@ def test_pose_jacobian_matches_fk_differences(any_robot, rng):
         j_pose, _, dets = r.jacobian(q, pose)
         h = np.r_[1e-4, 1e-4, 1e-4, 1e-6, 1e-6, 1e-6]
         num = np.column_stack(
-            [(r.fk(q + e, previous=pose) - r.fk(q - e, previous=pose)) / (2 * e.sum()) for e in np.diag(h)]
+            [
+                (r.fk(q + e, previous=pose) - r.fk(q - e, previous=pose)) / (2 * e.sum())
+                for e in np.diag(h)
+            ]
         )
         assert np.abs(j_pose - num).max() < 1e-5 * max(1.0, np.abs(num).max())
         assert np.all(dets != 0)

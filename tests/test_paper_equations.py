@@ -6,7 +6,6 @@ wrong (e.g. if a printed formula that we record as wrong turned out to hold).
 
 import numpy as np
 import sympy as sp
-
 from kinegen.derivation import bottom, top
 from kinegen.derivation.symbols import (
     alpha,
@@ -101,7 +100,7 @@ def _eq20(o3x, o3z, a, rb, l1, l2, sign):
 
 def test_eq20_holds_with_the_plus_root_for_the_working_mode(robot, rng):
     """Eq. 20 holds as printed; its '+' root is the knee-outward working mode, '-' the other."""
-    import reference as ref
+    from kinegen import reference as ref
 
     g = robot.geometry
     pose = ref.sample_poses(robot, 200, rng)
@@ -144,5 +143,7 @@ def test_default_geometry_polynomial_is_quartic(robot):
     assert robot.kin.POLY_DEGREE == 4
     uni = bottom.univariate_polynomial(robot.geometry.numeric_values(), t)
     d2, d3 = sp.symbols("d_2 d_3")
-    content = uni.removed_content.subs({s: sp.Symbol(s.name) for s in uni.removed_content.free_symbols})
+    content = uni.removed_content.subs(
+        {s: sp.Symbol(s.name) for s in uni.removed_content.free_symbols}
+    )
     assert sp.expand(content - (d2 - d3) ** 2) == 0

@@ -1,12 +1,12 @@
 """IK then FK over random reachable poses, checked against the independent model.
 
-Compares: the generated NumPy IK/FK with each other, and both with tests/reference.py
+Compares: the generated NumPy IK/FK with each other, and both with kinegen.reference
 (ROBOT.md's geometry written out by hand). The paper reports 0.322 mm / 0.393 deg.
 """
 
 import numpy as np
 
-import reference as ref
+from kinegen import reference as ref
 
 
 def test_ik_then_fk_recovers_10000_poses(robot, rng):

@@ -1,6 +1,6 @@
-"""An independent model of the robot, written from ROBOT.md with NumPy only.
+"""An independent numeric model of the robot, written from ROBOT.md with NumPy only.
 
-Tests compare kinegen's derived and generated code against this: it shares no code
+Tests and `kinegen build` compare the derived, generated code with this: it shares no code
 with derivation/ or the templates, so a sign error in either shows up here.
 """
 
@@ -32,7 +32,9 @@ def bottom_residuals(g, d, pose):
     """|B_i - (a_i + d_i u)| - rho_i for one bottom configuration (mm)."""
     u = np.asarray(g.bottom.rail_direction)
     B = bottom_joints(g, pose)
-    s = np.array([np.asarray(a) + di * u for a, di in zip(g.bottom.slider_reference, d, strict=True)])
+    s = np.array(
+        [np.asarray(a) + di * u for a, di in zip(g.bottom.slider_reference, d, strict=True)]
+    )
     return np.linalg.norm(B - s, axis=1) - np.asarray(g.bottom.rod_lengths)
 
 
@@ -59,7 +61,9 @@ def platform_points(g, pose6):
 
 def leg_plane_offsets(points):
     """Distance of each O_i3 from its leg plane (must be 0)."""
-    return np.array([p @ np.array([-np.sin(a), np.cos(a), 0.0]) for p, a in zip(points, ALPHA, strict=True)])
+    return np.array(
+        [p @ np.array([-np.sin(a), np.cos(a), 0.0]) for p, a in zip(points, ALPHA, strict=True)]
+    )
 
 
 def sample_poses(robot, n, rng, box=None):
@@ -75,3 +79,35 @@ def sample_poses(robot, n, rng, box=None):
         r = robot.ik(pose, check=False)
         out.append(pose[r.status == 0])
     return np.concatenate(out)[:n]
+
+
+def scipy_bottom_modes(g, d, rng, starts=80):
+    """Distinct bottom poses closing the three loops, by least squares from many starts."""
+    from scipy.optimize import least_squares
+
+    found = []
+    for _ in range(starts):
+        x0 = np.r_[rng.uniform(-250, 250, 2), rng.uniform(-np.pi, np.pi)]
+        sol = least_squares(lambda x: bottom_residuals(g, d, x), x0, xtol=1e-15, ftol=1e-15)
+        if np.abs(sol.fun).max() < 1e-8:
+            x = sol.x.copy()
+            x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi
+            if not any(np.abs(x - f).max() < 1e-6 for f in found):
+                found.append(x)
+    return found
+
+
+def top_equations(g, theta1):
+    """Unknowns x = (q_x, q_y, q_z, psi_x, psi_y, psi_z, theta_12, theta_22, theta_32)."""
+
+    def f(x):
+        return (leg_points(g, theta1, x[6:]) - platform_points(g, x[:6])).ravel()
+
+    return f
+
+
+def scipy_top_fk(g, theta1, x0):
+    """scipy.optimize.root (Levenberg-Marquardt) on the nine top closure equations."""
+    from scipy.optimize import root
+
+    return root(top_equations(g, theta1), x0, method="lm", tol=1e-14)
