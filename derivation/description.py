@@ -78,13 +78,21 @@ def _matrix_port(name, matrix, doc):
 def _lower(kernel, values):
     """Substitute the geometry's numbers, then share common subexpressions."""
     subs = {sp.Symbol(k, **_assumptions(k)): sp.Float(v, 17) for k, v in values.items()}
-    exprs = [e.xreplace(subs) for p in kernel.outputs for e in p.items]
+    exprs = [_float_constants(e.xreplace(subs)) for p in kernel.outputs for e in p.items]
     body, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"), order="none")
     kernel.body = body
     k = 0
     for port in kernel.outputs:
         port.items, k = reduced[k : k + port.size], k + port.size
     return kernel
+
+
+def _float_constants(expr):
+    """Irrational constants (sqrt(3), pi) as 17-digit floats; exponents stay exact."""
+    return expr.replace(
+        lambda x: x.is_number and not x.is_Rational and x.is_real and not x.is_Float,
+        lambda x: sp.Float(x.evalf(20), 17),
+    )
 
 
 def _assumptions(name):
@@ -140,7 +148,7 @@ def symbolic_kernels():
             _inputs(SLIDERS, POSE_B),
             [
                 _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
-                _port("det_a", [bottom.type2_matrix().det(method="berkowitz")], "det A"),
+                _port("det_a", [velocity.determinant(bottom.type2_matrix(), "a")], "det A"),
                 _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
             ],
         )
@@ -189,7 +197,7 @@ def symbolic_kernels():
             [
                 _port("D", list(F), "squared S-joint distances - 3 r_c^2 [mm^2]"),
                 _matrix_port("D_theta2", JF, "dD/dtheta_i2"),
-                _port("det", [JF.det(method="berkowitz")], "det dD/dtheta_i2"),
+                _port("det", [velocity.determinant(JF, "d")], "det dD/dtheta_i2"),
             ],
         )
     )

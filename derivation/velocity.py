@@ -18,3 +18,15 @@ def implicit_jacobian(fx, fq, tag):
     back = {X[i, j]: fx[i, j] for i in range(n) for j in range(n)}
     back.update({Q[i, j]: fq[i, j] for i in range(n) for j in range(n)})
     return jac.xreplace(back), det_x.xreplace(back), Q.det(method="berkowitz").xreplace(back)
+
+
+def determinant(matrix, tag):
+    """det(matrix) by the Berkowitz formula over placeholder entries, then substituted.
+
+    Expanding the determinant of large entries is what makes SymPy slow and the
+    generated code long; the placeholder form keeps one product per permutation.
+    """
+    n = matrix.shape[0]
+    X = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"_{tag}_m{i}{j}"))
+    back = {X[i, j]: matrix[i, j] for i in range(n) for j in range(n)}
+    return X.det(method="berkowitz").xreplace(back)
