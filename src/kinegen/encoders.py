@@ -87,3 +87,63 @@ def tip_per_count(j_twist, resolution):
     J_twist rows 3..5 are the tip velocity; sum_j ||column j|| res_j bounds ||d tip||.
     """
     return (np.linalg.norm(j_twist[..., 3:, :], axis=-2) * resolution).sum(-1)
+
+
+# A box around the default workspace (mm, rad); samples outside the real workspace
+# are dropped by the IK, so the box only needs to contain it.
+SAMPLE_BOX = np.array(
+    [
+        [-120.0, 100.0],  # p_x
+        [-250.0, 450.0],  # p_y
+        [math.radians(-45.0), math.radians(90.0)],  # phi
+        [100.0, 390.0],  # q_z
+        [math.radians(-30.0), math.radians(30.0)],  # psi_x
+        [math.radians(-30.0), math.radians(30.0)],  # psi_y
+    ]
+)
+POSE_UNITS = (
+    ("p_x", "mm"),
+    ("p_y", "mm"),
+    ("phi", "deg"),
+    ("q_z", "mm"),
+    ("psi_x", "deg"),
+    ("psi_y", "deg"),
+)
+
+
+def workspace_sensitivity(robot, encoder, n=20000, seed=1):
+    """Pose and tip change per encoder count (worst case) over the reachable workspace.
+
+    Poses are drawn uniformly from SAMPLE_BOX with a seeded generator; those the IK
+    rejects (any limit, or outside the working mode) are dropped. Returns
+    {name: {"home", "median", "p99", "max"}} in mm or deg per count, "tip" in mm per
+    count, and "samples", the number of reachable poses used. The max comes from poses
+    near the workspace's singular edges (see kinegen.workspace); p99 is the robust figure.
+    """
+    rng = np.random.default_rng(seed)
+    lo, hi = SAMPLE_BOX[:, 0], SAMPLE_BOX[:, 1]
+    poses = lo + (hi - lo) * rng.random((n, 6))
+    r = robot.ik(poses, check=False)
+    ok = r.status == 0
+    poses = np.vstack([robot.home, poses[ok]])
+    q = np.vstack([robot.ik(robot.home), r.value[ok]])
+    j_pose, j_twist, _ = robot.jacobian(q, poses)
+    per = pose_per_count(j_pose, encoder.resolution)
+    tip = tip_per_count(j_twist, encoder.resolution)
+    out = {"samples": int(ok.sum())}
+    for k, (name, unit) in enumerate(POSE_UNITS):
+        col = np.degrees(per[:, k]) if unit == "deg" else per[:, k]
+        out[name] = _stats(col)
+    out["tip"] = _stats(tip)
+    return out
+
+
+def _stats(col):
+    """home (row 0), then median, 99th percentile and max over the samples."""
+    rest = col[1:]
+    return {
+        "home": float(col[0]),
+        "median": float(np.median(rest)),
+        "p99": float(np.percentile(rest, 99)),
+        "max": float(rest.max()),
+    }

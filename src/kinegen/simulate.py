@@ -19,8 +19,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import trajectories as tr
-from .encoders import EncoderModel
-from .status import CODE
+from .encoders import POSE_UNITS, EncoderModel, workspace_sensitivity
+from .status import CODE, STATUS
+
+STATUS_NAMES = [name for name, _ in STATUS]
 
 # The paper's mean tracking errors (Sec. IV): mm for lengths, deg for angles.
 PAPER = {"p_x": 0.322, "p_y": 0.187, "phi": 0.393, "q_z": 0.0024, "psi_x": 0.008, "psi_y": 0.0046}
@@ -291,6 +293,7 @@ def report(robot, out_dir, rate=tr.RATE, encoder=None, plots=True, singular=True
         "experiments": results,
         "table": error_table(results),
     }
+    summary["sensitivity"] = workspace_sensitivity(robot, encoder)
     sing = None
     if singular:
         sing = singular_experiment(robot, encoder, rate)
@@ -318,11 +321,28 @@ def _singular_summary(sing):
                 "det_ratio": float(sing["det_ratio"][k]),
                 "cond": float(sing["cond"][k]),
                 "exact_err_mm": float(sing["exact"]["err"][k, :2].max()),
-                "encoder_err_mm": float(sing["noisy"]["err"][k, :2].max()),
-                "encoder_err_deg": float(sing["noisy"]["err"][k, 2]),
+                "encoder_err_mm": float(_window_max(sing["noisy"]["err"][:, :2], k)),
+                "encoder_err_deg": float(_window_max(sing["noisy"]["err"][:, 2:3], k)),
             }
         )
-    return {"x_star": sing["x_star"], "phi_deg": math.degrees(sing["phi"]), "rows": rows}
+    # Near the fold a quantized reading can have no real assembly at all: count them.
+    failed = sing["noisy"]["status"] != OK
+    codes = sorted({STATUS_NAMES[c] for c in sing["noisy"]["status"][failed]})
+    return {
+        "x_star": sing["x_star"],
+        "phi_deg": math.degrees(sing["phi"]),
+        "rows": rows,
+        "encoder_failed_steps": int(failed.sum()),
+        "encoder_failed_status": codes,
+        "encoder_failed_within_mm": float(d[failed].max()) if failed.any() else None,
+        "samples": len(d),
+    }
+
+
+def _window_max(err, k, half=10):
+    """Max over samples k - half .. k + half that succeeded (NaN: the step failed)."""
+    w = err[max(k - half, 0) : k + half + 1]
+    return np.nanmax(w) if np.isfinite(w).any() else math.nan
 
 
 def _jsonable(x):
@@ -369,6 +389,18 @@ def format_summary(summary):
             f"  {name}: {res['doc']} ({res['samples']} samples, {res['tracking']['method']})"
         )
     lines.append(markdown_table(summary["table"]))
+    sens = summary.get("sensitivity")
+    if sens:
+        lines.append(
+            f"Worst-case change per encoder count (all six off by one count), over "
+            f"{sens['samples']} reachable poses: home / median / 99th percentile / max"
+        )
+        for name, unit in POSE_UNITS + (("tip", "mm"),):
+            v = sens[name]
+            lines.append(
+                f"  {name:6s} {v['home']:.2e} / {v['median']:.2e} / {v['p99']:.2e} / "
+                f"{v['max']:.2e} {unit}"
+            )
     if "singular" in summary:
         s = summary["singular"]
         lines.append(
@@ -380,6 +412,12 @@ def format_summary(summary):
                 "  {distance_mm:8.3f} mm from x*: det/det_home {det_ratio:.2e}, cond {cond:.2e}, "
                 "exact err {exact_err_mm:.1e} mm, encoder err {encoder_err_mm:.2e} mm "
                 "{encoder_err_deg:.2e} deg".format(**r)
+            )
+        if s["encoder_failed_steps"]:
+            lines.append(
+                f"  with encoders, {s['encoder_failed_steps']} of {s['samples']} readings within "
+                f"{s['encoder_failed_within_mm']:.2f} mm of x* have no solution "
+                f"({', '.join(s['encoder_failed_status'])}): the tracker keeps the last good pose"
             )
         c = summary["crossing"]
         lines.append(
