@@ -249,3 +249,218 @@ def _pointer(a):
 def load(path, geometry_name):
     """Load a library built by ``compile_shared`` for ``geometry_name``."""
     return CKinematics(path, geometry_name)
+
+
+# ---------------------------------------------------------------- comparison with NumPy
+POSE_LOW = np.array([-120.0, -120.0, -0.5, -70.0, -0.45, -0.45])  # around home
+POSE_HIGH = np.array([120.0, 120.0, 0.5, 70.0, 0.45, 0.45])
+
+
+def random_inputs(kin, rng, n):
+    """Rows to compare on: poses in a box around home (some out of reach), actuators
+    (half the IK of those poses, half uniform over and beyond the limits) and
+    previous poses (the true pose nudged, or random where there is none)."""
+    home = np.asarray(kin.HOME_POSE, dtype=float)
+    pose = home + rng.uniform(POSE_LOW, POSE_HIGH, (n, 6))
+    r = kin.ik(pose)
+    q = np.empty((n, 6))
+    lo = np.r_[kin.STROKE_MIN * 1.05, [kin.THETA_MIN - 0.05] * 3]
+    hi = np.r_[kin.STROKE_MAX * 1.05, [kin.THETA_MAX + 0.05] * 3]
+    q[:] = rng.uniform(lo, hi, (n, 6))
+    use = (r.status == 0) & (np.arange(n) % 2 == 0)
+    q[use] = r.value[use]
+    prev = home + rng.uniform(POSE_LOW, POSE_HIGH, (n, 6))
+    prev[use] = pose[use] + rng.normal(0.0, [2.0, 2.0, 0.02, 2.0, 0.02, 0.02], (use.sum(), 6))
+    return {"pose": pose, "q": q, "previous": prev, "q_of_pose": np.where(use[:, None], q, np.nan)}
+
+
+def rel_error(a, b):
+    """Componentwise: max |a - b| / max(1, |b|) over the entries (0 for no entries)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
+def normwise_error(a, b):
+    """Normwise per row: max over rows of |a - b|_inf / max(1, |b|_inf) (Higham's
+    normwise relative error; a small entry computed from large ones, such as q_y of
+    0.5 mm from 200 mm links, is judged at the scale of the row)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.size == 0:
+        return 0.0
+    a, b = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
+    num = np.abs(a - b).max(-1)
+    return float(np.max(num / np.maximum(1.0, np.abs(b).max(-1))))
+
+
+def _numpy_cases(kin, x):
+    """name -> (C inputs, NumPy function of those inputs -> (values, status, leg, limit))."""
+    pose, q, prev = x["pose"], x["q"], x["previous"]
+    qp = np.where(np.isfinite(x["q_of_pose"]), x["q_of_pose"], kin.HOME_ACTUATORS)
+    pp = np.where(np.isfinite(x["q_of_pose"]), pose, kin.HOME_POSE)
+
+    def res(f):
+        def run(*a):
+            r = f(*a)
+            return (r.value,), r.status, r.leg, r.limit
+
+        return run
+
+    def plain(f):
+        def run(*a):
+            values = f(*a)
+            values = values if isinstance(values, tuple) else (values,)
+            n = a[0].shape[0]
+            zeros = np.zeros(n, dtype=int)
+            return tuple(np.asarray(v).reshape(n, -1) for v in values), zeros, zeros, zeros
+
+        return run
+
+    def joints(theta1, seed):
+        r = kin.top_fk_joints(theta1, seed)
+        return (r[1],), *r[2:]
+
+    return {
+        "bottom_ik": ((pose[:, :3],), res(kin.bottom_ik)),
+        "bottom_fk": ((q[:, :3],), res(kin.bottom_fk)),
+        "bottom_fk_nearest": ((q[:, :3], prev[:, :3]), res(kin.bottom_fk)),
+        "top_ik": ((pose[:, 3:],), res(kin.top_ik)),
+        "top_ik_full": ((pose[:, 3:],), res(kin.top_ik_full)),
+        "top_fk_joints": ((q[:, 3:], None), joints),
+        "top_fk": ((q[:, 3:],), res(kin.top_fk)),
+        "top_fk_nearest": ((q[:, 3:], prev[:, 3:]), res(kin.top_fk)),
+        "top_fk6": ((q[:, 3:], None), res(kin.top_fk6)),
+        "parasitic": ((pose[:, 3:],), plain(kin.parasitic)),
+        "ik": ((pose,), res(kin.ik)),
+        "fk": ((q,), res(kin.fk)),
+        "fk_nearest": ((q, prev), res(kin.fk)),
+        "transform": ((pose,), plain(kin.transform)),
+        "needle_tip": ((pose,), plain(kin.needle_tip)),
+        "jacobian": ((qp, pp), plain(kin.jacobian)),
+        "singularity": ((qp, pp), plain(lambda a, b: kin.jacobian(a, b)[2])),
+    }
+
+
+PERTURBATION = 1e-12  # relative; rows whose NumPy answer changes under it are ill-posed
+
+# Top FK without a seed near the answer is a search (Newton from an estimate, then a
+# continuation whose stages may wander): on arbitrary actuator sets two backends that
+# round differently can end in different places. These are compared strictly only on
+# actuators that are the IK of a pose (a solution in the working mode exists there).
+SEARCHES = {"top_fk_joints", "top_fk", "top_fk_nearest", "top_fk6", "fk", "fk_nearest"}
+
+
+def _sensitive(fn, inputs, ref, rng, tries=1):
+    """Rows where NumPy's own status or values change when the inputs move by
+    PERTURBATION (relative): Newton wandering on an unreachable input, a root pair about
+    to merge. No backend can be asked to agree with another there."""
+    values, status, leg, limit = ref
+    n = status.shape[0]
+    flag = np.zeros(n, dtype=bool)
+    for _ in range(tries):
+        moved = [
+            None if a is None else a * (1.0 + PERTURBATION * rng.standard_normal(a.shape))
+            for a in inputs
+        ]
+        v2, s2, l2, m2 = fn(*moved)
+        flag |= (s2 != status) | (l2 != leg) | (m2 != limit)
+        ok = (s2 == 0) & (status == 0)
+        for a, b in zip(values, v2, strict=True):
+            a, b = np.asarray(a, float).reshape(n, -1), np.asarray(b, float).reshape(n, -1)
+            err = np.abs(a - b) / np.maximum(1.0, np.abs(a))
+            flag |= ok & (np.nan_to_num(err, nan=1.0).max(-1) > 1e-6)
+    return flag
+
+
+def reference(kin, rng, n, sensitivity=True):
+    """NumPy's answers on n random rows, computed once for several C builds:
+    {"inputs": random_inputs(...), "cases": {name: (C inputs, (values, status, leg,
+    limit), ill-posed rows)}}."""
+    x = random_inputs(kin, rng, n)
+    cases = {}
+    for name, (inputs, fn) in _numpy_cases(kin, x).items():
+        ref = fn(*inputs)
+        ill = _sensitive(fn, inputs, ref, rng) if sensitivity else np.zeros(n, dtype=bool)
+        cases[name] = (inputs, ref, ill)
+    return {"inputs": x, "cases": cases}
+
+
+def compare(c, kin, rng, n, ref=None):
+    """Run every public C function and its NumPy counterpart on n random rows.
+
+    Returns {function: counts} with, over the rows that are not ill-posed
+    (``_sensitive``, counted in "ill_posed"): "max_rel" (rel_error where both solved;
+    for the SEARCHES only on actuators that are the IK of a pose), "max_normwise"
+    (normwise_error over the same rows), "status_mismatch"
+    (rows whose (status, leg, limit) differ), "mismatch_from_ik" (the same on
+    actuators that are the IK of a pose), "c_only" / "numpy_only" (rows only one
+    backend solved), "ok_rows". "bottom_fk_all" compares the sets of real modes.
+    """
+    ref = ref if ref is not None else reference(kin, rng, n)
+    from_ik = np.isfinite(ref["inputs"]["q_of_pose"]).all(-1)
+    report = {}
+    for name, (inputs, (values, status, leg, limit), ill) in ref["cases"].items():
+        n = status.shape[0]
+        b = c.batch(name, *inputs)
+        same = (b.status == status) & (b.leg == leg) & (b.limit == limit)
+        ok = (b.status == 0) & (status == 0) & ~ill
+        judged = ok & from_ik if name in SEARCHES else ok
+        real_out = [v for v in b.values if v.dtype != np.intc]
+        pairs = [
+            (cv[judged], np.asarray(nv).reshape(n, -1)[judged])
+            for cv, nv in zip(real_out, values, strict=True)
+        ]
+        report[name] = {
+            "max_rel": max(rel_error(*p) for p in pairs),
+            "max_normwise": max(normwise_error(*p) for p in pairs),
+            "status_mismatch": int((~same & ~ill).sum()),
+            "mismatch_from_ik": int((~same & ~ill & from_ik).sum()),
+            "c_only": int(((b.status == 0) & (status != 0) & ~ill).sum()),
+            "numpy_only": int(((b.status != 0) & (status == 0) & ~ill).sum()),
+            "ok_rows": int(ok.sum()),
+            "ill_posed": int(ill.sum()),
+        }
+    report["bottom_fk_all"] = _compare_all_modes(c, kin, ref["inputs"]["q"][:, :3])
+    return report
+
+
+def _compare_all_modes(c, kin, d):
+    """Every real mode: same count per row, each C mode next to one NumPy mode."""
+    b = c.batch("bottom_fk_all", d)
+    poses, valid, status = kin.bottom_fk_all(d)
+    n = d.shape[0]
+    count = valid.sum(-1)
+    ok = (b.status == 0) & (status == 0)
+    mismatch = int(((b.status != 0) != (status != 0)).sum())
+    mismatch += int((ok & (b.values[1][:, 0] != count)).sum())
+    worst = worst_norm = 0.0
+    cp = b.values[0].reshape(n, -1, 3)
+    for i in np.flatnonzero(ok & (b.values[1][:, 0] == count)):
+        ref = poses[i][valid[i]]
+        for p in cp[i, : b.values[1][i, 0]]:
+            j = int(np.argmin([rel_error(p, r) for r in ref]))
+            worst = max(worst, rel_error(p, ref[j]))
+            worst_norm = max(worst_norm, normwise_error(p[None], ref[j][None]))
+    return {
+        "max_rel": worst,
+        "max_normwise": worst_norm,
+        "status_mismatch": mismatch,
+        "ok_rows": int(ok.sum()),
+    }
+
+
+def check(folder, kin, rng, n):
+    """``kinegen build``'s C check: compile (double) and compare IK and FK with NumPy."""
+    import tempfile
+
+    if find_compiler() is None:
+        return {"skipped": "no C compiler"}
+    with tempfile.TemporaryDirectory(prefix="kinegen-c-") as tmp:
+        c = load(compile_shared(folder, tmp), geometry_name(folder))
+        report = compare(c, kin, rng, n)
+    out = {}
+    for name in ("ik", "fk", "bottom_fk_all", "jacobian"):
+        out[f"{name} max rel err"] = report[name]["max_rel"]
+        out[f"{name} status mismatches"] = report[name]["status_mismatch"]
+    return out

@@ -122,7 +122,7 @@ def _kernel_extra(kernel, printed):
 # Which kernels each public C function evaluates, for the header's operation counts:
 # (kernel, how often) with "n" meaning once per Newton iteration / candidate root.
 PUBLIC_COSTS = {
-    "bottom_ik": [("bottom_ik_terms", "1")],
+    "bottom_ik": [("bottom_ik_terms", "1"), ("bottom_mode_terms", "1")],
     "bottom_fk_all": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
@@ -134,26 +134,35 @@ PUBLIC_COSTS = {
         ("bottom_residual", "4 per root"),
         ("bottom_mode_terms", "per root"),
     ],
-    "top_ik": [("top_ik_terms", "1"), ("top_parasitic", "1"), ("top_mode_terms", "1")],
-    "top_fk": [
-        ("top_constraints", "per Newton iteration, + 1"),
-        ("top_pose_from_joints", "1"),
-        ("top_mode_terms", "1"),
-    ],
-    "ik": [
-        ("bottom_ik_terms", "1"),
+    "top_ik": [
         ("top_ik_terms", "1"),
         ("top_parasitic", "1"),
         ("top_mode_terms", "1"),
+        ("top_constraints", "1"),
+    ],
+    "top_fk": [
+        ("top_ik_terms", "1 (seed)"),
+        ("top_constraints", "per Newton iteration, + 2"),
+        ("top_pose_from_joints", "2"),
+        ("top_mode_terms", "3"),
+    ],
+    "ik": [
+        ("bottom_ik_terms", "1"),
+        ("bottom_mode_terms", "1"),
+        ("top_ik_terms", "1"),
+        ("top_parasitic", "1"),
+        ("top_mode_terms", "1"),
+        ("top_constraints", "1"),
     ],
     "fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
         ("bottom_residual", "4 per root"),
         ("bottom_mode_terms", "per root"),
-        ("top_constraints", "per Newton iteration, + 1"),
-        ("top_pose_from_joints", "1"),
-        ("top_mode_terms", "1"),
+        ("top_ik_terms", "1 (seed)"),
+        ("top_constraints", "per Newton iteration, + 2"),
+        ("top_pose_from_joints", "2"),
+        ("top_mode_terms", "3"),
     ],
     "transform": [("robot_transform", "1")],
     "jacobian": [("bottom_jacobian", "1"), ("top_jacobian", "1"), ("robot_twist_map", "1")],
