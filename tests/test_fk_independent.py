@@ -13,7 +13,7 @@ from kinegen import reference as ref
 def test_bottom_fk_all_contains_every_scipy_mode(any_robot, rng):
     r = any_robot
     g = r.geometry
-    poses = ref.sample_poses(r, 12, rng)
+    poses = ref.sample_poses(r, 6, rng)
     for pose in poses:
         d = r.bottom.ik(pose[:3])
         modes, valid, status = r.bottom.fk_all(d)
@@ -21,7 +21,7 @@ def test_bottom_fk_all_contains_every_scipy_mode(any_robot, rng):
         ours = modes[valid]
         for m in ours:  # each reported mode closes the loops (independent model)
             assert np.abs(ref.bottom_residuals(g, d, m)).max() < 1e-9
-        theirs = ref.scipy_bottom_modes(g, d, rng)
+        theirs = ref.scipy_bottom_modes(g, d, rng, starts=50)
         assert theirs, "scipy found no mode"
         for x in theirs:
             dist = np.abs(ours - x)

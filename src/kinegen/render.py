@@ -20,12 +20,15 @@ MANIFEST = "MANIFEST.json"
 
 
 def inputs_hash(geometry):
-    """sha256 over everything a generated folder depends on."""
+    """sha256 over everything a generated folder depends on (not the rest of kinegen)."""
     h = hashlib.sha256(geometry.sha256.encode())
     h.update(__version__.encode())
-    roots = [paths.TEMPLATES, paths.DERIVATION, Path(__file__).parent]
-    for root in roots:
-        for f in sorted(root.rglob("*")):
+    here = Path(__file__).parent
+    sources = [paths.TEMPLATES, paths.DERIVATION, here / "backends"]
+    sources += [here / f for f in ("render.py", "status.py", "geometry.py")]
+    for root in sources:
+        files = sorted(root.rglob("*")) if root.is_dir() else [root]
+        for f in files:
             if f.is_file() and f.suffix in {".py", ".j2"} and "__pycache__" not in f.parts:
                 h.update(str(f.relative_to(paths.REPO)).encode())
                 h.update(f.read_bytes())
