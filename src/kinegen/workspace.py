@@ -182,8 +182,9 @@ def report(robot, out_dir, step_mm=2.0, step_deg=0.25, plots=True, **_):
     t0 = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    x = np.arange(-200.0, 200.0 + step_mm / 2, step_mm)
-    y = np.arange(-450.0, 450.0 + step_mm / 2, step_mm)
+    # wide enough for the default rails (x = +-160) and strokes; far edges stay empty
+    x = np.arange(-180.0, 180.0 + step_mm / 2, step_mm)
+    y = np.arange(-300.0, 460.0 + step_mm / 2, step_mm)
     psi = np.radians(np.arange(-40.0, 40.0 + step_deg / 2, step_deg))
     bottom, top, b_panels, t_panels = [], [], [], []
     for p in BOTTOM_PHI_DEG:
@@ -211,6 +212,9 @@ def report(robot, out_dir, step_mm=2.0, step_deg=0.25, plots=True, **_):
                 "p_x [mm]",
                 "p_y [mm]",
                 "log10 cond(J_pose), phi row x |b|",
+                cols=4,
+                vlines=_rails(robot),
+                panel=(3.0, 5.6),
             ),
             drawing.workspace_panels(
                 t_panels,
@@ -226,6 +230,14 @@ def report(robot, out_dir, step_mm=2.0, step_deg=0.25, plots=True, **_):
     return summary
 
 
+def _rails(robot):
+    """x of the rail lines when the rails run along y_s (the default), else none."""
+    g = robot.geometry.numeric_values()
+    if abs(g["u_x"]) > 1e-12:
+        return ()
+    return (g["a1_x"], g["a2_x"])
+
+
 def format_summary(s):
     lines = ["Bottom module (top at home), reachable within every limit and the working mode:"]
     for b in s["bottom"]:
@@ -236,7 +248,7 @@ def format_summary(s):
             f"area {b['area_mm2'] / 1e3:.1f}e3 mm^2, cond median {b['cond_median']:.2f}, "
             f"max {w['cond']:.3g} at ({w['at'][0]:g}, {w['at'][1]:g}) mm, "
             f"{100 * b['ill_fraction']:.1f}% above {ILL:g}; "
-            f"IK-OK outside the working mode {b['ik_ok_outside_mode_mm2'] / 1e3:.1f}e3 mm^2"
+            f"reached only in another assembly mode {b['ik_ok_outside_mode_mm2'] / 1e3:.1f}e3 mm^2"
         )
     for c in s["bottom_singular_x_at_y0"]:
         lines.append(
