@@ -95,15 +95,16 @@ def test_singular_point_is_a_type_two_singularity(robot):
     assert s[-1] / s[0] < 1e-7 < s_far[-1] / s_far[0]
 
 
-def test_approaching_the_singularity_is_reported(robot):
-    sing = sim.singular_experiment(robot, EncoderModel())
+def test_approaching_the_singularity_is_reported(any_robot):
+    sing = sim.singular_experiment(any_robot, EncoderModel())
     det, cond, d = np.abs(sing["det_ratio"]), sing["cond"], sing["distance"]
     assert d[-1] == pytest.approx(0.01, abs=1e-9)
     assert det[-1] < 1e-4 < 0.1 < det[0] and cond[-1] > 1e4 > 10 > cond[0]
     assert (sing["exact"]["status"] == 0).all()
     assert sing["exact"]["err"].max() < 1e-8  # exact IK/FK still holds on the approach
     enc_err = sing["noisy"]["err"][:, :2].max(-1)
-    assert np.nanmax(enc_err[d < 0.1]) > 20 * enc_err[d > 40].max()  # the encoders' error grows
+    far = d > 0.6 * d[0]
+    assert np.nanmax(enc_err[d < 0.1]) > 20 * enc_err[far].max()  # the encoders' error grows
     # near the fold some quantized readings have no real assembly: reported, only there
     failed = sing["noisy"]["status"] != 0
     assert (sing["noisy"]["status"][failed] == 2).all()  # UNREACHABLE
@@ -112,8 +113,8 @@ def test_approaching_the_singularity_is_reported(robot):
     assert summary["encoder_failed_steps"] == failed.sum()
 
 
-def test_commanding_past_the_singularity_does_not_cross_it(robot):
-    c = sim.crossing_experiment(robot)
+def test_commanding_past_the_singularity_does_not_cross_it(any_robot):
+    c = sim.crossing_experiment(any_robot)
     assert c["past"] > 0 and c["ik_wrong_mode_past"] == c["past"]  # IK refuses those poses
     assert c["max_err_before"] < 1e-8
     # the FK from the previous state stays in the working mode (the physical branch)

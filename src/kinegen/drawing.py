@@ -302,7 +302,7 @@ def singularity_figure(sing, path):
     bottom.set_ylim(FLOOR / 2, 10.0)
     bottom.set_xlabel(
         f"distance to x* = {sing['x_star']:.3f} mm [mm]"
-        f"  (y = 0, phi = {math.degrees(sing['phi']):.0f} deg)"
+        f"  (y = {sing['y']:g} mm, phi = {math.degrees(sing['phi']):.0f} deg)"
     )
     bottom.set_ylabel("|error| [mm]")
     bottom.legend(fontsize=8, loc="center left")

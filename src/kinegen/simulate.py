@@ -29,7 +29,7 @@ PAPER = {"p_x": 0.322, "p_y": 0.187, "phi": 0.393, "q_z": 0.0024, "psi_x": 0.008
 POSE_NAMES = ("p_x", "p_y", "phi", "q_z", "psi_x", "psi_y")
 ANGLES = np.array([False, False, True, False, True, True])
 OK = CODE["OK"]
-SINGULAR_PHI = math.radians(-45.0)  # a bottom orientation whose det A = 0 crosses y = 0 inside
+SINGULAR_PHI = math.radians(-45.0)  # default geometry: det A = 0 crosses y = 0 at x = -52 mm
 
 
 # ---------------------------------------------------------------- tracking
@@ -158,14 +158,14 @@ def bottom_singular_x(robot, y=0.0, phi=SINGULAR_PHI, x0=0.0, x1=-60.0):
 
 
 def singular_experiment(robot, encoder, rate=tr.RATE, phi=SINGULAR_PHI, stop=0.01):
-    """A bottom trajectory x: 0 -> x* + stop at fixed y = 0, phi: det A -> 0.
+    """A bottom trajectory x: home p_x -> x* + stop at home p_y and fixed phi: det A -> 0.
 
     Reports, against the distance to the singular x*, the normalized det A, the
     conditioning of the bottom J_pose, the exact IK/FK error and the encoder error.
     """
-    x_star = bottom_singular_x(robot, phi=phi)
-    start = robot.home
+    start = robot.home  # from home's (p_x, p_y), turned to phi, along -x_s
     start[2] = phi
+    x_star = bottom_singular_x(robot, start[1], phi, start[0], start[0] - 60.0)
     goal = start.copy()
     goal[0] = x_star + stop
     t, pose = tr.segment(start, goal, 3.0, rate)
@@ -179,6 +179,7 @@ def singular_experiment(robot, encoder, rate=tr.RATE, phi=SINGULAR_PHI, stop=0.0
     return {
         "traj": traj,
         "x_star": x_star,
+        "y": float(start[1]),
         "phi": phi,
         "distance": pose[:, 0] - x_star,
         "det_ratio": dets[:, 0] / home_det,
@@ -200,9 +201,9 @@ def crossing_experiment(robot, rate=tr.RATE, phi=SINGULAR_PHI, beyond=5.0):
     mode (det A has changed sign): the working-mode FK must refuse it, and the
     nearest-previous FK shows which branch a controller would follow.
     """
-    x_star = bottom_singular_x(robot, phi=phi)
-    start = robot.home
+    start = robot.home  # from home's (p_x, p_y), turned to phi, along -x_s
     start[2] = phi
+    x_star = bottom_singular_x(robot, start[1], phi, start[0], start[0] - 60.0)
     goal = start.copy()
     goal[0] = x_star - beyond
     t, pose = tr.segment(start, goal, 3.0, rate)
@@ -330,6 +331,7 @@ def _singular_summary(sing):
     codes = sorted({STATUS_NAMES[c] for c in sing["noisy"]["status"][failed]})
     return {
         "x_star": sing["x_star"],
+        "y": sing["y"],
         "phi_deg": math.degrees(sing["phi"]),
         "rows": rows,
         "encoder_failed_steps": int(failed.sum()),
@@ -405,7 +407,7 @@ def format_summary(summary):
         s = summary["singular"]
         lines.append(
             f"Bottom type-II singularity at x* = {s['x_star']:.4f} mm "
-            f"(y = 0, phi = {s['phi_deg']:g} deg):"
+            f"(y = {s['y']:g} mm, phi = {s['phi_deg']:g} deg):"
         )
         for r in s["rows"]:
             lines.append(
