@@ -105,6 +105,7 @@ def test_report_writes_table_and_pictures(robot, tmp_path):
         size = (tmp_path / png.split("/")[-1]).stat().st_size
         assert 10_000 < size < 600_000
     assert (tmp_path / "summary.json").is_file() and (tmp_path / "errors.md").is_file()
+    assert s["failed"] is False and "| p_x | mm | 0.322 |" in s["text"]  # what build prints
 
 
 def _args(argv):

@@ -78,3 +78,13 @@ def test_report_pictures_and_numbers(robot, tmp_path):
         assert 10_000 < (tmp_path / png.split("/")[-1]).stat().st_size < 600_000
     text = ws.format_summary(s)
     assert "q_z at psi = 0" in text and "det A = 0" in text
+
+
+def test_cli_rejects_a_bad_grid_step(tmp_path):
+    import argparse
+
+    p = argparse.ArgumentParser()
+    p.add_argument("--geometry")
+    ws.add_arguments(p)
+    with pytest.raises(ValueError, match="--step-mm"):
+        ws.run(p.parse_args(["--step-mm", "0", "--out", str(tmp_path)]))

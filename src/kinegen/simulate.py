@@ -304,10 +304,22 @@ def report(robot, out_dir, rate=tr.RATE, encoder=None, plots=True, singular=True
         from . import drawing  # matplotlib only when plotting
 
         summary["images"] = drawing.simulation_figures(robot, runs, sing, out)
+    summary["failed"] = _failed(results)
     summary["seconds"] = round(time.perf_counter() - t0, 2)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_jsonable))
     (out / "errors.md").write_text(markdown_table(summary["table"]))
+    summary["text"] = format_summary(summary)  # what `kinegen build` prints
     return summary
+
+
+def _failed(results, tol=1e-9):
+    """True if a designed trajectory had a failed step or exact IK/FK missed by > tol."""
+    for res in results.values():
+        if res["failed_steps"] or res["exact_all"]["tip"]["max"] > tol:
+            return True
+        if any(v["max"] > tol for k, v in res["exact_all"].items() if k != "tip"):
+            return True
+    return False
 
 
 def _singular_summary(sing):
@@ -378,14 +390,16 @@ def run(args):
         raise ValueError(f"--rate must be positive, got {args.rate}")
     encoder = EncoderModel(args.linear_um * 1e-3, 2**args.rotary_bits, args.noise, args.seed)
     summary = report(Robot(_geometry(args)), args.out, args.rate, encoder, plots=not args.no_plots)
-    print(format_summary(summary))
+    print(summary["text"])
     print(f"written to {args.out}/ in {summary['seconds']} s")
-    return 0
+    return 1 if summary["failed"] else 0
 
 
 def format_summary(summary):
     """Plain-text report: the table, the singular approach."""
     lines = [f"Tracking at {summary['rate_hz']:g} Hz, encoders: {summary['encoder']}"]
+    if summary.get("failed"):
+        lines.append("FAILED: a designed trajectory lost a step or IK/FK missed by > 1e-9")
     for name, res in summary["experiments"].items():
         lines.append(
             f"  {name}: {res['doc']} ({res['samples']} samples, {res['tracking']['method']})"
