@@ -10,7 +10,7 @@
 #   make clean
 NAME := paper_table1_kinematics
 REAL ?= double
-BUILD ?= build-$(REAL)
+BUILD ?= build/$(REAL)
 CC ?= cc
 AR ?= ar
 OPT ?= -O2
@@ -48,14 +48,14 @@ $(BUILD)/lib$(NAME).a: $(BUILD)/$(NAME).o
 $(BUILD)/paper_table1_example: paper_table1_example.c $(BUILD)/lib$(NAME).a
 	$(CC) $(ALL_CFLAGS) paper_table1_example.c -L$(BUILD) -l$(NAME) -lm -o $@
 
-cortex-m4: build-cortex-m4/$(NAME).o
-	$(ARM_SIZE) -A build-cortex-m4/$(NAME).o | grep -E '^\.text' || true
-	$(ARM_NM) --size-sort -S -t d build-cortex-m4/$(NAME).o
-	cat build-cortex-m4/$(NAME).su
+cortex-m4: build/cortex-m4/$(NAME).o
+	$(ARM_SIZE) -A build/cortex-m4/$(NAME).o | grep -E '^\.text' || true
+	$(ARM_NM) --size-sort -S -t d build/cortex-m4/$(NAME).o
+	cat build/cortex-m4/$(NAME).su
 
-build-cortex-m4/$(NAME).o: $(NAME).c $(NAME).h
-	mkdir -p build-cortex-m4
+build/cortex-m4/$(NAME).o: $(NAME).c $(NAME).h
+	mkdir -p build/cortex-m4
 	$(ARM_CC) $(ARM_FLAGS) -c $(NAME).c -o $@
 
 clean:
-	rm -rf build-double build-float build-cortex-m4
+	rm -rf build

@@ -22,11 +22,9 @@ static void show(const char *what, const kg_real *x, int n)
 
 int main(void)
 {
-    const kg_real home[6] = { 0.0, 0.0, 0.0, 250.0, 0.0, 0.0 };
-    const kg_real near[6] = { 10.0, -5.0, 0.05,
-                              240.0, 0.05, -0.03 };
-    const kg_real far[6] = { 0.0, 0.0, 0.0,
-                             1250.0, 0.0, 0.0 };
+    const kg_real home[6] = { (kg_real)0.0, (kg_real)0.0, (kg_real)0.0, (kg_real)250.0, (kg_real)0.0, (kg_real)0.0 };
+    const kg_real near[6] = { (kg_real)10.0, (kg_real)-5.0, (kg_real)0.05, (kg_real)240.0, (kg_real)0.05, (kg_real)-0.03 };
+    const kg_real far[6] = { (kg_real)0.0, (kg_real)0.0, (kg_real)0.0, (kg_real)1250.0, (kg_real)0.0, (kg_real)0.0 };
     const kg_real *poses[2];
     kg_real q[6], pose[6], tip[3];
     paper_table1_fail fail;

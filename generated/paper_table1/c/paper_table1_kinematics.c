@@ -51,14 +51,15 @@
 #define KG_DEDUPE_TOL KG_C(1e-3)
 #define KG_SINGULAR_TOL KG_C(1e-6)
 #define KG_LEAD_TOL KG_C(1e-6)
+#define KG_POLISH_STEPS 6 /* float roots of the polynomial are rough: Newton finishes */
 #else
-#define KG_NEWTON_STEP_TOL KG_C(1e-13)
+#define KG_NEWTON_STEP_TOL KG_C(1e-12)
 #define KG_RESIDUAL_TOL KG_C(1e-6)
 #define KG_DEDUPE_TOL KG_C(1e-8)
 #define KG_SINGULAR_TOL KG_C(1e-12)
 #define KG_LEAD_TOL KG_C(1e-12)
+#define KG_POLISH_STEPS 2
 #endif
-#define KG_POLISH_STEPS 4
 
 /* The real-root finder reports through the library's own status codes. */
 #define KG_OK PAPER_TABLE1_OK
@@ -72,7 +73,9 @@ static const kg_real stroke_min[3] = { KG_C(-400.0), KG_C(-400.0), KG_C(-400.0) 
 static const kg_real stroke_max[3] = { KG_C(400.0), KG_C(400.0), KG_C(400.0) };
 static const kg_real home_pose[6] = { KG_C(0.0), KG_C(0.0), KG_C(0.0), KG_C(250.0), KG_C(0.0), KG_C(0.0) };
 static const kg_real home_theta2[3] = { KG_C(-2.4480315381615005), KG_C(-2.4480315381615005), KG_C(-2.4480315381615005) };
-static const kg_real home_link_c[9] = { KG_C(-0.7689743471182412), KG_C(0.0), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(-0.66595131946294983), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(0.66595131946294983), KG_C(0.6392796363674309) };
+static const kg_real home_link_c[9] = { KG_C(-0.7689743471182412), KG_C(0.0), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(-0.66595131946294994), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(0.66595131946294994), KG_C(0.6392796363674309) };
+static const kg_real home_top_jacobian[9] = { KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(0.0), KG_C(-2.9376879211625133), KG_C(2.9376879211625133), KG_C(3.3921498241565784), KG_C(-1.6960749120782892), KG_C(-1.6960749120782892) };
+static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.65696999865881822), KG_C(-0.65696999865881822) };
 #define THETA_MIN KG_C(-1.7453292519943295)
 #define THETA_MAX KG_C(0.3490658503988659)
 #define COS_TILT_LIMIT KG_C(0.86602540378443871)
@@ -83,6 +86,11 @@ static const kg_real home_link_c[9] = { KG_C(-0.7689743471182412), KG_C(0.0), KG
 #define HOME_DET_TOP_SIGN KG_C(-1.0)
 #define METRIC_B KG_C(50.0)
 #define METRIC_R_C KG_C(60.0)
+#define R_B KG_C(55.425600000000003)
+#define R_C KG_C(60.0)
+#define L_1 KG_C(200.0)
+#define L_2 KG_C(200.0)
+#define CONTINUATION_STEPS 8
 #define POLY_DEGREE 4
 
 /* ---------------------------------------------------------------- derived kernels */
@@ -238,7 +246,7 @@ static void paper_table1_k_bottom_residual(const kg_real d[3], const kg_real pos
 
 
 /* ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
- * Operations: add/sub 28, mul 65, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[3])
 {
     const kg_real d_1 = d[0];
@@ -249,26 +257,31 @@ static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real p
     const kg_real phi = pose[2];
     const kg_real w0 = KG_SIN(phi);
     const kg_real w1 = KG_C(50.0)*w0;
-    const kg_real w2 = -KG_C(1.0)*p_y + w1;
-    const kg_real w3 = (p_x*p_x);
-    const kg_real w4 = d_2*w0;
-    const kg_real w5 = KG_COS(phi);
-    const kg_real w6 = KG_C(16000.0)*w5;
-    const kg_real w7 = d_3*p_y;
-    const kg_real w8 = (w5*w5);
-    const kg_real w9 = KG_C(5000.0)*w8;
-    const kg_real w10 = p_x*w5;
-    const kg_real w11 = KG_C(100.0)*w10;
-    const kg_real w12 = KG_C(1.0)*p_x;
-    const kg_real w13 = KG_C(50.0)*w5;
-    const kg_real w14 = w12 - w13;
-    side[0] = -KG_C(1.0)*d_1 + KG_C(1.0)*p_y + w1;
-    side[1] = -KG_C(1.0)*d_2 - w2;
-    side[2] = -KG_C(1.0)*d_3 - w2;
-    det_a[0] = -d_1*d_2*w11 - d_1*d_2*w6 + KG_C(5000.0)*d_1*d_2*w8 + KG_C(100.0)*d_1*d_3*p_x*w5 + KG_C(16000.0)*d_1*d_3*w5 - d_1*d_3*w9 + KG_C(100.0)*d_2*p_x*p_y*w5 + KG_C(5000.0)*d_2*p_x*w0*w5 + KG_C(16000.0)*d_2*p_y*w5 - d_2*p_y*w9 + KG_C(2560000.0)*d_2*w0 + KG_C(5000.0)*d_3*p_y*w8 - KG_C(5000.0)*d_3*w0*w10 + KG_C(100.0)*d_3*w0*w3 + KG_C(800000.0)*d_3*w0*w5 - KG_C(2560000.0)*d_3*w0 - w11*w7 - KG_C(100.0)*w3*w4 - KG_C(800000.0)*w4*w5 - w6*w7;
-    offset[0] = w12 + w13;
-    offset[1] = w14;
-    offset[2] = w14;
+    const kg_real w2 = -KG_C(1.0)*d_1 + w1;
+    const kg_real w3 = KG_C(1.0)*d_2;
+    const kg_real w4 = -KG_C(1.0)*p_y + w1;
+    const kg_real w5 = KG_C(1.0)*d_3;
+    const kg_real w6 = -p_y + w1;
+    const kg_real w7 = -w3 - w6;
+    const kg_real w8 = KG_C(50.0)*KG_COS(phi);
+    const kg_real w9 = -w8;
+    const kg_real w10 = p_x + w9 + KG_C(160.0);
+    const kg_real w11 = -KG_C(50.0)*w0*w10;
+    const kg_real w12 = -w11 - w7*w8;
+    const kg_real w13 = p_x + w8 + KG_C(-160.0);
+    const kg_real w14 = -w5 - w6;
+    const kg_real w15 = -w11 - w14*w8;
+    const kg_real w16 = p_y + w2;
+    const kg_real w17 = -w1*w13 + w16*w8;
+    const kg_real w18 = KG_C(1.0)*p_x;
+    const kg_real w19 = w18 + w9;
+    side[0] = KG_C(1.0)*p_y + w2;
+    side[1] = -w3 - w4;
+    side[2] = -w4 - w5;
+    det_a[0] = w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7;
+    offset[0] = w18 + w8;
+    offset[1] = w19;
+    offset[2] = w19;
 }
 
 
@@ -356,63 +369,58 @@ static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasiti
 
 
 /* theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).
- * Operations: add/sub 27, mul 41, div 6, pow 14 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3). */
+ * Operations: add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3). */
 static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real elev[3])
 {
     const kg_real q_z = pose[0];
     const kg_real psi_x = pose[1];
     const kg_real psi_y = pose[2];
-    const kg_real w0 = KG_SIN(psi_y);
-    const kg_real w1 = KG_C(60.0)*w0;
-    const kg_real w2 = KG_SIN(psi_x);
-    const kg_real w3 = (w2*w2);
-    const kg_real w4 = KG_COS(psi_x);
-    const kg_real w5 = KG_COS(psi_y);
-    const kg_real w6 = w4 + w5;
-    const kg_real w7 = (w0*w0);
-    const kg_real w8 = w3*w7;
-    const kg_real w9 = (KG_C(1.0)/KG_SQRT((w6*w6) + w8));
-    const kg_real w10 = w3*w9;
-    const kg_real w11 = w6*w9;
-    const kg_real w12 = w11*w4;
-    const kg_real w13 = q_z - w1*w10 - w1*w12;
-    const kg_real w14 = w8*w9;
-    const kg_real w15 = KG_C(30.0)*w12;
-    const kg_real w16 = -KG_C(30.0)*w14 - w15 + KG_C(90.0)*w5*w6*w9 + KG_C(-55.425600000000003);
-    const kg_real w17 = KG_C(0.0025000000000000001)*KG_SQRT((w13*w13) + (w16*w16));
-    const kg_real w18 = w11*w2;
-    const kg_real w19 = w2*w9;
-    const kg_real w20 = w19*w4;
-    const kg_real w21 = KG_SQRT(KG_C(3.0));
-    const kg_real w22 = KG_C(30.0)*w21;
-    const kg_real w23 = w22*(w18 - w20*w7);
-    const kg_real w24 = q_z + KG_C(30.0)*w0*w10 + w0*w15;
-    const kg_real w25 = w23 + w24;
-    const kg_real w26 = w22*(w12 + w14);
-    const kg_real w27 = KG_C(90.0)*w0;
-    const kg_real w28 = w18*w27;
-    const kg_real w29 = (KG_C(0.5))*w21;
-    const kg_real w30 = KG_C(15.0)*w0*w19*w21*w5;
-    const kg_real w31 = KG_C(15.0)*w12 + KG_C(15.0)*w14 + KG_C(-55.425600000000003);
-    const kg_real w32 = w29*(w20*w27 + w26 - w28) - w30 + w31;
-    const kg_real w33 = KG_C(0.0025000000000000001)*KG_SQRT((w25*w25) + (w32*w32));
-    const kg_real w34 = -w23 + w24;
-    const kg_real w35 = -w29*(KG_C(90.0)*w0*w2*w4*w9 - w26 - w28) + w30 + w31;
-    const kg_real w36 = KG_C(0.0025000000000000001)*KG_SQRT((w34*w34) + (w35*w35));
+    const kg_real w0 = KG_COS(psi_x);
+    const kg_real w1 = KG_COS(psi_y);
+    const kg_real w2 = w0 + w1;
+    const kg_real w3 = KG_SIN(psi_x);
+    const kg_real w4 = (w3*w3);
+    const kg_real w5 = KG_SIN(psi_y);
+    const kg_real w6 = (w5*w5);
+    const kg_real w7 = w4*w6;
+    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w2*w2) + w7));
+    const kg_real w9 = KG_C(60.0)*w8;
+    const kg_real w10 = w4*w5;
+    const kg_real w11 = w0*w2*w9;
+    const kg_real w12 = q_z - w10*w9 - w11*w5;
+    const kg_real w13 = KG_C(30.0)*w8;
+    const kg_real w14 = w2*w8;
+    const kg_real w15 = KG_C(30.0)*w0*w14;
+    const kg_real w16 = KG_C(90.0)*w1*w2*w8 - w13*w7 - w15 + KG_C(-55.425600000000003);
+    const kg_real w17 = KG_C(0.0025000000000000001)*KG_SQRT((w12*w12) + (w16*w16));
+    const kg_real w18 = KG_C(51.96152422706632)*w3;
+    const kg_real w19 = w14*w18;
+    const kg_real w20 = w0*w8;
+    const kg_real w21 = w18*w20*w6;
+    const kg_real w22 = q_z + w10*w13 + w15*w5;
+    const kg_real w23 = w19 - w21 + w22;
+    const kg_real w24 = w3*w5;
+    const kg_real w25 = KG_C(77.94228634059948)*w24;
+    const kg_real w26 = KG_C(25.98076211353316)*w1*w24*w8 + w14*w25 - w20*w25;
+    const kg_real w27 = KG_C(60.0)*w0*w2*w8 - w26 + KG_C(60.0)*w4*w6*w8 + KG_C(-55.425600000000003);
+    const kg_real w28 = KG_C(0.0025000000000000001)*KG_SQRT((w23*w23) + (w27*w27));
+    const kg_real w29 = -w19 + w21 + w22;
+    const kg_real w30 = w11 + w26 + w7*w9 + KG_C(-55.425600000000003);
+    const kg_real w31 = KG_C(0.0025000000000000001)*KG_SQRT((w29*w29) + (w30*w30));
     k1[0] = w17;
-    k1[1] = w33;
-    k1[2] = w36;
+    k1[1] = w28;
+    k1[2] = w31;
     k2[0] = w17;
-    k2[1] = w33;
-    k2[2] = w36;
-    elev[0] = KG_ATAN2(w13, w16);
-    elev[1] = KG_ATAN2(w25, w32);
-    elev[2] = KG_ATAN2(w34, w35);
+    k2[1] = w28;
+    k2[2] = w31;
+    elev[0] = KG_ATAN2(w12, w16);
+    elev[1] = KG_ATAN2(w23, w27);
+    elev[2] = KG_ATAN2(w29, w30);
 }
 
 
 /* D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.
- * Operations: add/sub 486, mul 803, div 1, pow 22 (as mul/sqrt), trig 12 (sin 6, cos 6). */
+ * Operations: add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6). */
 static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_real theta2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
 {
     const kg_real theta_11 = theta1[0];
@@ -421,339 +429,60 @@ static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_rea
     const kg_real theta_12 = theta2[0];
     const kg_real theta_22 = theta2[1];
     const kg_real theta_32 = theta2[2];
-    const kg_real w0 = KG_SQRT(KG_C(3.0));
-    const kg_real w1 = KG_C(27.712800000000001)*w0;
-    const kg_real w2 = KG_COS(theta_21);
-    const kg_real w3 = KG_C(100.0)*w2;
-    const kg_real w4 = KG_COS(theta_22);
-    const kg_real w5 = KG_C(100.0)*w4;
-    const kg_real w6 = w0*w3 + w0*w5;
-    const kg_real w7 = -w1 - w6;
-    const kg_real w8 = KG_SIN(theta_21);
-    const kg_real w9 = KG_C(200.0)*w8;
-    const kg_real w10 = KG_SIN(theta_22);
-    const kg_real w11 = KG_C(200.0)*w10;
-    const kg_real w12 = KG_SIN(theta_11);
-    const kg_real w13 = KG_SIN(theta_12);
-    const kg_real w14 = KG_C(200.0)*w12 + KG_C(200.0)*w13;
-    const kg_real w15 = w11 - w14 + w9;
-    const kg_real w16 = w3 + w5;
-    const kg_real w17 = KG_COS(theta_11);
-    const kg_real w18 = KG_COS(theta_12);
-    const kg_real w19 = KG_C(200.0)*w17 + KG_C(200.0)*w18 + KG_C(83.138400000000004);
-    const kg_real w20 = w16 + w19;
-    const kg_real w21 = KG_COS(theta_31);
-    const kg_real w22 = KG_C(100.0)*w21;
-    const kg_real w23 = KG_COS(theta_32);
-    const kg_real w24 = KG_C(100.0)*w23;
-    const kg_real w25 = w0*w22 + w0*w24;
-    const kg_real w26 = w1 + w25;
-    const kg_real w27 = KG_SIN(theta_31);
-    const kg_real w28 = KG_SIN(theta_32);
-    const kg_real w29 = -KG_C(200.0)*w27 - KG_C(200.0)*w28;
-    const kg_real w30 = -w14 - w29;
-    const kg_real w31 = w19 + w22 + w24;
-    const kg_real w32 = -w16 + KG_C(100.0)*w21 + KG_C(100.0)*w23;
-    const kg_real w33 = -w11 - w29 - w9;
-    const kg_real w34 = KG_C(55.425600000000003)*w0 + w25 + w6;
-    const kg_real w35 = KG_C(400.0)*w15;
-    const kg_real w36 = KG_C(400.0)*w13;
-    const kg_real w37 = w0*w11;
-    const kg_real w38 = KG_C(200.0)*w28;
-    const kg_real w39 = w0*w38;
-    const kg_real w40 = w10*w28;
-    const kg_real w41 = w13*w40;
-    const kg_real w42 = (w13*w13);
-    const kg_real w43 = KG_C(88473517498368.016)*w42;
-    const kg_real w44 = w28*w4;
-    const kg_real w45 = w10*w23;
-    const kg_real w46 = (w10*w10);
-    const kg_real w47 = KG_C(88473517498368.016)*w46;
-    const kg_real w48 = w18*w28;
-    const kg_real w49 = w13*w23;
-    const kg_real w50 = (w28*w28);
-    const kg_real w51 = KG_C(88473517498368.016)*w50;
-    const kg_real w52 = w10*w18;
-    const kg_real w53 = w13*w4;
-    const kg_real w54 = (w18*w18);
-    const kg_real w55 = KG_C(106417152000000.0)*w54;
-    const kg_real w56 = w28*w46;
-    const kg_real w57 = w10*w50;
-    const kg_real w58 = (w4*w4);
-    const kg_real w59 = KG_C(106417152000000.0)*w58;
-    const kg_real w60 = w28*w42;
-    const kg_real w61 = w13*w50;
-    const kg_real w62 = (w23*w23);
-    const kg_real w63 = KG_C(106417152000000.0)*w62;
-    const kg_real w64 = w10*w42;
-    const kg_real w65 = w13*w46;
-    const kg_real w66 = KG_C(128000000000000.0)*w54;
-    const kg_real w67 = w21*w66;
-    const kg_real w68 = w2*w66;
-    const kg_real w69 = KG_C(128000000000000.0)*w58;
-    const kg_real w70 = w21*w69;
-    const kg_real w71 = w17*w69;
-    const kg_real w72 = KG_C(128000000000000.0)*w62;
-    const kg_real w73 = w2*w72;
-    const kg_real w74 = w17*w72;
-    const kg_real w75 = (w17*w17);
-    const kg_real w76 = KG_C(256000000000000.0)*w75;
-    const kg_real w77 = w46*w49;
-    const kg_real w78 = w50*w53;
-    const kg_real w79 = KG_C(256000000000000.0)*w54;
-    const kg_real w80 = w2*w79;
-    const kg_real w81 = w23*w27;
-    const kg_real w82 = w46*w79;
-    const kg_real w83 = w4*w8;
-    const kg_real w84 = w50*w79;
-    const kg_real w85 = w21*w79;
-    const kg_real w86 = (w2*w2);
-    const kg_real w87 = KG_C(256000000000000.0)*w86;
-    const kg_real w88 = w42*w45;
-    const kg_real w89 = w50*w52;
-    const kg_real w90 = KG_C(256000000000000.0)*w58;
-    const kg_real w91 = w17*w90;
-    const kg_real w92 = w42*w90;
-    const kg_real w93 = w12*w18;
-    const kg_real w94 = w50*w90;
-    const kg_real w95 = w21*w90;
-    const kg_real w96 = (w21*w21);
-    const kg_real w97 = KG_C(256000000000000.0)*w96;
-    const kg_real w98 = w42*w44;
-    const kg_real w99 = w46*w48;
-    const kg_real w100 = KG_C(256000000000000.0)*w62;
-    const kg_real w101 = w100*w17;
-    const kg_real w102 = w100*w42;
-    const kg_real w103 = w100*w46;
-    const kg_real w104 = w100*w2;
-    const kg_real w105 = KG_C(384000000000000.0)*w54;
-    const kg_real w106 = w105*w23;
-    const kg_real w107 = w105*w4;
-    const kg_real w108 = KG_C(384000000000000.0)*w58;
-    const kg_real w109 = KG_C(384000000000000.0)*w62;
-    const kg_real w110 = KG_C(265420552495104.03)*w41;
-    const kg_real w111 = KG_C(319251456000000.0)*w88;
-    const kg_real w112 = KG_C(319251456000000.0)*w98;
-    const kg_real w113 = KG_C(319251456000000.0)*w77;
-    const kg_real w114 = KG_C(319251456000000.0)*w99;
-    const kg_real w115 = KG_C(319251456000000.0)*w78;
-    const kg_real w116 = KG_C(319251456000000.0)*w89;
-    const kg_real w117 = KG_C(88473517498368.016)*w18;
-    const kg_real w118 = w117*w40;
-    const kg_real w119 = KG_C(88473517498368.016)*w13;
-    const kg_real w120 = w12*w44;
-    const kg_real w121 = KG_C(88473517498368.016)*w41;
-    const kg_real w122 = w27*w44;
-    const kg_real w123 = w119*w45;
-    const kg_real w124 = w40*w55;
-    const kg_real w125 = w12*w13;
-    const kg_real w126 = w28*w59;
-    const kg_real w127 = w13*w27;
-    const kg_real w128 = w10*w63;
-    const kg_real w129 = w13*w8;
-    const kg_real w130 = KG_C(106417152000000.0)*w2;
-    const kg_real w131 = KG_C(106417152000000.0)*w21;
-    const kg_real w132 = KG_C(106417152000000.0)*w17;
-    const kg_real w133 = KG_C(212834304000000.0)*w41;
-    const kg_real w134 = KG_C(212834304000000.0)*w17;
-    const kg_real w135 = KG_C(212834304000000.0)*w2;
-    const kg_real w136 = KG_C(212834304000000.0)*w21;
-    const kg_real w137 = (w8*w8);
-    const kg_real w138 = w137*w44;
-    const kg_real w139 = w12*w23;
-    const kg_real w140 = (w27*w27);
-    const kg_real w141 = w140*w45;
-    const kg_real w142 = w12*w4;
-    const kg_real w143 = (w12*w12);
-    const kg_real w144 = w48*w90;
-    const kg_real w145 = w23*w8;
-    const kg_real w146 = w140*w49;
-    const kg_real w147 = w18*w8;
-    const kg_real w148 = w100*w52;
-    const kg_real w149 = w27*w4;
-    const kg_real w150 = w100*w53;
-    const kg_real w151 = w18*w27;
-    const kg_real w152 = w40*w93;
-    const kg_real w153 = w129*w44;
-    const kg_real w154 = w127*w45;
-    const kg_real w155 = w12*w40;
-    const kg_real w156 = w129*w28;
-    const kg_real w157 = w10*w127;
-    const kg_real w158 = KG_C(212834304000000.0)*w18;
-    const kg_real w159 = w143*w158;
-    const kg_real w160 = KG_C(212834304000000.0)*w4;
-    const kg_real w161 = w137*w49;
-    const kg_real w162 = KG_C(128000000000000.0)*w41;
-    const kg_real w163 = w162*w75;
-    const kg_real w164 = w27*w40;
-    const kg_real w165 = w40*w8;
-    const kg_real w166 = w162*w86;
-    const kg_real w167 = w127*w28;
-    const kg_real w168 = w125*w28;
-    const kg_real w169 = w162*w96;
-    const kg_real w170 = w10*w129;
-    const kg_real w171 = w10*w125;
-    const kg_real w172 = KG_C(128000000000000.0)*w21;
-    const kg_real w173 = w2*w98;
-    const kg_real w174 = w2*w88;
-    const kg_real w175 = w17*w172;
-    const kg_real w176 = w17*w2;
-    const kg_real w177 = KG_C(128000000000000.0)*w176;
-    const kg_real w178 = w122*w13;
-    const kg_real w179 = w129*w45;
-    const kg_real w180 = w79*w8;
-    const kg_real w181 = w27*w45;
-    const kg_real w182 = w151*w40;
-    const kg_real w183 = w125*w45;
-    const kg_real w184 = w12*w144;
-    const kg_real w185 = w12*w27;
-    const kg_real w186 = w49*w90;
-    const kg_real w187 = w27*w8;
-    const kg_real w188 = w147*w40;
-    const kg_real w189 = w120*w13;
-    const kg_real w190 = w12*w8;
-    const kg_real w191 = KG_C(256000000000000.0)*w17;
-    const kg_real w192 = w191*w21;
-    const kg_real w193 = KG_C(256000000000000.0)*w4;
-    const kg_real w194 = w193*w2;
-    const kg_real w195 = w42*w81;
-    const kg_real w196 = KG_C(256000000000000.0)*w21;
-    const kg_real w197 = w23*w83;
-    const kg_real w198 = w197*w42;
-    const kg_real w199 = w196*w23;
-    const kg_real w200 = KG_C(256000000000000.0)*w176;
-    const kg_real w201 = w18*w191;
-    const kg_real w202 = w46*w81;
-    const kg_real w203 = w46*w93;
-    const kg_real w204 = w196*w2;
-    const kg_real w205 = w50*w83;
-    const kg_real w206 = w50*w93;
-    const kg_real w207 = KG_C(512000000000000.0)*w17;
-    const kg_real w208 = w207*w98;
-    const kg_real w209 = w4*w88;
-    const kg_real w210 = KG_C(512000000000000.0)*w77;
-    const kg_real w211 = KG_C(512000000000000.0)*w21;
-    const kg_real w212 = w2*w99;
-    const kg_real w213 = w18*w2;
-    const kg_real w214 = KG_C(512000000000000.0)*w23;
-    const kg_real w215 = w207*w21;
-    const kg_real w216 = w211*w89;
-    const kg_real w217 = w18*w211;
-    const kg_real w218 = KG_C(384000000000000.0)*w41;
-    const kg_real w219 = w218*w75;
-    const kg_real w220 = w218*w86;
-    const kg_real w221 = w28*w49;
-    const kg_real w222 = w218*w96;
-    const kg_real w223 = w12*w53;
-    const kg_real w224 = KG_C(384000000000000.0)*w23;
-    const kg_real w225 = KG_C(384000000000000.0)*w21;
-    const kg_real w226 = w18*w225;
-    const kg_real w227 = w17*w4;
-    const kg_real w228 = KG_C(384000000000000.0)*w213;
-    const kg_real w229 = KG_C(319251456000000.0)*w18;
-    const kg_real w230 = w229*w40;
-    const kg_real w231 = w223*w45;
-    const kg_real w232 = w120*w49;
-    const kg_real w233 = KG_C(319251456000000.0)*w17;
-    const kg_real w234 = KG_C(319251456000000.0)*w2;
-    const kg_real w235 = KG_C(319251456000000.0)*w21;
-    const kg_real w236 = KG_C(744920064000000.0)*w41;
-    const kg_real w237 = w21*w236;
-    const kg_real w238 = w18*w4;
-    const kg_real w239 = KG_C(106417152000000.0)*w41;
-    const kg_real w240 = w23*w239;
-    const kg_real w241 = w133*w17;
-    const kg_real w242 = w133*w21;
-    const kg_real w243 = w133*w2;
-    const kg_real w244 = KG_C(425668608000000.0)*w93;
-    const kg_real w245 = w44*w8;
-    const kg_real w246 = w27*w49;
-    const kg_real w247 = w246*w83;
-    const kg_real w248 = w40*w66;
-    const kg_real w249 = w40*w79;
-    const kg_real w250 = KG_C(256000000000000.0)*w213;
-    const kg_real w251 = w143*w44;
-    const kg_real w252 = w18*w196;
-    const kg_real w253 = w143*w45;
-    const kg_real w254 = KG_C(256000000000000.0)*w2;
-    const kg_real w255 = w193*w21;
-    const kg_real w256 = KG_C(512000000000000.0)*w253;
-    const kg_real w257 = w18*w214;
-    const kg_real w258 = w207*w4;
-    const kg_real w259 = KG_C(512000000000000.0)*w238;
-    const kg_real w260 = KG_C(512000000000000.0)*w213;
-    const kg_real w261 = w105*w155;
-    const kg_real w262 = w108*w156;
-    const kg_real w263 = w109*w157;
-    const kg_real w264 = KG_C(532085760000000.0)*w17;
-    const kg_real w265 = KG_C(532085760000000.0)*w152;
-    const kg_real w266 = w154*w2;
-    const kg_real w267 = w153*w21;
-    const kg_real w268 = KG_C(106417152000000.0)*w152;
-    const kg_real w269 = KG_C(106417152000000.0)*w18;
-    const kg_real w270 = w245*w49;
-    const kg_real w271 = w181*w53;
-    const kg_real w272 = w44*w93;
-    const kg_real w273 = KG_C(212834304000000.0)*w13;
-    const kg_real w274 = w158*w40;
-    const kg_real w275 = w45*w93;
-    const kg_real w276 = w45*w53;
-    const kg_real w277 = w276*w8;
-    const kg_real w278 = w122*w49;
-    const kg_real w279 = w162*w18;
-    const kg_real w280 = w23*w279;
-    const kg_real w281 = w162*w23;
-    const kg_real w282 = w162*w21;
-    const kg_real w283 = w172*w2;
-    const kg_real w284 = w281*w4;
-    const kg_real w285 = w191*w93;
-    const kg_real w286 = w147*w191;
-    const kg_real w287 = w254*w93;
-    const kg_real w288 = w149*w40;
-    const kg_real w289 = w275*w8;
-    const kg_real w290 = w181*w93;
-    const kg_real w291 = w145*w40;
-    const kg_real w292 = w142*w246;
-    const kg_real w293 = w49*w83;
-    const kg_real w294 = w12*w293;
-    const kg_real w295 = KG_C(512000000000000.0)*w176;
-    const kg_real w296 = w2*w211;
-    const kg_real w297 = KG_C(1024000000000000.0)*w17;
-    const kg_real w298 = KG_C(1024000000000000.0)*w2;
-    const kg_real w299 = w152*w23;
-    const kg_real w300 = KG_C(1024000000000000.0)*w151;
-    const kg_real w301 = w18*w218;
-    const kg_real w302 = KG_C(384000000000000.0)*w17*w18;
-    const kg_real w303 = w17*w21;
-    const kg_real w304 = w218*w4;
-    const kg_real w305 = w218*w23;
-    const kg_real w306 = w2*w21;
-    const kg_real w307 = KG_C(1152000000000000.0)*w41;
-    const kg_real w308 = w201*w40;
-    const kg_real w309 = w13*w272;
-    const kg_real w310 = w13*w275;
-    const kg_real w311 = w40*w81;
-    const kg_real w312 = KG_C(512000000000000.0)*w18;
-    const kg_real w313 = KG_C(384000000000000.0)*w176;
-    const kg_real w314 = w17*w225;
-    D[0] = (w15*w15) + (w20*w20) + (w7*w7) + KG_C(-10800.0);
-    D[1] = (w26*w26) + (w30*w30) + (w31*w31) + KG_C(-10800.0);
-    D[2] = (w32*w32) + (w33*w33) + (w34*w34) + KG_C(-10800.0);
-    D_theta2[0] = -w18*w35 - w20*w36;
-    D_theta2[1] = -w11*w20 + w35*w4 + w37*w7;
+    const kg_real w0 = KG_COS(theta_21);
+    const kg_real w1 = KG_COS(theta_22);
+    const kg_real w2 = KG_C(173.20508075688772)*w0 + KG_C(173.20508075688772)*w1;
+    const kg_real w3 = -w2 + KG_C(-47.999977619994787);
+    const kg_real w4 = KG_C(200.0)*KG_SIN(theta_21);
+    const kg_real w5 = KG_SIN(theta_22);
+    const kg_real w6 = KG_C(200.0)*w5;
+    const kg_real w7 = KG_SIN(theta_12);
+    const kg_real w8 = KG_C(200.0)*w7 + KG_C(200.0)*KG_SIN(theta_11);
+    const kg_real w9 = w4 + w6 - w8;
+    const kg_real w10 = KG_C(100.0)*w0 + KG_C(100.0)*w1;
+    const kg_real w11 = KG_COS(theta_12);
+    const kg_real w12 = KG_C(200.0)*w11 + KG_C(200.0)*KG_COS(theta_11) + KG_C(83.138400000000004);
+    const kg_real w13 = w10 + w12;
+    const kg_real w14 = KG_COS(theta_31);
+    const kg_real w15 = KG_COS(theta_32);
+    const kg_real w16 = KG_C(173.20508075688772)*w14 + KG_C(173.20508075688772)*w15;
+    const kg_real w17 = w16 + KG_C(47.999977619994787);
+    const kg_real w18 = KG_SIN(theta_32);
+    const kg_real w19 = -KG_C(200.0)*w18 - KG_C(200.0)*KG_SIN(theta_31);
+    const kg_real w20 = -w19 - w8;
+    const kg_real w21 = w12 + KG_C(100.0)*w14 + KG_C(100.0)*w15;
+    const kg_real w22 = -w10 + KG_C(100.0)*w14 + KG_C(100.0)*w15;
+    const kg_real w23 = -w19 - w4 - w6;
+    const kg_real w24 = w16 + w2 + KG_C(95.999955239989575);
+    const kg_real w25 = KG_C(400.0)*w9;
+    const kg_real w26 = KG_C(400.0)*w7;
+    const kg_real w27 = -w11*w25 - w13*w26;
+    const kg_real w28 = KG_C(346.41016151377545)*w5;
+    const kg_real w29 = w1*w25 - w13*w6 + w28*w3;
+    const kg_real w30 = -KG_C(400.0)*w11*w20 - w21*w26;
+    const kg_real w31 = KG_C(200.0)*w18;
+    const kg_real w32 = KG_C(346.41016151377545)*w18;
+    const kg_real w33 = KG_C(400.0)*w15*w20 - w17*w32 - w21*w31;
+    const kg_real w34 = -KG_C(400.0)*w1*w23 + KG_C(200.0)*w22*w5 - w24*w28;
+    const kg_real w35 = KG_C(400.0)*w15*w23 - w22*w31 - w24*w32;
+    D[0] = (w13*w13) + (w3*w3) + (w9*w9) + KG_C(-10800.0);
+    D[1] = (w17*w17) + (w20*w20) + (w21*w21) + KG_C(-10800.0);
+    D[2] = (w22*w22) + (w23*w23) + (w24*w24) + KG_C(-10800.0);
+    D_theta2[0] = w27;
+    D_theta2[1] = w29;
     D_theta2[2] = KG_C(0.0);
-    D_theta2[3] = -KG_C(400.0)*w18*w30 - w31*w36;
+    D_theta2[3] = w30;
     D_theta2[4] = KG_C(0.0);
-    D_theta2[5] = KG_C(400.0)*w23*w30 - w26*w39 - w31*w38;
+    D_theta2[5] = w33;
     D_theta2[6] = KG_C(0.0);
-    D_theta2[7] = KG_C(200.0)*w10*w32 - KG_C(400.0)*w33*w4 - w34*w37;
-    D_theta2[8] = KG_C(400.0)*w23*w33 - w32*w38 - w34*w39;
-    det[0] = w10*w109*w223 - w10*w150*w8 - w10*w27*w53*w72 + w101*w171 + w101*w64 - w102*w149 + w102*w83 - w103*w151 + w103*w93 + w104*w170 + w104*w65 + w106*w165 + w106*w56 + w107*w164 + w107*w57 + w108*w12*w221 + w108*w127*w48 + w108*w18*w61 + w108*w23*w60 + w109*w129*w52 + w109*w18*w65 + w109*w4*w64 + w110*w17 + w110*w2 + w110*w21 + w111*w2 + w111*w4 + w112*w21 + w112*w23 + w113*w17 + w113*w18 + w114*w21 + w114*w23 + w115*w17 + w115*w18 + w116*w2 + w116*w4 + w117*w41 + w118*w27 + w118*w8 + w119*w120 + w119*w122 + w12*w123 - w12*w180*w45 + w12*w181*w79 + w120*w180 - w120*w27*w79 + w121*w23 + w121*w4 - w122*w147*w254 + w122*w180 - w122*w285 + w122*w286 + w122*w287 + w123*w8 + w124*w27 + w124*w8 + w125*w126 + w125*w128 - w125*w144 - w125*w148 + w126*w127 - w127*w52*w72 + w128*w129 - w129*w48*w69 + w130*w178 + w130*w189 + w130*w78 + w130*w98 + w131*w179 + w131*w183 + w131*w77 + w131*w88 + w132*w182 + w132*w188 + w132*w89 + w132*w99 + w133*w213 + w133*w227 + w133*w75 + w133*w86 + w133*w96 - w134*w152 + w134*w183 + w134*w189 + w134*w88 + w134*w98 - w135*w153 + w135*w179 + w135*w188 + w135*w77 + w135*w99 - w136*w154 + w136*w178 + w136*w182 + w136*w78 + w136*w89 - w137*w150 - w138*w158 - w138*w201 - w138*w217 - w138*w257 - w138*w79 - w139*w248 - w139*w82 - w141*w158 - w141*w201 - w141*w259 - w141*w260 - w141*w79 - w142*w248 - w142*w84 - w143*w144 - w143*w148 - w144*w187 + w145*w230 + KG_C(1024000000000000.0)*w145*w272 - w145*w92 - w146*w160 - w146*w194 - w146*w258 - w146*w259 - w146*w90 - w147*w181*w196 - KG_C(512000000000000.0)*w147*w276 + KG_C(1024000000000000.0)*w147*w44*w49 - w147*w94 + w148*w185 - w148*w187 + w148*w190 + w149*w230 + KG_C(1024000000000000.0)*w149*w275 - w150*w185 + w150*w187 + w150*w190 - w152*w194 - w152*w199 - w152*w21*w298 - KG_C(128000000000000.0)*w152*w227 - w152*w313 - w152*w314 - w152*w87 - w152*w97 - KG_C(176947034996736.03)*w152 - w153*w2*w225 - w153*w201 - KG_C(128000000000000.0)*w153*w213 - w153*w264 - w153*w269 - w153*w313 - w153*w76 - w153*w97 - KG_C(176947034996736.03)*w153 - w154*w172*w18 - KG_C(1024000000000000.0)*w154*w176 - w154*w201 - w154*w264 - w154*w269 - w154*w314 - w154*w76 - w154*w87 - KG_C(176947034996736.03)*w154 - KG_C(212834304000000.0)*w155*w54 - KG_C(212834304000000.0)*w156*w58 - KG_C(212834304000000.0)*w157*w62 - w159*w44 - w159*w45 - w160*w161 - w161*w255 - w161*w258 - w161*w259 + w162*w213*w4 + w163*w23 + w163*w4 + w164*w68 + w164*w85 + w165*w67 + w165*w80 + w166*w18 + w166*w23 + w167*w71 + w167*w95 + w168*w70 + w168*w91 + w169*w18 + w169*w4 + w17*w220 + w17*w222 + w17*w224*w99 + w17*w237 - w17*w262 - w17*w263 + w17*w280 - KG_C(128000000000000.0)*w17*w299 + w170*w74 + w171*w73 + w172*w173 + w172*w174 - w172*w271 + w173*w191 + w173*w224 + w174*w193 + w174*w207 + w175*w179 + w175*w188 + w175*w77 + w175*w99 + w176*w21*w307 + w176*w210 + w176*w236 + w176*w281 + w176*w301 + w176*w304 + w177*w178 + w177*w182 + w177*w78 + w177*w89 + w178*w201 + w178*w204 + w178*w215 + w178*w217 + w178*w228 + w178*w229 + w178*w233 + w178*w76 + w179*w201 + w179*w204 + w179*w226 + w179*w229 + w179*w233 + w179*w260 + w179*w295 + w179*w76 + w18*w240 + w18*w241 + w18*w242 + w180*w181 + w181*w244 + w181*w285 + w181*w286 + w182*w192 + w182*w234 + w182*w296 + w182*w87 + w183*w192 + w183*w234 + w183*w283 + w183*w295 + w183*w87 + w184*w27 + w184*w8 + w185*w186 + w186*w187 - w186*w190 - w186*w27*w28 + w188*w200 + w188*w235 + w188*w296 + w188*w97 + w189*w200 + w189*w215 + w189*w235 + w189*w283 + w189*w97 - w191*w203*w23 - w191*w206*w4 - w191*w289 + w192*w88 + w192*w89 + w194*w195 + w194*w206 + w194*w89 - w195*w255 + w196*w198 + w196*w232 + w196*w247 - w196*w270 - w196*w277 + w196*w289 + w196*w290 - w196*w292 + w196*w294 - w196*w310 - w197*w312*w40 - w198*w254 + w199*w203 + w199*w98 + w199*w99 + w2*w216 + w2*w219 + w2*w222 + KG_C(384000000000000.0)*w2*w232 + w2*w237 - w2*w261 - w2*w263 - w2*w265 - KG_C(128000000000000.0)*w2*w270 + w2*w284 - KG_C(512000000000000.0)*w2*w310 + w200*w99 + w201*w202 + w201*w205 + w201*w77 + w201*w78 - w202*w252 + w204*w77 + w204*w78 - w205*w250 + w207*w209 + w207*w231 + w207*w232 - w207*w277 - w207*w278 + w208*w21 + w208*w23 + w209*w225 + w21*w219 + w21*w220 + KG_C(1024000000000000.0)*w21*w245*w93 - w21*w261 - w21*w262 - w21*w265 + w21*w280 + w21*w284 + w210*w213 + w211*w212 - w211*w309 + w212*w214 - w213*w256 + w213*w281 + w213*w282 + w215*w78 + w216*w4 - w217*w251 + w217*w288 - w217*w40*w83 + w217*w78 - w221*w69*w8 + w225*w231 - w225*w266 + w226*w77 + w227*w279 + w227*w281 + w227*w282 + KG_C(384000000000000.0)*w227*w89 + w228*w78 + w23*w238*w307 + w23*w241 + w23*w242 + w23*w243 - w23*w268 + w231*w254 + KG_C(319251456000000.0)*w231 + KG_C(319251456000000.0)*w232 + w238*w239 - w238*w256 + w238*w282 + w240*w4 + w242*w4 + w243*w4 + w244*w245 + w245*w285 + w245*w287 + w247*w254 + w247*w297 + KG_C(425668608000000.0)*w247 - w249*w81 - w249*w83 - w250*w251 + w250*w288 - w251*w257 - w252*w253 + w252*w291 - w254*w271 - w254*w278 + w254*w292 - w254*w294 - w254*w309 - w259*w311 + w260*w291 - w260*w311 - KG_C(532085760000000.0)*w266 - w267*w297 - KG_C(532085760000000.0)*w267 - w268*w4 - KG_C(106417152000000.0)*w270 - KG_C(106417152000000.0)*w271 - w272*w273 - KG_C(512000000000000.0)*w272*w49 - w273*w275 - w274*w81 - w274*w83 - KG_C(512000000000000.0)*w275*w53 + w276*w300 - KG_C(212834304000000.0)*w277 - w278*w312 - KG_C(212834304000000.0)*w278 + w288*w302 + w290*w298 + w291*w302 + w293*w300 + KG_C(1024000000000000.0)*w299*w4 + w301*w303 + w303*w305 + w304*w306 + w305*w306 - w308*w81 - w308*w83 + KG_C(73555466871863.188)*w41 + w43*w44 + w43*w45 + w47*w48 + w47*w49 + w51*w52 + w51*w53 + w55*w56 + w55*w57 + w56*w67 + w56*w80 + w57*w68 + w57*w85 + w59*w60 + w59*w61 + w60*w70 + w60*w91 + w61*w71 + w61*w95 + w63*w64 + w63*w65 + w64*w73 + w65*w74 + w76*w77 + w76*w78 + w81*w82 + w81*w92 + w83*w84 + w87*w88 + w87*w89 + w93*w94 + w97*w98 + w97*w99;
+    D_theta2[7] = w34;
+    D_theta2[8] = w35;
+    det[0] = -w27*w33*w34 - w29*w30*w35;
 }
 
 
 /* (q, psi) of the platform from the spherical joints O_i3 of the legs.
- * Operations: add/sub 50, mul 53, div 5, pow 10 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3). */
+ * Operations: add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3). */
 static void paper_table1_k_top_pose_from_joints(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6])
 {
     const kg_real theta_11 = theta1[0];
@@ -765,61 +494,51 @@ static void paper_table1_k_top_pose_from_joints(const kg_real theta1[3], const k
     const kg_real w0 = KG_COS(theta_11);
     const kg_real w1 = KG_COS(theta_12);
     const kg_real w2 = KG_COS(theta_21);
-    const kg_real w3 = KG_C(33.333333333333336)*w2;
-    const kg_real w4 = KG_COS(theta_22);
-    const kg_real w5 = KG_C(33.333333333333336)*w4;
-    const kg_real w6 = KG_COS(theta_31);
-    const kg_real w7 = KG_C(33.333333333333336)*w6;
-    const kg_real w8 = KG_COS(theta_32);
-    const kg_real w9 = KG_C(33.333333333333336)*w8;
-    const kg_real w10 = w3 + w5 + w7 + w9;
-    const kg_real w11 = KG_SQRT(KG_C(3.0));
-    const kg_real w12 = w11*w3 + w11*w5 - w11*w7 - w11*w9;
-    const kg_real w13 = KG_SIN(theta_11);
-    const kg_real w14 = KG_SIN(theta_12);
-    const kg_real w15 = KG_SIN(theta_21);
-    const kg_real w16 = KG_SIN(theta_22);
-    const kg_real w17 = KG_SIN(theta_31);
-    const kg_real w18 = KG_SIN(theta_32);
-    const kg_real w19 = KG_C(66.666666666666671)*w15 + KG_C(66.666666666666671)*w16 + KG_C(66.666666666666671)*w17 + KG_C(66.666666666666671)*w18;
-    const kg_real w20 = KG_C(27.712800000000001)*w11;
-    const kg_real w21 = KG_C(100.0)*w2;
-    const kg_real w22 = KG_C(100.0)*w4;
-    const kg_real w23 = w11*w21 + w11*w22 + w20;
-    const kg_real w24 = KG_C(200.0)*w13 + KG_C(200.0)*w14;
-    const kg_real w25 = -KG_C(200.0)*w17 - KG_C(200.0)*w18 + w24;
-    const kg_real w26 = KG_C(100.0)*w6;
-    const kg_real w27 = KG_C(100.0)*w8;
-    const kg_real w28 = -w11*w26 - w11*w27 - w20;
-    const kg_real w29 = -KG_C(200.0)*w15 - KG_C(200.0)*w16 + w24;
-    const kg_real w30 = w23*w25 - w28*w29;
-    const kg_real w31 = KG_C(200.0)*w0 + KG_C(200.0)*w1 + KG_C(83.138400000000004);
-    const kg_real w32 = -w26 - w27 - w31;
-    const kg_real w33 = -w21 - w22 - w31;
-    const kg_real w34 = -w23*w32 + w28*w33;
-    const kg_real w35 = (w34*w34);
-    const kg_real w36 = -w25*w33 + w29*w32;
-    const kg_real w37 = (w36*w36);
-    const kg_real w38 = (w30*w30) + w35 + w37;
-    const kg_real w39 = (KG_C(1.0)/KG_SQRT(w38));
-    const kg_real w40 = w36*w39;
-    const kg_real w41 = w34*w39;
-    const kg_real w42 = (KG_C(1.0)/w38);
-    const kg_real w43 = -w12;
-    const kg_real w44 = -KG_C(133.33333333333334)*w13 - KG_C(133.33333333333334)*w14 + w19;
-    const kg_real w45 = KG_C(133.33333333333334)*w0 + KG_C(133.33333333333334)*w1 + w10 + KG_C(55.425600000000003);
-    const kg_real w46 = (KG_C(1.0)/KG_SQRT((w43*w43) + (w44*w44) + (w45*w45)));
-    pose6[0] = KG_C(66.666666666666671)*w0 + KG_C(66.666666666666671)*w1 - w10;
-    pose6[1] = w12;
-    pose6[2] = -KG_C(66.666666666666671)*w13 - KG_C(66.666666666666671)*w14 - w19;
-    pose6[3] = KG_ATAN2(-w40, w41);
-    pose6[4] = KG_ATAN2(w30*w39, KG_SQRT(w35*w42 + w37*w42));
-    pose6[5] = KG_ATAN2(-w40*w44*w46 + w41*w43*w46, w45*w46);
+    const kg_real w3 = KG_COS(theta_22);
+    const kg_real w4 = KG_COS(theta_31);
+    const kg_real w5 = KG_COS(theta_32);
+    const kg_real w6 = KG_C(33.333333333333336)*w2 + KG_C(33.333333333333336)*w3 + KG_C(33.333333333333336)*w4 + KG_C(33.333333333333336)*w5;
+    const kg_real w7 = KG_C(57.735026918962575)*w2 + KG_C(57.735026918962575)*w3 - KG_C(57.735026918962575)*w4 - KG_C(57.735026918962575)*w5;
+    const kg_real w8 = KG_SIN(theta_11);
+    const kg_real w9 = KG_SIN(theta_12);
+    const kg_real w10 = KG_SIN(theta_21);
+    const kg_real w11 = KG_SIN(theta_22);
+    const kg_real w12 = KG_SIN(theta_31);
+    const kg_real w13 = KG_SIN(theta_32);
+    const kg_real w14 = KG_C(66.666666666666671)*w10 + KG_C(66.666666666666671)*w11 + KG_C(66.666666666666671)*w12 + KG_C(66.666666666666671)*w13;
+    const kg_real w15 = KG_C(173.20508075688772)*w2 + KG_C(173.20508075688772)*w3 + KG_C(47.999977619994787);
+    const kg_real w16 = KG_C(200.0)*w8 + KG_C(200.0)*w9;
+    const kg_real w17 = -KG_C(200.0)*w12 - KG_C(200.0)*w13 + w16;
+    const kg_real w18 = -KG_C(173.20508075688772)*w4 - KG_C(173.20508075688772)*w5 + KG_C(-47.999977619994787);
+    const kg_real w19 = -KG_C(200.0)*w10 - KG_C(200.0)*w11 + w16;
+    const kg_real w20 = w15*w17 - w18*w19;
+    const kg_real w21 = KG_C(200.0)*w0 + KG_C(200.0)*w1 + KG_C(83.138400000000004);
+    const kg_real w22 = -w21 - KG_C(100.0)*w4 - KG_C(100.0)*w5;
+    const kg_real w23 = -KG_C(100.0)*w2 - w21 - KG_C(100.0)*w3;
+    const kg_real w24 = -w15*w22 + w18*w23;
+    const kg_real w25 = (w24*w24);
+    const kg_real w26 = -w17*w23 + w19*w22;
+    const kg_real w27 = (w26*w26);
+    const kg_real w28 = (w20*w20) + w25 + w27;
+    const kg_real w29 = (KG_C(1.0)/KG_SQRT(w28));
+    const kg_real w30 = w26*w29;
+    const kg_real w31 = w24*w29;
+    const kg_real w32 = (KG_C(1.0)/w28);
+    const kg_real w33 = -w7;
+    const kg_real w34 = w14 - KG_C(133.33333333333334)*w8 - KG_C(133.33333333333334)*w9;
+    const kg_real w35 = KG_C(133.33333333333334)*w0 + KG_C(133.33333333333334)*w1 + w6 + KG_C(55.425600000000003);
+    const kg_real w36 = (KG_C(1.0)/KG_SQRT((w33*w33) + (w34*w34) + (w35*w35)));
+    pose6[0] = KG_C(66.666666666666671)*w0 + KG_C(66.666666666666671)*w1 - w6;
+    pose6[1] = w7;
+    pose6[2] = -w14 - KG_C(66.666666666666671)*w8 - KG_C(66.666666666666671)*w9;
+    pose6[3] = KG_ATAN2(-w30, w31);
+    pose6[4] = KG_ATAN2(w20*w29, KG_SQRT(w25*w32 + w27*w32));
+    pose6[5] = KG_ATAN2(-w30*w34*w36 + w31*w33*w36, w35*w36);
 }
 
 
 /* ROBOT.md's top working-mode and limit quantities for a solved leg set.
- * Operations: add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6). */
+ * Operations: add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6). */
 static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real theta2[3], const kg_real psi[3], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9])
 {
     const kg_real theta_11 = theta1[0];
@@ -847,17 +566,15 @@ static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real
     const kg_real w13 = w10*w6;
     const kg_real w14 = w3*w7;
     const kg_real w15 = w13 + w14*w9;
-    const kg_real w16 = KG_COS(theta_22);
-    const kg_real w17 = (KG_C(0.5))*w16;
-    const kg_real w18 = w17*w4;
-    const kg_real w19 = KG_SQRT(KG_C(3.0));
-    const kg_real w20 = w13*w9 + w14;
-    const kg_real w21 = w10*w3 - w8*w9;
-    const kg_real w22 = w17*w19;
-    const kg_real w23 = (KG_C(0.5))*w9;
-    const kg_real w24 = KG_COS(theta_32);
-    const kg_real w25 = (KG_C(0.5))*w24;
-    const kg_real w26 = w19*w25;
+    const kg_real w16 = w13*w9 + w14;
+    const kg_real w17 = KG_COS(theta_22);
+    const kg_real w18 = (KG_C(0.5))*w4;
+    const kg_real w19 = w17*w18;
+    const kg_real w20 = w10*w3 - w8*w9;
+    const kg_real w21 = KG_C(0.8660254037844386)*w17;
+    const kg_real w22 = (KG_C(0.5))*w9;
+    const kg_real w23 = KG_COS(theta_32);
+    const kg_real w24 = KG_C(0.8660254037844386)*w23;
     knee[0] = KG_SIN(theta_11 - theta_12);
     knee[1] = KG_SIN(theta_21 - theta_22);
     knee[2] = KG_SIN(theta_31 - theta_32);
@@ -868,17 +585,17 @@ static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real
     link_c[0] = -w0*w11 + w10*w12*w4;
     link_c[1] = -w0*w15 - w12*w4*w7;
     link_c[2] = -w0*w5 + w12*w9;
-    link_c[3] = -w1*w11 - w10*w18 + (KG_C(0.5))*w16*w19*w20;
-    link_c[4] = -w1*w15 + w18*w7 + w21*w22;
-    link_c[5] = -w1*w5 - w16*w23 - w22*w4*w6;
-    link_c[6] = -w10*w25*w4 - w11*w2 - w20*w26;
-    link_c[7] = -w15*w2 - w21*w26 + (KG_C(0.5))*w24*w4*w7;
-    link_c[8] = (KG_C(0.5))*w19*w24*w4*w6 - w2*w5 - w23*w24;
+    link_c[3] = -w1*w11 - w10*w19 + KG_C(0.8660254037844386)*w16*w17;
+    link_c[4] = -w1*w15 + w19*w7 + w20*w21;
+    link_c[5] = -w1*w5 - w17*w22 - w21*w4*w6;
+    link_c[6] = -w10*w18*w23 - w11*w2 - w16*w24;
+    link_c[7] = -w15*w2 - w20*w24 + (KG_C(0.5))*w23*w4*w7;
+    link_c[8] = -w2*w5 - w22*w23 + KG_C(0.8660254037844386)*w23*w4*w6;
 }
 
 
 /* pose_dot = J theta1_dot; det_pose = 0: type II singular, det_theta = 0: type I.
- * Operations: add/sub 158, mul 244, div 14, pow 8 (as mul/sqrt), trig 10 (sin 5, cos 5). */
+ * Operations: add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5). */
 static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_theta[1])
 {
     const kg_real theta_11 = theta1[0];
@@ -888,156 +605,167 @@ static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real p
     const kg_real psi_x = pose[1];
     const kg_real psi_y = pose[2];
     const kg_real w0 = KG_COS(theta_21);
-    const kg_real w1 = KG_C(100.0)*w0;
-    const kg_real w2 = KG_COS(psi_x);
-    const kg_real w3 = KG_COS(psi_y);
-    const kg_real w4 = w2 + w3;
-    const kg_real w5 = KG_SIN(psi_x);
-    const kg_real w6 = (w5*w5);
-    const kg_real w7 = KG_SIN(psi_y);
-    const kg_real w8 = (w7*w7);
-    const kg_real w9 = w6*w8;
-    const kg_real w10 = (w4*w4) + w9;
-    const kg_real w11 = (KG_C(1.0)/KG_SQRT(w10));
-    const kg_real w12 = w11*w9;
-    const kg_real w13 = KG_C(30.0)*w12;
-    const kg_real w14 = w11*w2;
-    const kg_real w15 = w14*w4;
-    const kg_real w16 = KG_C(30.0)*w15;
-    const kg_real w17 = KG_SQRT(KG_C(3.0));
-    const kg_real w18 = KG_C(30.0)*w17;
-    const kg_real w19 = w11*w5;
-    const kg_real w20 = w19*w7;
-    const kg_real w21 = w18*w20*w3;
-    const kg_real w22 = w1 - w13 - w16 + w21 + KG_C(27.712800000000001);
-    const kg_real w23 = KG_C(60.0)*w17;
-    const kg_real w24 = w19*w23;
-    const kg_real w25 = w24*w8;
-    const kg_real w26 = w24*(w3*w3);
-    const kg_real w27 = (KG_C(1.0)/(w10*KG_SQRT(w10)));
-    const kg_real w28 = w4*w7;
-    const kg_real w29 = w6*w7;
-    const kg_real w30 = w28 - w29*w3;
-    const kg_real w31 = w27*w30;
-    const kg_real w32 = w31*w5;
-    const kg_real w33 = w23*w3;
-    const kg_real w34 = w33*w7;
-    const kg_real w35 = w32*w34;
-    const kg_real w36 = w31*w9;
-    const kg_real w37 = w2*w4;
-    const kg_real w38 = w31*w37;
-    const kg_real w39 = w11*w6;
-    const kg_real w40 = w3*w39;
-    const kg_real w41 = w40*w7;
-    const kg_real w42 = -KG_C(60.0)*w11*w2*w7 + KG_C(60.0)*w36 + KG_C(60.0)*w38 + KG_C(120.0)*w41;
-    const kg_real w43 = w4*w5;
-    const kg_real w44 = w11*w43;
-    const kg_real w45 = w44*w7;
-    const kg_real w46 = KG_C(90.0)*w45;
-    const kg_real w47 = w12 + w15;
-    const kg_real w48 = KG_C(27.712800000000001)*w17 - w18*w47;
-    const kg_real w49 = -w1*w17 + KG_C(90.0)*w11*w2*w5*w7 - w46 - w48;
-    const kg_real w50 = w14*w7;
-    const kg_real w51 = w23*(w36 + w38 + KG_C(2.0)*w41 - w50);
-    const kg_real w52 = KG_C(180.0)*w19;
-    const kg_real w53 = w14*w5;
-    const kg_real w54 = KG_C(180.0)*w3;
-    const kg_real w55 = w44*w54;
-    const kg_real w56 = KG_C(180.0)*w7;
-    const kg_real w57 = w2*w56;
-    const kg_real w58 = w31*w43*w56;
-    const kg_real w59 = w2*w8;
-    const kg_real w60 = w5*w59;
-    const kg_real w61 = w5*w50;
-    const kg_real w62 = (KG_C(0.5))*w17;
-    const kg_real w63 = w62*(-w20 + w27*w30*w4*w5 - KG_C(2.0)*w3*w61 - w31*w60);
-    const kg_real w64 = w27*w29;
-    const kg_real w65 = w30*w64;
-    const kg_real w66 = w15*w3;
-    const kg_real w67 = w2*w28;
-    const kg_real w68 = w31*w67;
-    const kg_real w69 = -KG_C(0.5)*w11*w59 + (KG_C(0.5))*w40 + (KG_C(0.5))*w65 + (KG_C(0.5))*w66 + (KG_C(0.5))*w68;
-    const kg_real w70 = KG_SIN(theta_21);
-    const kg_real w71 = KG_C(200.0)*w70;
-    const kg_real w72 = w11*w60;
-    const kg_real w73 = w44 - w72;
-    const kg_real w74 = w18*w73;
-    const kg_real w75 = w39*w7;
-    const kg_real w76 = w14*w28;
-    const kg_real w77 = q_z + KG_C(30.0)*w75 + KG_C(30.0)*w76;
-    const kg_real w78 = w71 + w74 + w77;
-    const kg_real w79 = KG_C(120.0)*w78;
-    const kg_real w80 = w22*(-w25 + w26 + w35 - w42) + w49*(w32*w57 + w51 + w52*w8 + w53*w54 - w55 - w58) + w79*(w63 + w69);
-    const kg_real w81 = KG_COS(theta_31);
-    const kg_real w82 = w13 + w16;
-    const kg_real w83 = -w21 + KG_C(100.0)*w81 - w82 + KG_C(27.712800000000001);
-    const kg_real w84 = w43 - w60;
-    const kg_real w85 = w27*w84;
-    const kg_real w86 = w85*w9;
-    const kg_real w87 = KG_C(60.0)*w86;
-    const kg_real w88 = w37*w85;
-    const kg_real w89 = KG_C(60.0)*w88;
-    const kg_real w90 = KG_C(120.0)*w72;
-    const kg_real w91 = -KG_C(60.0)*w11*w2*w5 - KG_C(60.0)*w11*w4*w5 + w87 + w89 + w90;
-    const kg_real w92 = w5*w85;
-    const kg_real w93 = w33*w50 + w34*w92;
-    const kg_real w94 = KG_C(100.0)*w17*w81 - w46 + w48 + KG_C(90.0)*w61;
-    const kg_real w95 = w23*(-w44 - w53 + KG_C(2.0)*w72 + w86 + w88);
-    const kg_real w96 = (w2*w2);
-    const kg_real w97 = KG_C(180.0)*w28;
-    const kg_real w98 = w14*w97;
-    const kg_real w99 = w43*w85;
-    const kg_real w100 = w56*w99;
-    const kg_real w101 = w11*w96;
-    const kg_real w102 = w62*(-w101*w8 - w39 + w47 - w60*w85 + w99);
-    const kg_real w103 = w64*w84;
-    const kg_real w104 = w67*w85;
-    const kg_real w105 = (KG_C(0.5))*w103 + (KG_C(0.5))*w104 - KG_C(0.5)*w45 + (KG_C(0.5))*w61;
-    const kg_real w106 = KG_SIN(theta_31);
-    const kg_real w107 = KG_C(200.0)*w106;
-    const kg_real w108 = w107 - w74 + w77;
-    const kg_real w109 = KG_C(120.0)*w108;
-    const kg_real w110 = w109*(-w102 + w105) + w83*(-w91 - w93) + w94*(-w100 + KG_C(180.0)*w11*w7*w96 + KG_C(180.0)*w2*w27*w5*w7*w84 - w95 - w98);
-    const kg_real w111 = w110*w80;
-    const kg_real w112 = w22*(KG_C(60.0)*w44 + KG_C(60.0)*w53 - w87 - w89 - w90 + w93) + w49*(-w100 + w101*w56 + w57*w92 + w95 - w98) + w79*(w102 + w105);
-    const kg_real w113 = w109*(-w63 + w69) + w83*(w25 - w26 - w35 - w42) + w94*(KG_C(180.0)*w11*w2*w3*w5 + KG_C(180.0)*w11*w5*w8 + KG_C(180.0)*w2*w27*w30*w5*w7 - w51 - w55 - w58);
-    const kg_real w114 = w23*w73;
-    const kg_real w115 = KG_C(2.0)*q_z;
-    const kg_real w116 = KG_C(60.0)*w75;
-    const kg_real w117 = KG_C(60.0)*w76;
-    const kg_real w118 = w115 + w116 + w117;
-    const kg_real w119 = w114 + w118 + KG_C(400.0)*w70;
-    const kg_real w120 = KG_COS(theta_11);
-    const kg_real w121 = KG_C(90.0)*w11*w3*w4 - KG_C(200.0)*w120 - w82 + KG_C(-55.425600000000003);
-    const kg_real w122 = KG_SIN(theta_11);
-    const kg_real w123 = q_z - w116 - w117 + KG_C(200.0)*w122;
-    const kg_real w124 = KG_C(120.0)*w123;
-    const kg_real w125 = w121*(KG_C(180.0)*w27*w3*w4*w84 - w3*w52 - w91) + w124*(-w103 - w104 + w11*w4*w5*w7 - w61);
-    const kg_real w126 = w113*w125;
-    const kg_real w127 = KG_C(400.0)*w106 - w114 + w118;
-    const kg_real w128 = w121*(-w11*w3*w56 - w11*w97 + KG_C(180.0)*w27*w3*w30*w4 - w42) + w124*(w11*w2*w8 - w40 - w65 - w66 - w68);
-    const kg_real w129 = w112*w128;
-    const kg_real w130 = KG_C(400.0)*w122;
-    const kg_real w131 = w115 + w130 - KG_C(120.0)*w75 - KG_C(120.0)*w76;
-    const kg_real w132 = w110*w119*w128 - w111*w131 + w112*w113*w131 - w119*w126 + w125*w127*w80 - w127*w129;
-    const kg_real w133 = (KG_C(1.0)/w132);
-    const kg_real w134 = KG_C(400.0)*w120*w123 + w121*w130;
-    const kg_real w135 = w133*w134;
-    const kg_real w136 = KG_C(400.0)*w0*w78 + w17*w49*w71 - w22*w71;
-    const kg_real w137 = w133*w136;
-    const kg_real w138 = -w107*w17*w94 - w107*w83 + KG_C(400.0)*w108*w81;
-    const kg_real w139 = w133*w138;
-    J[0] = -w135*(-w111 + w112*w113);
-    J[1] = -w137*(w110*w128 - w126);
-    J[2] = -w139*(w125*w80 - w129);
-    J[3] = -w135*(-w113*w119 + w127*w80);
-    J[4] = -w137*(w113*w131 - w127*w128);
-    J[5] = -w139*(w119*w128 - w131*w80);
-    J[6] = -w135*(w110*w119 - w112*w127);
-    J[7] = -w137*(-w110*w131 + w125*w127);
-    J[8] = -w139*(w112*w131 - w119*w125);
-    det_pose[0] = w132;
-    det_theta[0] = w134*w136*w138;
+    const kg_real w1 = KG_COS(psi_x);
+    const kg_real w2 = KG_COS(psi_y);
+    const kg_real w3 = w1 + w2;
+    const kg_real w4 = KG_SIN(psi_x);
+    const kg_real w5 = (w4*w4);
+    const kg_real w6 = KG_SIN(psi_y);
+    const kg_real w7 = (w6*w6);
+    const kg_real w8 = w5*w7;
+    const kg_real w9 = (w3*w3) + w8;
+    const kg_real w10 = (KG_C(1.0)/KG_SQRT(w9));
+    const kg_real w11 = w10*w8;
+    const kg_real w12 = KG_C(30.0)*w11;
+    const kg_real w13 = w10*w3;
+    const kg_real w14 = w1*w13;
+    const kg_real w15 = KG_C(30.0)*w14;
+    const kg_real w16 = w10*w4;
+    const kg_real w17 = w16*w6;
+    const kg_real w18 = KG_C(51.96152422706632)*w17*w2;
+    const kg_real w19 = KG_C(100.0)*w0 - w12 - w15 + w18 + KG_C(27.712800000000001);
+    const kg_real w20 = w3*w4;
+    const kg_real w21 = KG_C(60.0)*w10;
+    const kg_real w22 = w1*w4;
+    const kg_real w23 = (KG_C(1.0)/(w9*KG_SQRT(w9)));
+    const kg_real w24 = w1*w7;
+    const kg_real w25 = w24*w4;
+    const kg_real w26 = w20 - w25;
+    const kg_real w27 = w23*w26;
+    const kg_real w28 = KG_C(60.0)*w8;
+    const kg_real w29 = w27*w28;
+    const kg_real w30 = w27*w3;
+    const kg_real w31 = KG_C(60.0)*w1;
+    const kg_real w32 = w30*w31;
+    const kg_real w33 = KG_C(120.0)*w10;
+    const kg_real w34 = w25*w33;
+    const kg_real w35 = w10*w6;
+    const kg_real w36 = KG_C(103.92304845413264)*w1;
+    const kg_real w37 = w35*w36;
+    const kg_real w38 = KG_C(103.92304845413264)*w2*w4;
+    const kg_real w39 = w27*w6;
+    const kg_real w40 = w2*w37 + w38*w39;
+    const kg_real w41 = w20*w35;
+    const kg_real w42 = KG_C(90.0)*w41;
+    const kg_real w43 = -KG_C(51.96152422706632)*w11 - KG_C(51.96152422706632)*w14 + KG_C(47.999977619994787);
+    const kg_real w44 = -KG_C(173.20508075688772)*w0 + KG_C(90.0)*w1*w10*w4*w6 - w42 - w43;
+    const kg_real w45 = (w1*w1);
+    const kg_real w46 = w3*w6;
+    const kg_real w47 = w10*w46;
+    const kg_real w48 = KG_C(180.0)*w47;
+    const kg_real w49 = w1*w48;
+    const kg_real w50 = KG_C(180.0)*w39;
+    const kg_real w51 = w20*w50;
+    const kg_real w52 = w10*w20;
+    const kg_real w53 = KG_C(103.92304845413264)*w52;
+    const kg_real w54 = -w53;
+    const kg_real w55 = w10*w22;
+    const kg_real w56 = KG_C(103.92304845413264)*w8;
+    const kg_real w57 = KG_C(207.84609690826528)*w10;
+    const kg_real w58 = w25*w57 + w27*w56 + w30*w36 + w54 - KG_C(103.92304845413264)*w55;
+    const kg_real w59 = w10*w5;
+    const kg_real w60 = KG_C(0.8660254037844386)*w59;
+    const kg_real w61 = KG_C(0.8660254037844386)*w11;
+    const kg_real w62 = KG_C(0.8660254037844386)*w14;
+    const kg_real w63 = KG_C(0.8660254037844386)*w10*w45*w7;
+    const kg_real w64 = KG_C(0.8660254037844386)*w20;
+    const kg_real w65 = w27*w64;
+    const kg_real w66 = KG_C(0.8660254037844386)*w25;
+    const kg_real w67 = w27*w66;
+    const kg_real w68 = w5*w6;
+    const kg_real w69 = w27*w68;
+    const kg_real w70 = w22*w35;
+    const kg_real w71 = w1*w46;
+    const kg_real w72 = w27*w71;
+    const kg_real w73 = -KG_C(0.5)*w41 + (KG_C(0.5))*w69 + (KG_C(0.5))*w70 + (KG_C(0.5))*w72;
+    const kg_real w74 = KG_SIN(theta_21);
+    const kg_real w75 = KG_C(200.0)*w74;
+    const kg_real w76 = KG_C(51.96152422706632)*w52;
+    const kg_real w77 = w10*w25;
+    const kg_real w78 = KG_C(51.96152422706632)*w77;
+    const kg_real w79 = w59*w6;
+    const kg_real w80 = w1*w47;
+    const kg_real w81 = q_z + KG_C(30.0)*w79 + KG_C(30.0)*w80;
+    const kg_real w82 = w75 + w76 - w78 + w81;
+    const kg_real w83 = KG_C(120.0)*w82;
+    const kg_real w84 = w19*(w20*w21 + w21*w22 - w29 - w32 - w34 + w40) + w44*(w22*w50 + KG_C(180.0)*w35*w45 - w49 - w51 + w58) + w83*(-w60 + w61 + w62 - w63 + w65 - w67 + w73);
+    const kg_real w85 = KG_COS(theta_31);
+    const kg_real w86 = w12 + w15;
+    const kg_real w87 = -w18 + KG_C(100.0)*w85 - w86 + KG_C(27.712800000000001);
+    const kg_real w88 = KG_C(103.92304845413264)*w16;
+    const kg_real w89 = (w2*w2)*w88;
+    const kg_real w90 = w7*w88;
+    const kg_real w91 = w2*w5;
+    const kg_real w92 = w6*w91;
+    const kg_real w93 = w46 - w92;
+    const kg_real w94 = w23*w93;
+    const kg_real w95 = w6*w94;
+    const kg_real w96 = w38*w95;
+    const kg_real w97 = w3*w94;
+    const kg_real w98 = -KG_C(60.0)*w1*w10*w6 + w28*w94 + w31*w97 + w33*w92;
+    const kg_real w99 = -w42 + w43 + KG_C(90.0)*w70 + KG_C(173.20508075688772)*w85;
+    const kg_real w100 = KG_C(180.0)*w2;
+    const kg_real w101 = w100*w52;
+    const kg_real w102 = KG_C(180.0)*w95;
+    const kg_real w103 = w102*w20;
+    const kg_real w104 = w36*w97 - w37 + w56*w94 + w57*w92;
+    const kg_real w105 = KG_C(0.8660254037844386)*w17;
+    const kg_real w106 = w64*w94;
+    const kg_real w107 = w66*w94;
+    const kg_real w108 = KG_C(1.7320508075688772)*w2*w70;
+    const kg_real w109 = w10*w91;
+    const kg_real w110 = w68*w94;
+    const kg_real w111 = w1*w13*w2;
+    const kg_real w112 = w71*w94;
+    const kg_real w113 = -KG_C(0.5)*w10*w24 + (KG_C(0.5))*w109 + (KG_C(0.5))*w110 + (KG_C(0.5))*w111 + (KG_C(0.5))*w112;
+    const kg_real w114 = KG_SIN(theta_31);
+    const kg_real w115 = KG_C(200.0)*w114;
+    const kg_real w116 = w115 - w76 + w78 + w81;
+    const kg_real w117 = KG_C(120.0)*w116;
+    const kg_real w118 = w117*(w105 - w106 + w107 + w108 + w113) + w87*(-w89 + w90 - w96 - w98) + w99*(KG_C(180.0)*w1*w10*w2*w4 + KG_C(180.0)*w1*w23*w4*w6*w93 + KG_C(180.0)*w10*w4*w7 - w101 - w103 - w104);
+    const kg_real w119 = w118*w84;
+    const kg_real w120 = w19*(w89 - w90 + w96 - w98) + w44*(w100*w55 - w101 + w102*w22 - w103 + w104 + KG_C(180.0)*w16*w7) + w83*(-w105 + w106 - w107 - w108 + w113);
+    const kg_real w121 = -KG_C(60.0)*w1*w10*w4 - KG_C(60.0)*w10*w3*w4 + w29 + w32 + w34;
+    const kg_real w122 = w117*(w60 - w61 - w62 + w63 - w65 + w67 + w73) + w87*(-w121 - w40) + w99*(KG_C(180.0)*w1*w23*w26*w4*w6 + KG_C(180.0)*w10*w45*w6 - w49 - w51 - w58);
+    const kg_real w123 = w120*w122;
+    const kg_real w124 = KG_C(103.92304845413264)*w77;
+    const kg_real w125 = KG_C(2.0)*q_z;
+    const kg_real w126 = KG_C(60.0)*w79;
+    const kg_real w127 = w1*w21*w46;
+    const kg_real w128 = w125 + w126 + w127;
+    const kg_real w129 = KG_C(400.0)*w114 + w124 + w128 + w54;
+    const kg_real w130 = KG_COS(theta_11);
+    const kg_real w131 = KG_C(90.0)*w10*w2*w3 - KG_C(200.0)*w130 - w86 + KG_C(-55.425600000000003);
+    const kg_real w132 = KG_SIN(theta_11);
+    const kg_real w133 = q_z - w126 - w127 + KG_C(200.0)*w132;
+    const kg_real w134 = KG_C(120.0)*w133;
+    const kg_real w135 = w131*(-w100*w16 - w121 + KG_C(180.0)*w2*w23*w26*w3) + w134*(w10*w3*w4*w6 - w69 - w70 - w72);
+    const kg_real w136 = w120*w135;
+    const kg_real w137 = -w124 + w128 + w53 + KG_C(400.0)*w74;
+    const kg_real w138 = w131*(-w100*w35 + KG_C(180.0)*w2*w23*w3*w93 - w48 - w98) + w134*(w1*w10*w7 - w109 - w110 - w111 - w112);
+    const kg_real w139 = KG_C(400.0)*w132;
+    const kg_real w140 = w125 + w139 - KG_C(120.0)*w79 - KG_C(120.0)*w80;
+    const kg_real w141 = w118*w135;
+    const kg_real w142 = w138*w84;
+    const kg_real w143 = w119*w140 + w122*w137*w138 - w123*w140 + w129*w136 - w129*w142 - w137*w141;
+    const kg_real w144 = (KG_C(1.0)/w143);
+    const kg_real w145 = KG_C(400.0)*w130*w133 + w131*w139;
+    const kg_real w146 = w144*w145;
+    const kg_real w147 = KG_C(400.0)*w0*w82 - w19*w75 + KG_C(346.41016151377545)*w44*w74;
+    const kg_real w148 = w144*w147;
+    const kg_real w149 = -KG_C(346.41016151377545)*w114*w99 - w115*w87 + KG_C(400.0)*w116*w85;
+    const kg_real w150 = w144*w149;
+    J[0] = -w146*(w119 - w123);
+    J[1] = -w148*(w122*w138 - w141);
+    J[2] = -w150*(w136 - w142);
+    J[3] = -w146*(-w118*w137 + w120*w129);
+    J[4] = -w148*(w118*w140 - w129*w138);
+    J[5] = -w150*(-w120*w140 + w137*w138);
+    J[6] = -w146*(w122*w137 - w129*w84);
+    J[7] = -w148*(-w122*w140 + w129*w135);
+    J[8] = -w150*(-w135*w137 + w140*w84);
+    det_pose[0] = w143;
+    det_theta[0] = w145*w147*w149;
 }
 
 
@@ -1851,6 +1579,23 @@ static int paper_table1_solve3(const kg_real A[9], const kg_real b[3], kg_real x
 
 /* ---------------------------------------------------------------- bottom module */
 
+/* ROBOT.md's bottom working mode, rules 1-3. */
+static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3])
+{
+    kg_real side[3], det_a[1], offset[3];
+    int i;
+    paper_table1_k_bottom_mode_terms(d, pose, side, det_a, offset);
+    for (i = 0; i < 3; ++i) {
+        if (!(side[i] * rod_sides[i] > KG_C(0.0))) {
+            return 0;
+        }
+        if (!(offset[i] > RAIL_OFFSET_MIN && offset[i] < RAIL_OFFSET_MAX)) {
+            return 0;
+        }
+    }
+    return det_a[0] * HOME_DET_A_SIGN > KG_C(0.0);
+}
+
 int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fail *fail)
 {
     kg_real proj[3], disc[3], out[3];
@@ -1871,6 +1616,11 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
         if (out[i] < stroke_min[i] || out[i] > stroke_max[i]) {
             return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_STROKE);
         }
+    }
+    /* Rule 1 holds by the choice of root; rules 2 and 3 decide whether the pose lies in
+     * the working mode's region at all (beyond det A = 0 it belongs to another mode). */
+    if (!paper_table1_bottom_in_mode(out, pose)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     if (!paper_table1_finite(out, 3)) { /* overflow of a huge but finite input */
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
@@ -2003,23 +1753,6 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 
-/* ROBOT.md's bottom working mode, rules 1-3. */
-static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3])
-{
-    kg_real side[3], det_a[1], offset[3];
-    int i;
-    paper_table1_k_bottom_mode_terms(d, pose, side, det_a, offset);
-    for (i = 0; i < 3; ++i) {
-        if (!(side[i] * rod_sides[i] > KG_C(0.0))) {
-            return 0;
-        }
-        if (!(offset[i] > RAIL_OFFSET_MIN && offset[i] < RAIL_OFFSET_MAX)) {
-            return 0;
-        }
-    }
-    return det_a[0] * HOME_DET_A_SIGN > KG_C(0.0);
-}
-
 /* |dp|^2 + (|b| dphi)^2, angles wrapped. */
 static kg_real paper_table1_bottom_distance(const kg_real a[3], const kg_real b[3])
 {
@@ -2103,6 +1836,7 @@ static kg_real paper_table1_clip1(kg_real x)
 int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_table1_fail *fail)
 {
     kg_real k1[3], k2[3], elev[3], par[3], psi[3], knee[3], s_above[3], out[6];
+    kg_real D[3], J[9], det[1];
     int i, status;
     if (!paper_table1_finite(pose, 3)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
@@ -2138,6 +1872,11 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
             return paper_table1_fail_with(fail, PAPER_TABLE1_UNREACHABLE, i + 1, PAPER_TABLE1_LIMIT_LEG_REACH);
         }
     }
+    /* ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode. */
+    paper_table1_k_top_constraints(out, out + 3, D, J, det);
+    if (det[0] * HOME_DET_TOP_SIGN <= KG_C(0.0)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
     if (!paper_table1_finite(out, 6)) { /* overflow of a huge but finite input */
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
@@ -2172,7 +1911,9 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
             return done ? PAPER_TABLE1_OK : PAPER_TABLE1_SINGULAR;
         }
         if (!paper_table1_solve3(J, D, step)) {
-            return PAPER_TABLE1_NO_CONVERGENCE; /* a NaN/Inf system: NumPy iterates NaN to the cap */
+            /* A NaN/Inf system: NumPy iterates NaN to the cap; the iterate is lost. */
+            theta2[0] = theta2[1] = theta2[2] = (kg_real)NAN;
+            return PAPER_TABLE1_NO_CONVERGENCE;
         }
         for (i = 0; i < 3; ++i) {
             theta2[i] -= step[i];
@@ -2185,14 +1926,76 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
             done = 1;
         }
     }
-    return done ? PAPER_TABLE1_OK : PAPER_TABLE1_NO_CONVERGENCE;
+    return PAPER_TABLE1_NO_CONVERGENCE; /* a small last step without its follow-up: NumPy says no */
+}
+
+/* Passive angles seeding Newton when no previous state is given (NumPy: estimate_seed):
+ * the pose to first order from home, pose ~ home + J_home dtheta_1, through the
+ * closed-form IK; where that is out of reach, the level platform
+ * cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2. */
+static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3])
+{
+    kg_real guess[3], k1[3], k2[3], elev[3];
+    int i, j, ok = 1;
+    for (i = 0; i < 3; ++i) {
+        kg_real s = KG_C(0.0);
+        for (j = 0; j < 3; ++j) {
+            s += (theta1[j] - home_theta1[j]) * home_top_jacobian[3 * i + j];
+        }
+        guess[i] = home_pose[3 + i] + s;
+    }
+    paper_table1_k_top_ik_terms(guess, k1, k2, elev);
+    for (i = 0; i < 3; ++i) {
+        ok = ok && KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0);
+    }
+    for (i = 0; i < 3; ++i) {
+        if (ok) {
+            seed[i] = -KG_ACOS(paper_table1_clip1(k2[i])) - elev[i];
+        } else {
+            const kg_real c2 = (R_C - R_B - L_1 * KG_COS(theta1[i])) / L_2;
+            seed[i] = -KG_ACOS(paper_table1_clip1(c2));
+        }
+    }
+}
+
+/* ROBOT.md's top rules 1-4 for solved joint angles; pose6 receives their pose. */
+static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6])
+{
+    kg_real knee[3], s_above[3], cos_tilt[1], link_c[9], D[3], J[9], det[1];
+    int i, mode;
+    paper_table1_k_top_pose_from_joints(theta1, theta2, pose6);
+    paper_table1_k_top_mode_terms(theta1, theta2, pose6 + 3, knee, s_above, cos_tilt, link_c);
+    paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+    mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI &&
+           KG_COS(pose6[3]) + KG_COS(pose6[4]) > KG_C(0.0) && det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
+    for (i = 0; i < 3; ++i) {
+        mode = mode && knee[i] > KG_C(0.0) && s_above[i] > KG_C(0.0);
+    }
+    return mode;
+}
+
+/* Newton along theta_1(s) = home + s (theta_1 - home), s = 1/K .. 1, from the home
+ * passive angles (NumPy: _continuation): the fallback when the seed lands elsewhere. */
+static void paper_table1_continuation(const kg_real theta1[3], kg_real theta2[3], int *iterations)
+{
+    int k, i, it = 0;
+    paper_table1_copy(theta2, home_theta2, 3);
+    for (k = 1; k <= CONTINUATION_STEPS; ++k) {
+        const kg_real s = (kg_real)k / (kg_real)CONTINUATION_STEPS;
+        kg_real th1[3];
+        for (i = 0; i < 3; ++i) {
+            th1[i] = home_theta1[i] + s * (theta1[i] - home_theta1[i]);
+        }
+        (void)paper_table1_newton_top(th1, theta2, &it);
+        *iterations += it;
+    }
 }
 
 int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
                          int *iterations, paper_table1_fail *fail)
 {
-    kg_real th2[3];
-    int i, status, iters = 0;
+    kg_real th2[3], pose6[6];
+    int i, status, iters = 0, it = 0;
     if (iterations != 0) {
         *iterations = 0;
     }
@@ -2204,11 +2007,24 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
             return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_ACTIVE_ANGLE);
         }
     }
-    if (seed != 0 && !paper_table1_finite(seed, 3)) {
-        return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+    if (seed != 0) {
+        if (!paper_table1_finite(seed, 3)) {
+            return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+        paper_table1_copy(th2, seed, 3);
+    } else {
+        paper_table1_estimate_seed(theta1, th2);
     }
-    paper_table1_copy(th2, seed != 0 ? seed : home_theta2, 3);
     status = paper_table1_newton_top(theta1, th2, &iters);
+    if (seed == 0 && !(status == PAPER_TABLE1_OK && paper_table1_top_in_mode(theta1, th2, pose6))) {
+        /* The estimate led Newton out of the working mode: continue from home, then a
+         * last Newton run from the continuation's end decides. Its result is the answer
+         * (NumPy keeps the continuation's end instead, which is not a solution when the
+         * last stage wandered; reported to the template's owner). */
+        paper_table1_continuation(theta1, th2, &iters);
+        status = paper_table1_newton_top(theta1, th2, &it);
+        iters += it;
+    }
     if (iterations != 0) {
         *iterations = iters;
     }
@@ -2222,31 +2038,31 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail)
 {
-    kg_real seed[3], theta2[3], out[6], knee[3], s_above[3], D[3], J[9], det[1];
-    kg_real prev_theta[6];
-    int i, status, mode;
-    paper_table1_copy(seed, home_theta2, 3);
-    /* The seed: passive angles of the previous pose, home when its IK fails. */
-    if (previous != 0 && paper_table1_top_ik_full(previous, prev_theta, 0) == PAPER_TABLE1_OK) {
-        paper_table1_copy(seed, prev_theta + 3, 3);
+    kg_real seed[3], theta2[3], out[6], knee[3], s_above[3], prev_theta[6];
+    int status;
+    if (previous != 0) {
+        /* The seed: passive angles of the previous pose, the estimate when its IK fails. */
+        if (paper_table1_top_ik_full(previous, prev_theta, 0) == PAPER_TABLE1_OK) {
+            paper_table1_copy(seed, prev_theta + 3, 3);
+        } else {
+            kg_real th1[3];
+            int i;
+            for (i = 0; i < 3; ++i) {
+                th1[i] = isfinite(theta1[i]) ? theta1[i] : KG_C(0.0);
+            }
+            paper_table1_estimate_seed(th1, seed);
+        }
     }
-    status = paper_table1_top_fk_joints(theta1, seed, theta2, 0, fail);
+    status = paper_table1_top_fk_joints(theta1, previous != 0 ? seed : 0, theta2, 0, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    paper_table1_k_top_pose_from_joints(theta1, theta2, out);
+    if (!paper_table1_top_in_mode(theta1, theta2, out) || !paper_table1_finite(out, 6)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
     status = paper_table1_check_top_limits(theta1, theta2, out + 3, knee, s_above, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
-    }
-    paper_table1_k_top_constraints(theta1, theta2, D, J, det);
-    mode = out[2] > KG_C(0.0) && KG_FABS(out[5]) < KG_C(0.5) * KG_PI &&
-           KG_COS(out[3]) + KG_COS(out[4]) > KG_C(0.0) && det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
-    for (i = 0; i < 3; ++i) {
-        mode = mode && knee[i] > KG_C(0.0) && s_above[i] > KG_C(0.0);
-    }
-    if (!mode || !paper_table1_finite(out, 6)) {
-        return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     paper_table1_copy(pose6, out, 6);
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);

@@ -75,9 +75,11 @@ typedef struct paper_table1_fail {
 /* ---------------------------------------------------------------- bottom module */
 
 /* Slider displacements d (3) [mm] of a bottom pose (p_x, p_y, phi).
- * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE).
+ * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
+ * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: ROBOT.md rules 2-3).
  * Operations:
  *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
  */
 int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fail *fail);
 
@@ -101,7 +103,7 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
  *     bottom_poly (1): add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
  *     bottom_residual (4 per root): add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 28, mul 65, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
  */
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -114,37 +116,43 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
 
 /* Active angles theta_i1 (3) [rad] of a top pose (q_z, psi_x, psi_y): closed form.
  * Fails: BAD_INPUT, UNREACHABLE (leg, LEG_REACH), JOINT_LIMIT (leg, ACTIVE_ANGLE;
- * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee).
+ * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
+ * WRONG_MODE (det dD/dtheta_i2 has left its home sign: ROBOT.md top rule 4).
  * Operations:
- *     top_ik_terms (1): add/sub 27, mul 41, div 6, pow 14 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_ik_terms (1): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
  *     top_parasitic (1): add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_mode_terms (1): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_constraints (1): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
  */
 int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_fail *fail);
 
 /* As top_ik, with the passive angles: theta (6) = theta_11..theta_31, theta_12..theta_32. */
 int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_table1_fail *fail);
 
-/* Passive angles theta_i2 (3) by Newton on the constraints D_i (Eq. 25) from `seed`
- * (3; NULL: home), at most PAPER_TABLE1_NEWTON_MAX_ITER iterations, 3x3 solves by explicit
- * formulas. *iterations (may be NULL) receives the count, also on failure.
- * No working-mode check. Fails: BAD_INPUT, JOINT_LIMIT (leg, ACTIVE_ANGLE),
- * SINGULAR, NO_CONVERGENCE. */
+/* Passive angles theta_i2 (3) by Newton on the constraints D_i (Eq. 25), at most
+ * PAPER_TABLE1_NEWTON_MAX_ITER iterations per run, 3x3 solves by explicit formulas.
+ * seed (3) given: Newton from it. seed NULL: from a first-order estimate of the pose
+ * (closed-form IK of home + J_home dtheta_1, else the level platform) and, when that
+ * run ends outside the working mode, a continuation from home in 8 steps.
+ * *iterations (may be NULL) receives the total Newton iterations, also on failure.
+ * No working-mode check of the result. Fails: BAD_INPUT, JOINT_LIMIT (leg,
+ * ACTIVE_ANGLE), SINGULAR, NO_CONVERGENCE. */
 int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
                          int *iterations, paper_table1_fail *fail);
 
-/* Top pose (q_z, psi_x, psi_y) of active angles theta1 (3): Newton from the home
- * passive angles, then the working-mode checks (ROBOT.md top rules 1-4).
- * Fails: as top_fk_joints, JOINT_LIMIT (TILT, CONE), WRONG_MODE.
+/* Top pose (q_z, psi_x, psi_y) of active angles theta1 (3): top_fk_joints with no
+ * seed, then the working-mode checks (ROBOT.md top rules 1-4), then the limits.
+ * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
- *     top_constraints (per Newton iteration, + 1): add/sub 486, mul 803, div 1, pow 22 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (1): add/sub 50, mul 53, div 5, pow 10 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (1): add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
+ *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
+ *     top_mode_terms (3): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
 /* As top_fk, Newton seeded with the passive angles of the top pose `previous` (3)
- * (home if its IK fails). */
+ * (the first-order estimate if its IK fails; no continuation). */
 int paper_table1_top_fk_nearest(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],
                           paper_table1_fail *fail);
 
@@ -161,9 +169,11 @@ int paper_table1_parasitic(const kg_real top_pose[3], kg_real out[3]);
 /* Actuators q (6) of a pose (6). fail->leg: 1..3 bottom, 4..6 top legs 1..3.
  * Operations:
  *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_ik_terms (1): add/sub 27, mul 41, div 6, pow 14 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
+ *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     top_ik_terms (1): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
  *     top_parasitic (1): add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_mode_terms (1): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_constraints (1): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
  */
 int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail);
 
@@ -172,10 +182,11 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  *     bottom_poly (1): add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
  *     bottom_residual (4 per root): add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 28, mul 65, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_constraints (per Newton iteration, + 1): add/sub 486, mul 803, div 1, pow 22 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (1): add/sub 50, mul 53, div 5, pow 10 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (1): add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
+ *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
+ *     top_mode_terms (3): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
  */
 int paper_table1_fk(const kg_real q[6], kg_real pose[6], paper_table1_fail *fail);
 
@@ -202,7 +213,7 @@ int paper_table1_needle_tip(const kg_real pose[6], kg_real tip[3]);
  * Fails: BAD_INPUT, SINGULAR (a type-II determinant is zero or J overflows).
  * Operations:
  *     bottom_jacobian (1): add/sub 56, mul 59, div 1, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_jacobian (1): add/sub 158, mul 244, div 14, pow 8 (as mul/sqrt), trig 10 (sin 5, cos 5)
+ *     top_jacobian (1): add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5)
  *     robot_twist_map (1): add/sub 108, mul 196, div 2, pow 10 (as mul/sqrt), trig 6 (sin 3, cos 3)
  */
 int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_pose[36],
@@ -226,14 +237,14 @@ int paper_table1_real_size(void);
  *   bottom_poly: add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
  *   bottom_from_t: add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
  *   bottom_residual: add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *   bottom_mode_terms: add/sub 28, mul 65, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *   bottom_mode_terms: add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
  *   bottom_jacobian: add/sub 56, mul 59, div 1, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
  *   top_parasitic: add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *   top_ik_terms: add/sub 27, mul 41, div 6, pow 14 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *   top_constraints: add/sub 486, mul 803, div 1, pow 22 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *   top_pose_from_joints: add/sub 50, mul 53, div 5, pow 10 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *   top_mode_terms: add/sub 28, mul 48, div 7, pow 1 (as mul/sqrt), trig 15 (sin 9, cos 6)
- *   top_jacobian: add/sub 158, mul 244, div 14, pow 8 (as mul/sqrt), trig 10 (sin 5, cos 5)
+ *   top_ik_terms: add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
+ *   top_constraints: add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
+ *   top_pose_from_joints: add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
+ *   top_mode_terms: add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *   top_jacobian: add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5)
  *   robot_transform: add/sub 24, mul 47, div 1, pow 4 (as mul/sqrt), trig 6 (sin 3, cos 3)
  *   robot_twist_map: add/sub 108, mul 196, div 2, pow 10 (as mul/sqrt), trig 6 (sin 3, cos 3)
  */
