@@ -198,7 +198,8 @@ class CKinematics:
                     raise TypeError(f"{name}: this input cannot be None")
                 arrays.append(None)
                 continue
-            a = np.ascontiguousarray(np.atleast_2d(x), dtype=self.dtype)
+            with np.errstate(over="ignore"):  # 1e308 -> inf in a float build: intended
+                a = np.ascontiguousarray(np.atleast_2d(x), dtype=self.dtype)
             if a.shape[-1] != size:
                 raise ValueError(f"{name}: input rows must have {size} values, got {a.shape}")
             a = a.reshape(-1, size)
