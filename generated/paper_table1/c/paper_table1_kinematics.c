@@ -1958,13 +1958,21 @@ static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3])
     }
 }
 
-/* ROBOT.md's top rules 1-4 for solved joint angles; pose6 receives their pose. */
-static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6])
+/* ROBOT.md's top rules 1-4 for solved joint angles; pose6 receives their pose and
+ * limits the tilt and S-joint-cone terms (cos_tilt, link_c) the limit check needs. */
+typedef struct paper_table1_top_terms {
+    kg_real cos_tilt[1];
+    kg_real link_c[9];
+} paper_table1_top_terms;
+
+static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6],
+                               paper_table1_top_terms *limits)
 {
-    kg_real knee[3], s_above[3], cos_tilt[1], link_c[9], D[3], J[9], det[1];
+    kg_real knee[3], s_above[3], D[3], J[9], det[1];
     int i, mode;
     paper_table1_k_top_pose_from_joints(theta1, theta2, pose6);
-    paper_table1_k_top_mode_terms(theta1, theta2, pose6 + 3, knee, s_above, cos_tilt, link_c);
+    paper_table1_k_top_mode_terms(theta1, theta2, pose6 + 3, knee, s_above, limits->cos_tilt,
+                             limits->link_c);
     paper_table1_k_top_constraints(theta1, theta2, D, J, det);
     mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI &&
            KG_COS(pose6[3]) + KG_COS(pose6[4]) > KG_C(0.0) && det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
@@ -1972,6 +1980,24 @@ static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta
         mode = mode && knee[i] > KG_C(0.0) && s_above[i] > KG_C(0.0);
     }
     return mode;
+}
+
+/* The tilt and cone limits from precomputed terms (as check_top_limits). */
+static int paper_table1_top_limits(const paper_table1_top_terms *t, paper_table1_fail *fail)
+{
+    int i;
+    if (t->cos_tilt[0] < COS_TILT_LIMIT) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, 0, PAPER_TABLE1_LIMIT_TILT);
+    }
+    for (i = 0; i < 3; ++i) {
+        const kg_real c = t->link_c[3 * i] * home_link_c[3 * i] +
+                          t->link_c[3 * i + 1] * home_link_c[3 * i + 1] +
+                          t->link_c[3 * i + 2] * home_link_c[3 * i + 2];
+        if (c < COS_CONE_LIMIT) {
+            return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_CONE);
+        }
+    }
+    return PAPER_TABLE1_OK;
 }
 
 /* Newton along theta_1(s) = home + s (theta_1 - home), s = 1/K .. 1, from the home
@@ -1991,14 +2017,10 @@ static void paper_table1_continuation(const kg_real theta1[3], kg_real theta2[3]
     }
 }
 
-int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
-                         int *iterations, paper_table1_fail *fail)
+static int paper_table1_check_top_inputs(const kg_real theta1[3], const kg_real seed[3],
+                                    paper_table1_fail *fail)
 {
-    kg_real th2[3], pose6[6];
-    int i, status, iters = 0, it = 0;
-    if (iterations != 0) {
-        *iterations = 0;
-    }
+    int i;
     if (!paper_table1_finite(theta1, 3)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
@@ -2007,24 +2029,60 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
             return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_ACTIVE_ANGLE);
         }
     }
+    if (seed != 0 && !paper_table1_finite(seed, 3)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    return PAPER_TABLE1_OK;
+}
+
+/* Newton from seed, or from the estimate with the continuation fallback (NumPy:
+ * top_fk_joints after its input checks). Returns the Newton status; *mode is 1 or 0
+ * when the working mode of the returned theta2 was evaluated on the way (pose6 and
+ * limits filled), -1 when not. */
+static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3], kg_real th2[3],
+                              int *iterations, int *mode, kg_real pose6[6],
+                              paper_table1_top_terms *limits)
+{
+    int status, it = 0;
+    *mode = -1;
+    *iterations = 0;
     if (seed != 0) {
-        if (!paper_table1_finite(seed, 3)) {
-            return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
-        }
         paper_table1_copy(th2, seed, 3);
-    } else {
-        paper_table1_estimate_seed(theta1, th2);
+        return paper_table1_newton_top(theta1, th2, iterations);
     }
-    status = paper_table1_newton_top(theta1, th2, &iters);
-    if (seed == 0 && !(status == PAPER_TABLE1_OK && paper_table1_top_in_mode(theta1, th2, pose6))) {
-        /* The estimate led Newton out of the working mode: continue from home, then a
-         * last Newton run from the continuation's end decides. Its result is the answer
-         * (NumPy keeps the continuation's end instead, which is not a solution when the
-         * last stage wandered; reported to the template's owner). */
-        paper_table1_continuation(theta1, th2, &iters);
-        status = paper_table1_newton_top(theta1, th2, &it);
-        iters += it;
+    paper_table1_estimate_seed(theta1, th2);
+    status = paper_table1_newton_top(theta1, th2, iterations);
+    if (status == PAPER_TABLE1_OK) {
+        *mode = paper_table1_top_in_mode(theta1, th2, pose6, limits);
+        if (*mode) {
+            return status;
+        }
     }
+    /* The estimate led Newton out of the working mode: continue from home, then a last
+     * Newton run from the continuation's end decides. Its result is the answer (NumPy
+     * keeps the continuation's end instead, which is not a solution when the last
+     * stage wandered; reported to the template's owner). */
+    *mode = -1;
+    paper_table1_continuation(theta1, th2, iterations);
+    status = paper_table1_newton_top(theta1, th2, &it);
+    *iterations += it;
+    return status;
+}
+
+int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
+                         int *iterations, paper_table1_fail *fail)
+{
+    kg_real th2[3], pose6[6];
+    paper_table1_top_terms limits;
+    int status, iters = 0, mode;
+    if (iterations != 0) {
+        *iterations = 0;
+    }
+    status = paper_table1_check_top_inputs(theta1, seed, fail);
+    if (status != PAPER_TABLE1_OK) {
+        return status;
+    }
+    status = paper_table1_top_joints(theta1, seed, th2, &iters, &mode, pose6, &limits);
     if (iterations != 0) {
         *iterations = iters;
     }
@@ -2038,8 +2096,9 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail)
 {
-    kg_real seed[3], theta2[3], out[6], knee[3], s_above[3], prev_theta[6];
-    int status;
+    kg_real seed[3], theta2[3], out[6], prev_theta[6];
+    paper_table1_top_terms limits;
+    int status, mode, iters;
     if (previous != 0) {
         /* The seed: passive angles of the previous pose, the estimate when its IK fails. */
         if (paper_table1_top_ik_full(previous, prev_theta, 0) == PAPER_TABLE1_OK) {
@@ -2053,14 +2112,22 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
             paper_table1_estimate_seed(th1, seed);
         }
     }
-    status = paper_table1_top_fk_joints(theta1, previous != 0 ? seed : 0, theta2, 0, fail);
+    status = paper_table1_check_top_inputs(theta1, previous != 0 ? seed : 0, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    if (!paper_table1_top_in_mode(theta1, theta2, out) || !paper_table1_finite(out, 6)) {
+    status = paper_table1_top_joints(theta1, previous != 0 ? seed : 0, theta2, &iters, &mode, out,
+                                &limits);
+    if (status != PAPER_TABLE1_OK) {
+        return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    if (mode < 0) {
+        mode = paper_table1_top_in_mode(theta1, theta2, out, &limits);
+    }
+    if (!mode || !paper_table1_finite(out, 6)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    status = paper_table1_check_top_limits(theta1, theta2, out + 3, knee, s_above, fail);
+    status = paper_table1_top_limits(&limits, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
