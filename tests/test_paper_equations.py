@@ -6,6 +6,7 @@ wrong (e.g. if a printed formula that we record as wrong turned out to hold).
 
 import numpy as np
 import sympy as sp
+
 from kinegen.derivation import bottom, top
 from kinegen.derivation.symbols import (
     alpha,
