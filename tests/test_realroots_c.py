@@ -127,8 +127,15 @@ def write_sources(tmp: Path, main: bool = False) -> Path:
         f"        case {deg}: st[k] = kgt_deg{deg}_real_roots(ck, rk, n + k); break;"
         for deg in DEGREES
     )
+    cascade = "\n".join(
+        f"        case {deg}: st[k] = kgt_deg{deg}_real_roots_cascade(ck, rk, n + k); break;"
+        for deg in DEGREES
+    )
+    wrap_cascade = (WRAPPER % cascade).replace("kg_rr_batch", "kg_rr_batch_cascade")
     src = tmp / ("driver.c" if main else "wrapper.c")
-    src.write_text(PRELUDE + includes + WRAPPER % cases + (DRIVER_MAIN if main else ""))
+    src.write_text(
+        PRELUDE + includes + WRAPPER % cases + wrap_cascade + (DRIVER_MAIN if main else "")
+    )
     return src
 
 
@@ -144,8 +151,8 @@ def compile_lib(tmp: Path, use_float: bool, cc: str | None = None) -> ctypes.CDL
 
 
 class Solver:
-    def __init__(self, lib: ctypes.CDLL, dtype) -> None:
-        self.fn = lib.kg_rr_batch
+    def __init__(self, lib: ctypes.CDLL, dtype, entry: str = "kg_rr_batch") -> None:
+        self.fn = getattr(lib, entry)
         self.dtype = dtype
         ptr = np.ctypeslib.ndpointer
         self.fn.argtypes = [
@@ -457,3 +464,71 @@ def test_sanitizers(tmp_path: Path) -> None:
     assert [int(f[0]) for f in tail[:4]] == [KG_ERR_BAD_INPUT] * 4
     assert tail[4][:3] == ["0", "1", "1"]  # (t-1)^4: one root
     assert [int(f[1]) for f in tail[5:]] == [2, 2]  # t(t^5 - 1) scaled: 0, 1
+
+
+# ---------------------------------------------------------------- derivative cascade
+# {prefix}_real_roots_cascade (what the kinematics uses): the same random polynomials,
+# in double and in float, where the Sturm chain miscounts.
+
+
+@pytest.fixture(scope="module")
+def cascade_d(tmp_path_factory) -> Solver:
+    lib = compile_lib(tmp_path_factory.mktemp("rrc_double"), False)
+    return Solver(lib, np.float64, "kg_rr_batch_cascade")
+
+
+@pytest.fixture(scope="module")
+def cascade_f(tmp_path_factory) -> Solver:
+    lib = compile_lib(tmp_path_factory.mktemp("rrc_float"), True)
+    return Solver(lib, np.float32, "kg_rr_batch_cascade")
+
+
+@pytest.mark.parametrize("deg", RANDOM_DEGREES)
+def test_cascade_random_double(cascade_d: Solver, deg: int) -> None:
+    rng = np.random.default_rng(1000 + deg)
+    cases = [random_case(rng, deg, 2.2e-16, 1e-11) for _ in range(N_RANDOM)]
+    st, n, r = cascade_d(deg, np.array([c for c, _ in cases]))
+    assert np.all(st == KG_OK)
+    worst = 0.0
+    for k, (coeffs, true) in enumerate(cases):
+        found = r[k, : n[k]]
+        assert n[k] == true.size, (coeffs.tolist(), found, true)
+        worst = max(worst, match_error(found, true))
+    assert worst <= 1e-9
+    print(f"cascade double deg {deg}: max err vs true {worst:.3e}")
+
+
+@pytest.mark.parametrize("deg", RANDOM_DEGREES)
+def test_cascade_random_float(cascade_f: Solver, deg: int) -> None:
+    """Float: every well-conditioned real root found (the Sturm build misses some)."""
+    rng = np.random.default_rng(2000 + deg)
+    cases = []
+    while len(cases) < N_RANDOM:
+        coeffs, true = random_case(rng, deg, 6e-8, 1e-4)
+        cases.append((coeffs.astype(np.float32).astype(np.float64), true))
+    st, n, r = cascade_f(deg, np.array([c for c, _ in cases]))
+    assert np.all(st == KG_OK)
+    missed = worst = 0
+    for k, (_, true) in enumerate(cases):
+        found = r[k, : n[k]]
+        # every true root has a found root next to it (touch points may add one)
+        for x in true:
+            near = np.abs(found - x) / max(1.0, abs(x)) if found.size else np.array([np.inf])
+            missed += near.min() > 2e-3
+            worst = max(worst, near.min())
+    assert missed == 0, missed
+    print(f"cascade float deg {deg}: max err vs true {worst:.3e}")
+
+
+def test_cascade_bad_input_and_touch(cascade_d: Solver) -> None:
+    cases = np.array([[0.0] * 7, [1.0, np.nan, 0, 0, 0, 0, 1.0], [0.0] * 6 + [3.0]])
+    st, n, _ = cascade_d(6, cases)
+    assert np.all(st == KG_ERR_BAD_INPUT) and np.all(n == 0)
+    # (t - 1)^2 (t + 2): the double root at 1 is reported once (a touch point), -2 too.
+    st, n, r = cascade_d(3, np.poly([1.0, 1.0, -2.0]))
+    assert st[0] == KG_OK and n[0] == 2
+    assert match_error(r[0, :2], np.array([-2.0, 1.0])) <= 1e-7
+    # (t - 1)^2 + 1e-14: a complex pair 1e-7 off the axis is kept as a near-double root;
+    # (t - 1)^2 + 1e-2 is not.
+    st, n, r = cascade_d(2, np.array([[1.0, -2.0, 1.0 + 1e-14], [1.0, -2.0, 1.01]]))
+    assert n.tolist() == [1, 0] and abs(r[0, 0] - 1.0) <= 1e-12

@@ -1132,180 +1132,15 @@ static void paper_table1_k_rr_normalize(kg_real *a, int d)
     }
 }
 
-/* Long division u (deg du) / v (deg dv), du >= dv >= 0, v[dv] != 0.
- * Quotient (deg du-dv) -> q; remainder is left in r[0..dv-1] (r sized du+1).
- * If e is non-NULL, e[j] = |u_j| + sum_k |q_k v_{j-k}| (j < dv): the scale of the
- * terms that cancel in r_j, i.e. r_j's rounding error is O(eps * e[j]). */
-static void paper_table1_k_rr_divide(const kg_real *u, int du, const kg_real *v, int dv, kg_real *q,
-                              kg_real *r, kg_real *e)
+/* Validate, scale and trim coeffs (highest power first) into p (low power first, degree
+ * *d >= 1) in the variable u = t / *tscale, with every root |u| <= 1 and max|p_i| = 1.
+ * Returns KG_OK or KG_ERR_BAD_INPUT (NaN/Inf, zero or constant polynomial). */
+static int paper_table1_k_rr_prepare(const kg_real coeffs[4+1], kg_real p[5], int *d,
+                              kg_real *tscale)
 {
-    int i, j, k;
-    for (i = 0; i <= du; ++i) {
-        r[i] = u[i];
-        if (e != 0) {
-            e[i] = KG_FABS(u[i]);
-        }
-    }
-    for (k = du - dv; k >= 0; --k) {
-        kg_real c = r[dv + k] / v[dv];
-        q[k] = c;
-        for (j = 0; j < dv; ++j) {
-            r[j + k] -= c * v[j];
-            if (e != 0) {
-                e[j + k] += KG_FABS(c * v[j]);
-            }
-        }
-        r[dv + k] = KG_C(0.0);
-    }
-}
-
-/* Build the Sturm chain of w (deg dw >= 1) into s[k][.], deg[k].
- * Returns the number of elements m (>= 2).  deg[m-1] > 0 means the chain ended
- * on a (numerically) zero remainder and s[m-1] ~ gcd(w, w'). */
-static int paper_table1_k_rr_sturm(const kg_real *w, int dw, kg_real s[5][5],
-                            int deg[5])
-{
-    kg_real q[5];
-    kg_real r[5];
-    kg_real e[5];
-    int m, i;
-    for (i = 0; i <= dw; ++i) {
-        s[0][i] = w[i];
-    }
-    deg[0] = dw;
-    paper_table1_k_rr_normalize(s[0], dw);
-    for (i = 1; i <= dw; ++i) {
-        s[1][i - 1] = (kg_real)i * w[i];
-    }
-    deg[1] = dw - 1;
-    paper_table1_k_rr_normalize(s[1], dw - 1);
-    m = 2;
-    while (deg[m - 1] > 0 && m < 5) {
-        int du = deg[m - 2];
-        int dv = deg[m - 1];
-        int dr = dv - 1;
-        paper_table1_k_rr_divide(s[m - 2], du, s[m - 1], dv, q, r, e);
-        while (dr >= 0 && KG_FABS(r[dr]) <= KG_RR_GCD_TOL * e[dr]) {
-            --dr;
-        }
-        if (dr < 0) {
-            break; /* zero remainder: s[m-1] is gcd(w, w') */
-        }
-        for (i = 0; i <= dr; ++i) {
-            s[m][i] = -r[i];
-        }
-        deg[m] = dr;
-        paper_table1_k_rr_normalize(s[m], dr);
-        ++m;
-    }
-    return m;
-}
-
-/* Number of sign variations of the chain at x (zeros skipped).
- * inf = -1 / +1 evaluates the limit at -inf / +inf (x ignored). */
-static int paper_table1_k_rr_varcount(kg_real s[5][5], const int deg[5],
-                               int m, kg_real x, int inf)
-{
-    int k, prev = 0, count = 0;
-    for (k = 0; k < m; ++k) {
-        kg_real v;
-        int sg;
-        if (inf != 0) {
-            v = s[k][deg[k]];
-            if (inf < 0 && (deg[k] & 1) != 0) {
-                v = -v;
-            }
-        } else {
-            v = paper_table1_k_rr_eval(s[k], deg[k], x);
-        }
-        sg = (v > KG_C(0.0)) ? 1 : ((v < KG_C(0.0)) ? -1 : 0);
-        if (sg != 0) {
-            if (prev != 0 && sg != prev) {
-                ++count;
-            }
-            prev = sg;
-        }
-    }
-    return count;
-}
-
-/* Bracket [lo, hi] is "converged" when it is a few ulp wide. */
-static int paper_table1_k_rr_narrow(kg_real lo, kg_real hi)
-{
-    kg_real mag = KG_FABS(lo) > KG_FABS(hi) ? KG_FABS(lo) : KG_FABS(hi);
-    return (hi - lo) <= KG_C(4.0) * KG_RR_EPS * mag + KG_RR_MIN;
-}
-
-/* Safeguarded Newton on a (deg d) in [lo, hi] where a(lo), a(hi) have strictly
- * opposite signs (flo = a(lo)).  Writes the root to *x.  Returns 0, or 1 when
- * the iteration budget ran out (*x is then the bracket midpoint). */
-static int paper_table1_k_rr_refine(const kg_real *a, int d, kg_real lo, kg_real hi, kg_real flo,
-                             kg_real *x)
-{
-    kg_real xc = lo + (hi - lo) * KG_C(0.5);
-    kg_real dxold = hi - lo;
-    int neg_lo = flo < KG_C(0.0);
-    int it;
-    for (it = 0; it < KG_RR_MAX_ITER; ++it) {
-        kg_real f, df, xn;
-        paper_table1_k_rr_eval2(a, d, xc, &f, &df);
-        if (f == KG_C(0.0)) {
-            *x = xc;
-            return 0;
-        }
-        if ((f < KG_C(0.0)) == neg_lo) {
-            lo = xc;
-        } else {
-            hi = xc;
-        }
-        if (paper_table1_k_rr_narrow(lo, hi)) {
-            *x = lo + (hi - lo) * KG_C(0.5);
-            return 0;
-        }
-        xn = xc - f / df;
-        /* Bisect when Newton leaves the bracket (also catches NaN/Inf) or the
-         * step is not at least halving compared to the one before last. */
-        if (!(xn > lo && xn < hi) || KG_FABS(xn - xc) > KG_C(0.5) * dxold) {
-            xn = lo + (hi - lo) * KG_C(0.5);
-        }
-        dxold = KG_FABS(xn - xc);
-        if (dxold <= KG_RR_EPS * KG_FABS(xn)) {
-            *x = xn;
-            return 0;
-        }
-        xc = xn;
-    }
-    *x = lo + (hi - lo) * KG_C(0.5);
-    return 1;
-}
-
-/* Public entry point.
- *   coeffs[0] t^4 + coeffs[1] t^3 + ... + coeffs[4]  (highest power first;
- *   leading coefficients may vanish).
- *   roots:   receives the distinct real roots, ascending (at most 4).
- *   n_roots: number of roots written.
- * Returns KG_OK, KG_ERR_BAD_INPUT (NULL pointer, NaN/Inf coefficient, zero or
- * constant polynomial; *n_roots = 0) or KG_ERR_NO_CONVERGENCE (iteration
- * budget exhausted; the best estimates found are still returned). */
-static int paper_table1_k_real_roots(const kg_real coeffs[4+1], kg_real roots[4], int *n_roots)
-{
-    kg_real p[5];              /* input, scaled, low power first */
-    kg_real dp[5];             /* p' */
-    kg_real w[5];              /* square-free part being solved */
-    kg_real g[5];              /* gcd(p, p') from the first pass */
-    kg_real tq[5];
-    kg_real tr[5];
-    kg_real s[5][5];   /* Sturm chain of w */
-    int deg[5];
-    kg_real st_lo[4], st_hi[4];  /* isolation stack */
-    int st_vlo[4], st_vhi[4];
-    kg_real amax = KG_C(0.0), bound, tscale = KG_C(1.0);
-    int d, dw, dg = 0, m, pass, i, top, n = 0, status = KG_OK, budget;
-
-    if (n_roots == 0 || coeffs == 0 || roots == 0) {
-        return KG_ERR_BAD_INPUT;
-    }
-    *n_roots = 0;
+    kg_real amax = KG_C(0.0);
+    int i;
+    *tscale = KG_C(1.0);
     for (i = 0; i <= 4; ++i) {
         kg_real v = KG_FABS(coeffs[i]);
         if (!(v <= KG_RR_MAX)) {
@@ -1321,11 +1156,11 @@ static int paper_table1_k_real_roots(const kg_real coeffs[4+1], kg_real roots[4]
     for (i = 0; i <= 4; ++i) {
         p[i] = coeffs[4 - i] / amax;
     }
-    d = 4;
-    while (d > 0 && KG_FABS(p[d]) <= KG_RR_LEAD_TOL) {
-        --d;
+    *d = 4;
+    while (*d > 0 && KG_FABS(p[*d]) <= KG_RR_LEAD_TOL) {
+        --*d;
     }
-    if (d == 0) {
+    if (*d == 0) {
         return KG_ERR_BAD_INPUT; /* constant polynomial */
     }
     /* Substitute t = S u with S = 2^k >= a Fujiwara-type root bound
@@ -1337,181 +1172,222 @@ static int paper_table1_k_real_roots(const kg_real coeffs[4+1], kg_real roots[4]
     {
         int it, grow = 0;
         for (it = 0; it < 160; ++it) {
-            kg_real c = KG_FABS(p[d]);
+            kg_real c = KG_FABS(p[*d]);
             int ok = 1;
-            for (i = d - 1; i >= 0; --i) {
-                c *= tscale;
+            for (i = *d - 1; i >= 0; --i) {
+                c *= (*tscale);
                 if (KG_FABS(p[i]) > c) {
                     ok = 0;
                 }
             }
-            if (ok && (grow || !(tscale > KG_C(1e-15)))) {
+            if (ok && (grow || !((*tscale) > KG_C(1e-15)))) {
                 break; /* smallest power of two that satisfies the bound */
             }
             if (!ok) {
                 grow = 1;
-                tscale *= KG_C(2.0);
+                (*tscale) *= KG_C(2.0);
             } else {
-                tscale *= KG_C(0.5);
+                (*tscale) *= KG_C(0.5);
             }
         }
-        tscale *= KG_C(2.0);
+        (*tscale) *= KG_C(2.0);
     }
     {
-        kg_real f = KG_C(1.0) / tscale, sc = KG_C(1.0);
-        for (i = d; i >= 0; --i) {
+        kg_real f = KG_C(1.0) / (*tscale), sc = KG_C(1.0);
+        for (i = *d; i >= 0; --i) {
             p[i] *= sc;
             sc *= f;
         }
     }
-    paper_table1_k_rr_normalize(p, d);
-    for (i = 1; i <= d; ++i) {
-        dp[i - 1] = (kg_real)i * p[i];
-    }
+    paper_table1_k_rr_normalize(p, *d);
+    return KG_OK;
+}
 
-    /* Square-free reduction: w <- w / gcd(w, w') until the Sturm chain of w ends on
-     * a non-zero constant (bounded: dw strictly decreases and dw == 1 always ends). */
-    for (i = 0; i <= d; ++i) {
-        w[i] = p[i];
-    }
-    dw = d;
-    for (pass = 0;; ++pass) {
-        int dgc;
-        m = paper_table1_k_rr_sturm(w, dw, s, deg);
-        dgc = deg[m - 1];
-        if (dgc == 0 || pass >= 4) {
-            break;
-        }
-        if (pass == 0) {
-            dg = dgc;
-            for (i = 0; i <= dg; ++i) {
-                g[i] = s[m - 1][i];
-            }
-        }
-        paper_table1_k_rr_divide(w, dw, s[m - 1], dgc, tq, tr, 0);
-        dw -= dgc;
-        for (i = 0; i <= dw; ++i) {
-            w[i] = tq[i];
-        }
-        paper_table1_k_rr_normalize(w, dw);
-    }
+#ifndef KG_RR_IMAG_TOL
+#ifdef KG_USE_FLOAT
+#define KG_RR_IMAG_TOL KG_C(1e-3)
+#define KG_RR_STEP_TOL KG_C(1e-6)
+#define KG_RR_SPLIT_TOL KG_C(1e-4)
+#else
+#define KG_RR_IMAG_TOL KG_C(1e-6)
+#define KG_RR_STEP_TOL KG_C(1e-13)
+#define KG_RR_SPLIT_TOL KG_C(1e-8)
+#endif
+#endif
 
-    /* Cauchy bound on |roots of w| (about 1 after the scaling above). */
-    bound = KG_C(0.0);
-    for (i = 0; i < dw; ++i) {
-        kg_real v = KG_FABS(w[i] / w[dw]);
-        if (v > bound) {
-            bound = v;
-        }
-    }
-    bound = KG_C(1.0) + bound;
-
-    /* Isolation: explicit stack, left halves on top so roots come out ascending. */
-    top = 0;
+/* Newton inside a bracket [lo, hi] with a(lo) = flo, a(hi) = fhi of opposite signs,
+ * started by regula falsi; a step leaving the bracket is replaced by bisection. Stops
+ * when a step is below tol (|u| <= 1 here, so absolute): quadratic convergence puts
+ * the root at rounding level one step later. Roots of derivatives only split the
+ * interval, so they get the looser KG_RR_SPLIT_TOL (an error there matters only for a
+ * root of p that close to a critical point: a near-double root, caught by the touch
+ * test); the roots of p get KG_RR_STEP_TOL. Returns 0, or 1 after 64 iterations (*x is then the best point). */
+static int paper_table1_k_rr_bracket_newton(const kg_real *a, int d, kg_real lo, kg_real hi,
+                                     kg_real flo, kg_real fhi, kg_real tol, kg_real *x)
+{
+    kg_real xc;
+    const int neg_lo = flo < KG_C(0.0);
+    int it;
+    /* Start: one end is usually a critical point c (a' = 0) with a small |a(c)|, where
+     * a Newton step would shoot off; a's quadratic model there, a(c) + a''(c) h^2 / 2,
+     * puts the root at |h| = sqrt(2 |a(c)| / |a''(c)|). Else regula falsi. */
     {
-        int vlo = paper_table1_k_rr_varcount(s, deg, m, KG_C(0.0), -1);
-        int vhi = paper_table1_k_rr_varcount(s, deg, m, KG_C(0.0), 1);
-        if (vlo - vhi > 0) {
-            st_lo[0] = -bound;
-            st_hi[0] = bound;
-            st_vlo[0] = vlo;
-            st_vhi[0] = vhi;
-            top = 1;
+        const int at_lo = KG_FABS(flo) < KG_FABS(fhi);
+        const kg_real c = at_lo ? lo : hi, fc = at_lo ? flo : fhi;
+        kg_real f2 = KG_C(0.0);
+        int i;
+        for (i = d; i >= 2; --i) {
+            f2 = f2 * c + (kg_real)(i * (i - 1)) * a[i];
+        }
+        xc = f2 != KG_C(0.0) ? KG_SQRT(KG_FABS(KG_C(2.0) * fc / f2)) : KG_C(0.0);
+        xc = at_lo ? lo + xc : hi - xc;
+        if (!(xc > lo && xc < hi)) {
+            xc = lo - flo * (hi - lo) / (fhi - flo);
         }
     }
-    budget = 4 * KG_RR_MAX_ITER;
-    while (top > 0) {
-        kg_real lo, hi, c = KG_C(0.0), x;
-        int vlo, vhi, vc, cnt;
-        --top;
-        lo = st_lo[top];
-        hi = st_hi[top];
-        vlo = st_vlo[top];
-        vhi = st_vhi[top];
-        cnt = vlo - vhi;
-        if (n >= 4) {
-            status = KG_ERR_NO_CONVERGENCE; /* inconsistent counts */
+    if (!(xc > lo && xc < hi)) {
+        xc = KG_C(0.5) * (lo + hi);
+    }
+    for (it = 0; it < 64; ++it) {
+        kg_real f, df, xn;
+        paper_table1_k_rr_eval2(a, d, xc, &f, &df);
+        if (f == KG_C(0.0)) {
             break;
         }
-        if (cnt == 1) {
-            kg_real flo = paper_table1_k_rr_eval(w, dw, lo);
-            kg_real fhi = paper_table1_k_rr_eval(w, dw, hi);
-            if ((flo < KG_C(0.0) && fhi > KG_C(0.0)) || (flo > KG_C(0.0) && fhi < KG_C(0.0))) {
-                if (paper_table1_k_rr_refine(w, dw, lo, hi, flo, &x) != 0) {
-                    status = KG_ERR_NO_CONVERGENCE;
+        if ((f < KG_C(0.0)) == neg_lo) {
+            lo = xc;
+        } else {
+            hi = xc;
+        }
+        xn = xc - f / df;
+        if (KG_FABS(xn - xc) <= tol) {
+            *x = (xn > lo && xn < hi) ? xn : xc; /* converged (xn may sit on the bracket) */
+            return 0;
+        }
+        if (!(xn > lo && xn < hi)) {
+            xn = KG_C(0.5) * (lo + hi); /* also catches df = 0 and NaN */
+        }
+        if (!(hi - lo > tol)) {
+            *x = xn;
+            return 0;
+        }
+        xc = xn;
+    }
+    *x = xc;
+    return it < 64 ? 0 : 1;
+}
+
+/* All real roots by the roots of the derivatives (the method of C. Yuksel, "High-
+ * Performance Polynomial Root Finding for Graphics", HPG 2022; an independent C99
+ * version). Same contract as paper_table1_k_real_roots, plus near-double roots:
+ *   After paper_table1_k_rr_prepare every root lies in |u| <= 1. The (d-1)-th derivative is
+ *   linear; going down one derivative at a time, the roots of p^(k+1) split [-1, 1]
+ *   into pieces where p^(k) is monotonic, so a sign change brackets exactly one root,
+ *   refined by bracketed Newton (paper_table1_k_rr_bracket_newton). No chain of remainders: the
+ *   count stays right in float, where the Sturm chain loses it.
+ *   A critical point c of p where p nearly touches zero is also reported, once: when a
+ *   complex pair x +- iy with |y| <= KG_RR_IMAG_TOL (1 + |t|) would sit there
+ *   (|p(c)| <= |p''(c)| y^2 / 2), as numpy.roots followed by an imaginary-part test
+ *   would keep it. Callers that need exact roots check them (the kinematics polishes
+ *   and tests each one on the loop closures). */
+static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real roots[4],
+                                      int *n_roots)
+{
+    kg_real der[5][5]; /* der[k]: k-th derivative of p, degree d - k */
+    kg_real pts[6];             /* -1, roots of der[k + 1] in (-1, 1), +1 */
+    kg_real found[5];
+    kg_real tscale = KG_C(1.0);
+    int d, k, i, j, np, nf, status;
+    if (n_roots == 0 || coeffs == 0 || roots == 0) {
+        return KG_ERR_BAD_INPUT;
+    }
+    *n_roots = 0;
+    status = paper_table1_k_rr_prepare(coeffs, der[0], &d, &tscale);
+    if (status != KG_OK) {
+        return status;
+    }
+    for (k = 1; k < d; ++k) {
+        for (i = 0; i <= d - k; ++i) {
+            der[k][i] = (kg_real)(i + 1) * der[k - 1][i + 1];
+        }
+        paper_table1_k_rr_normalize(der[k], d - k); /* positive scaling keeps the roots */
+    }
+    /* der[d - 1] is linear: its root starts the cascade. */
+    nf = 0;
+    if (d >= 1) {
+        const kg_real *a = der[d - 1];
+        const kg_real x = -a[0] / a[1];
+        if (x > KG_C(-1.0) && x < KG_C(1.0)) {
+            found[nf++] = x;
+        }
+    }
+    for (k = d - 2; k >= 0; --k) {
+        const kg_real *a = der[k];
+        const int dk = d - k;
+        np = 0;
+        pts[np++] = KG_C(-1.0);
+        for (i = 0; i < nf; ++i) {
+            pts[np++] = found[i];
+        }
+        pts[np++] = KG_C(1.0);
+        nf = 0;
+        for (j = 0; j + 1 < np; ++j) {
+            const kg_real lo = pts[j], hi = pts[j + 1];
+            const kg_real flo = paper_table1_k_rr_eval(a, dk, lo), fhi = paper_table1_k_rr_eval(a, dk, hi);
+            kg_real x;
+            if (flo == KG_C(0.0)) {
+                if (nf == 0 || found[nf - 1] < lo) {
+                    found[nf++] = lo; /* an exact root on a split point */
                 }
-                roots[n++] = x;
                 continue;
             }
-            /* No numerical sign change (rounding): keep bisecting on counts. */
-        }
-        if (paper_table1_k_rr_narrow(lo, hi) || --budget < 0) {
-            if (budget < 0) {
+            if ((flo < KG_C(0.0)) == (fhi < KG_C(0.0)) || fhi == KG_C(0.0)) {
+                continue; /* no sign change: no root inside (an exact one at hi is next) */
+            }
+            const kg_real tol = k == 0 ? KG_RR_STEP_TOL : KG_RR_SPLIT_TOL;
+            if (paper_table1_k_rr_bracket_newton(a, dk, lo, hi, flo, fhi, tol, &x) != 0) {
                 status = KG_ERR_NO_CONVERGENCE;
             }
-            roots[n++] = lo + (hi - lo) * KG_C(0.5); /* cluster: report once */
-            continue;
+            found[nf++] = x;
         }
-        /* Split point off any exact root of w. */
-        for (i = 0; i < 4; ++i) {
-            const kg_real frac[4] = {KG_C(0.5), KG_C(0.4375), KG_C(0.5625), KG_C(0.40625)};
-            c = lo + (hi - lo) * frac[i];
-            if (paper_table1_k_rr_eval(w, dw, c) != KG_C(0.0)) {
-                break;
-            }
-        }
-        vc = paper_table1_k_rr_varcount(s, deg, m, c, 0);
-        if (vc - vhi > 0 && top < 4) {
-            st_lo[top] = c;
-            st_hi[top] = hi;
-            st_vlo[top] = vc;
-            st_vhi[top] = vhi;
-            ++top;
-        }
-        if (vlo - vc > 0 && top < 4) {
-            st_lo[top] = lo;
-            st_hi[top] = c;
-            st_vlo[top] = vlo;
-            st_vhi[top] = vc;
-            ++top;
-        }
-    }
-
-    /* Polish multiple (double) roots of p on p', where they are simple. */
-    if (dg > 0) {
-        for (i = 0; i < n; ++i) {
-            kg_real x = roots[i];
-            kg_real h = KG_RR_CLUSTER_REL * (KG_FABS(x) > KG_C(1.0) ? KG_FABS(x) : KG_C(1.0));
-            kg_real a = x - h, b = x + h;
-            kg_real ga = paper_table1_k_rr_eval(g, dg, a), gb = paper_table1_k_rr_eval(g, dg, b);
-            kg_real fa = paper_table1_k_rr_eval(dp, d - 1, a), fb = paper_table1_k_rr_eval(dp, d - 1, b);
-            int prev_ok = (i == 0) || roots[i - 1] < a;
-            int next_ok = (i == n - 1) || roots[i + 1] > b;
-            if (prev_ok && next_ok && ((ga < KG_C(0.0)) != (gb < KG_C(0.0))) && ga != KG_C(0.0) &&
-                gb != KG_C(0.0) &&
-                ((fa < KG_C(0.0) && fb > KG_C(0.0)) || (fa > KG_C(0.0) && fb < KG_C(0.0)))) {
-                kg_real xr;
-                if (paper_table1_k_rr_refine(dp, d - 1, a, b, fa, &xr) == 0) {
-                    roots[i] = xr;
+        if (k == 0) {
+            /* Near-double roots: critical points (pts[1..np-2]) where p nearly touches 0. */
+            for (j = 1; j + 1 < np; ++j) {
+                const kg_real c = pts[j];
+                const kg_real y = KG_RR_IMAG_TOL * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
+                const kg_real f = paper_table1_k_rr_eval(a, dk, c);
+                kg_real f2 = KG_C(0.0); /* p''(c) of p itself (der[2] is rescaled) */
+                int dup = 0;
+                for (i = dk; i >= 2; --i) {
+                    f2 = f2 * c + (kg_real)(i * (i - 1)) * a[i];
+                }
+                for (i = 0; i < nf; ++i) {
+                    dup = dup || KG_FABS(found[i] - c) <= y;
+                }
+                if (!dup && nf < 4 && KG_FABS(f) <= KG_C(0.5) * KG_FABS(f2) * y * y) {
+                    found[nf++] = c;
                 }
             }
         }
-    }
-
-    /* Insertion sort (the isolation order is already ascending; this is a guard). */
-    for (i = 1; i < n; ++i) {
-        kg_real v = roots[i];
-        int j = i - 1;
-        while (j >= 0 && roots[j] > v) {
-            roots[j + 1] = roots[j];
-            --j;
+        /* Ascending order for the next level (a touch point may be out of place). */
+        for (i = 1; i < nf; ++i) {
+            kg_real v = found[i];
+            int m = i - 1;
+            while (m >= 0 && found[m] > v) {
+                found[m + 1] = found[m];
+                --m;
+            }
+            found[m + 1] = v;
         }
-        roots[j + 1] = v;
     }
-    for (i = 0; i < n; ++i) {
-        roots[i] *= tscale; /* back to t (exact: power of two) */
+    if (d >= 2 && paper_table1_k_rr_eval(der[0], d, KG_C(1.0)) == KG_C(0.0) && nf < 4 &&
+        (nf == 0 || found[nf - 1] < KG_C(1.0))) {
+        found[nf++] = KG_C(1.0); /* an exact root on the bound itself */
     }
-    *n_roots = n;
+    for (i = 0; i < nf; ++i) {
+        roots[i] = found[i] * tscale;
+    }
+    *n_roots = nf;
     return status;
 }
 
@@ -1682,9 +1558,10 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
     for (i = 0; i <= POLY_DEGREE; ++i) {
         scale = KG_FABS(coeffs[i]) > scale ? KG_FABS(coeffs[i]) : scale;
     }
-    /* Roots the finder could not certify (status != OK) are still candidates: the
-     * residual test below decides. */
-    (void)paper_table1_k_real_roots(coeffs, roots, &n_roots);
+    /* Real roots (and near-double ones) by the derivative cascade, which keeps the
+     * count right in float where the Sturm chain loses it. Roots the finder could not
+     * certify (status != OK) are still candidates: the residual test below decides. */
+    (void)paper_table1_k_real_roots_cascade(coeffs, roots, &n_roots);
     for (k = 0; k <= n_roots; ++k) {
         kg_real pose[3], F[3], J[9];
         int ok = 1;
