@@ -1,0 +1,75 @@
+"""Planning options: what the user picks, with defaults that are not geometry keys.
+
+Velocity and acceleration limits belong to the drives and the procedure, not to the
+mechanism, so they are options here (documented in docs/planning.md), not geometry.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+OBJECTIVES = ("time", "jerk")
+
+
+@dataclass
+class PlanOptions:
+    """Options of ``plan``. Units: mm, rad, s.
+
+    objective: "time" (minimum time, a small jerk penalty keeps it smooth) or "jerk"
+      (minimum integrated squared jerk over fixed durations).
+    knots: intervals per phase (approach and insertion each get ``knots``).
+    durations: (approach, insertion) seconds for "jerk"; None: 1.5 x the minimum times.
+    slider_velocity, slider_acceleration: |d_i'| and |d_i''| bounds (mm/s, mm/s^2).
+    angle_velocity, angle_acceleration: |theta_i1'| and |theta_i1''| (rad/s, rad/s^2).
+    insertion_speed: bound on the needle's advance along its axis (mm/s); the needle
+      never retracts during the insertion.
+    singularity_margin: every velocity-Jacobian determinant keeps its home sign and at
+      least this fraction of its home magnitude.
+    max_duration: upper bound of each phase (s); a plan needing longer is refused.
+    """
+
+    objective: str = "time"
+    knots: int = 50
+    durations: tuple | None = None
+    slider_velocity: float = 40.0
+    slider_acceleration: float = 100.0
+    angle_velocity: float = 0.5
+    angle_acceleration: float = 2.0
+    insertion_speed: float = 5.0
+    singularity_margin: float = 0.05
+    max_duration: float = 120.0
+    jerk_weight: float = 1e-4
+    path_weight: float = 0.0
+    tolerance: float = 1e-6
+    max_iter: int = 500
+    verbose: bool = False
+    ipopt: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if int(self.knots) < 4:
+            raise ValueError(f"knots must be at least 4, got {self.knots}")
+        for name in (
+            "slider_velocity",
+            "slider_acceleration",
+            "angle_velocity",
+            "angle_acceleration",
+            "insertion_speed",
+            "max_duration",
+        ):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be positive and finite, got {value}")
+        if not 0 <= self.singularity_margin < 1:
+            raise ValueError(f"singularity_margin must be in [0, 1), got {self.singularity_margin}")
+        if self.durations is not None:
+            d = np.asarray(self.durations, dtype=float)
+            if d.shape != (2,) or not np.all(np.isfinite(d)) or np.any(d <= 0):
+                raise ValueError(f"durations must be two positive seconds, got {self.durations}")
+
+    def velocity_limits(self):
+        return np.array([self.slider_velocity] * 3 + [self.angle_velocity] * 3)
+
+    def acceleration_limits(self):
+        return np.array([self.slider_acceleration] * 3 + [self.angle_acceleration] * 3)

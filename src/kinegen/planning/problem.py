@@ -1,0 +1,218 @@
+"""The optimal-control problems, written with casadi.Opti over pose decision variables.
+
+Poses are the decision variables because the IK is closed form and smooth: the
+actuators are q = IK(pose) as an SX graph, and every actuator, angle, cone, tilt and
+singularity limit is a constraint on functions of the pose. The actuators follow a
+piecewise-cubic trajectory (constant jerk per interval, (q, q', q'') continuous): the
+same polynomial the replay and a controller interpolate.
+
+Two phases share one problem: (a) approach from the start at rest to a pose whose
+needle tip is at the entry with its axis along (target - entry), at rest; (b) straight
+insertion to the target, the tip on the line and the axis along it at every knot. The
+roll about the needle axis is free throughout (the task is 5-DoF).
+"""
+
+import casadi
+import numpy as np
+
+from . import limits
+
+# Typical sizes (mm, rad) that scale the pose and actuator variables and the distances.
+POSE_SCALE = np.array([10.0, 10.0, 0.1, 10.0, 0.1, 0.1])
+ACTUATOR_SCALE = np.array([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
+
+
+class Builder:
+    """One Opti problem: variables, constraint groups, and what to read back."""
+
+    def __init__(self, module, functions, options, elastic=False):
+        self.module, self.f, self.options, self.elastic = module, functions, options, elastic
+        self.opti = casadi.Opti()
+        self.groups = []
+        home = np.asarray(module.HOME_POSE, dtype=float)
+        self.home_dets = np.asarray(functions["limit_terms"](pose=home)["dets"]).ravel()
+        self.ik = functions["ik"]
+
+    def knots(self, poses, where):
+        """q, tip, axis of the columns of ``poses``; their limits become groups."""
+        out = limits.knot_function(self.module).map(poses.shape[1])(pose=poses)
+        margin = self.options.singularity_margin
+        self.groups += limits.pose_groups(self.module, out["limits"], self.home_dets, margin, where)
+        return out["q"], out["tip"], out["axis"]
+
+    def solve(self, objective):
+        penalty = limits.apply(self.opti, self.groups, self.elastic)
+        if self.elastic:
+            objective = penalty + 1e-6 * objective
+        self.opti.minimize(objective)
+        ipopt = {
+            "print_level": 5 if self.options.verbose else 0,
+            "sb": "yes",
+            "tol": self.options.tolerance,
+            "constr_viol_tol": 1e-10,  # the line constraints: the replay's deviation
+            "max_iter": self.options.max_iter,
+            # monotone mu stalls on the free-time problem (tried: 3x the iterations)
+            "mu_strategy": "adaptive",
+        }
+        ipopt.update(self.options.ipopt)
+        self.opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
+        return self.opti.solve()
+
+
+def static_poses(b, task, start_pose):
+    """Entry pose (tip at the entry, axis along the line) and target pose (tip at the
+    target, same axis), each nearest its predecessor. Returns (x_entry, x_target) MX."""
+    opti = b.opti
+    x = opti.variable(6, 2)
+    _, tip_e, axis_e = b.knots(x[:, 0], "at the entry")
+    _, tip_t, axis_t = b.knots(x[:, 1], "at the target")
+    tips, axes = casadi.horzcat(tip_e, tip_t), casadi.horzcat(axis_e, axis_t)
+    e1, e2 = task.normals()
+    opti.subject_to(tips[:, 0] == task.entry)
+    opti.subject_to(tips[:, 1] == task.target)
+    for e in (e1, e2):
+        opti.subject_to(casadi.mtimes(e.reshape(1, 3), axes) == 0)
+    opti.subject_to(casadi.mtimes(task.axis.reshape(1, 3), axes) >= 0.5)
+    scale = casadi.DM(1.0 / POSE_SCALE)
+    objective = casadi.sumsqr((x[:, 0] - start_pose) * scale)
+    objective += casadi.sumsqr((x[:, 1] - x[:, 0]) * scale)
+    opti.set_initial(x, np.column_stack([start_pose, start_pose]))
+    return x, objective
+
+
+class Phase:
+    """One phase: poses X (6, N+1), actuators Q = IK(X), rates V, A at knots, jerk J.
+
+    The rates are decision variables in normalized time tau = t / T and in actuator
+    units of ACTUATOR_SCALE, so the dynamics are linear in them whatever T is (the
+    standard time-scaling of a free-time problem); V, A, J are the physical rates.
+    """
+
+    def __init__(self, b, name, x0, q0, n, duration):
+        opti = b.opti
+        self.name, self.n = name, n
+        self.x_free = casadi.diag(casadi.DM(POSE_SCALE)) @ opti.variable(6, n)
+        self.X = casadi.horzcat(x0, self.x_free)
+        q_free, self.tips, self.axes = b.knots(self.x_free, name)
+        self.Q = casadi.horzcat(q0, q_free)
+        zero = casadi.DM.zeros(6, 1)
+        self.vt, self.at = opti.variable(6, n - 1), opti.variable(6, n - 1)
+        self.jt = opti.variable(6, n)
+        vt = casadi.horzcat(zero, self.vt, zero)  # at rest at both ends
+        at = casadi.horzcat(zero, self.at, zero)
+        if duration is None:
+            self.T = opti.variable()
+            opti.subject_to(opti.bounded(0.1, self.T, b.options.max_duration))
+        else:
+            self.T = casadi.DM(duration)
+        dt = 1.0 / n
+        scale = casadi.diag(casadi.DM(1.0 / ACTUATOR_SCALE))
+        dq = scale @ (self.Q[:, 1:] - self.Q[:, :-1])
+        v0, a0 = vt[:, :-1], at[:, :-1]
+        opti.subject_to(dq == dt * v0 + dt**2 / 2 * a0 + dt**3 / 6 * self.jt)
+        opti.subject_to(vt[:, 1:] == v0 + dt * a0 + dt**2 / 2 * self.jt)
+        opti.subject_to(at[:, 1:] == a0 + dt * self.jt)
+        unscale = casadi.diag(casadi.DM(ACTUATOR_SCALE))
+        self.V = unscale @ vt / self.T
+        self.A = unscale @ at / self.T**2
+        self.J = unscale @ self.jt / self.T**3
+        self.h = self.T / n
+        self._rate_groups(b, unscale @ self.vt, unscale @ self.at)
+
+    def _rate_groups(self, b, v, a):
+        """|v| <= vmax T, |a| <= amax T^2 in normalized time: linear in v, a and T."""
+        vmax, amax = b.options.velocity_limits(), b.options.acceleration_limits()
+        for j, name in enumerate(limits.ACTUATORS):
+            unit = "mm" if j < 3 else "rad"
+            for what, expr, bound, f in (
+                ("velocity", v, vmax, self.T),
+                ("acceleration", a, amax, self.T**2),
+            ):
+                b.groups.append(
+                    limits.Group(
+                        f"{self.name}: {what} of {name}",
+                        expr[j, :],
+                        -bound[j],
+                        bound[j],
+                        f"{unit}/s" if what == "velocity" else f"{unit}/s^2",
+                        0.1 * bound[j],
+                        f,
+                    )
+                )
+
+    def jerk_cost(self, b):
+        """Integral of the squared jerk, each actuator over its acceleration limit."""
+        jerk = casadi.diag(casadi.DM(ACTUATOR_SCALE / b.options.acceleration_limits())) @ self.jt
+        return casadi.sumsqr(jerk) / self.n / self.T**5
+
+    def path_cost(self):
+        """Squared pose steps: pins the free roll and null motions (a regularizer)."""
+        steps = casadi.diag(casadi.DM(1.0 / POSE_SCALE)) @ (self.X[:, 1:] - self.X[:, :-1])
+        return casadi.sumsqr(steps) * self.n
+
+    def smoothing_cost(self, b):
+        """The same in normalized time: a T-independent regularizer for minimum time."""
+        jerk = casadi.diag(casadi.DM(ACTUATOR_SCALE / b.options.acceleration_limits())) @ self.jt
+        return casadi.sumsqr(jerk) / self.n
+
+    def guess(self, opti, x_start, x_end, kin, options, lower=0.0):
+        """Minimum-jerk blend of the poses; actuator rates from its IK."""
+        n = self.n
+        tau = np.linspace(0.0, 1.0, n + 1)
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+        X = x_start[:, None] + (x_end - x_start)[:, None] * s
+        opti.set_initial(self.x_free, X[:, 1:])
+        q = kin.ik(X.T).value / ACTUATOR_SCALE
+        vt = np.gradient(q, tau, axis=0)
+        at = np.gradient(vt, tau, axis=0)
+        opti.set_initial(self.vt, vt[1:-1].T)
+        opti.set_initial(self.at, at[1:-1].T)
+        opti.set_initial(self.jt, (np.diff(at, axis=0) * n).T)
+        if not isinstance(self.T, casadi.DM):
+            opti.set_initial(self.T, self._time_guess(q * ACTUATOR_SCALE, options, lower))
+        return X
+
+    @staticmethod
+    def _time_guess(q, options, lower):
+        """Long enough for the blend's peak rates (1.9 x and 5.8 x the mean ones)."""
+        span = np.ptp(q, axis=0)
+        t_v = 1.875 * span / options.velocity_limits()
+        t_a = np.sqrt(5.77 * span / options.acceleration_limits())
+        return float(max(1.0, lower, 1.2 * t_v.max(), 1.2 * t_a.max()))
+
+
+def insertion_constraints(b, phase, task):
+    """Tip on the line and axis along it at knots 1..N, advancing to the target."""
+    opti = b.opti
+    tips, axes = phase.tips, phase.axes
+    e1, e2 = task.normals()
+    rel = tips - casadi.repmat(casadi.DM(task.entry), 1, phase.n)
+    for e in (e1, e2):
+        row = casadi.DM(e).T
+        opti.subject_to(casadi.mtimes(row, rel) == 0)
+        opti.subject_to(casadi.mtimes(row, axes) == 0)
+    s = casadi.horzcat(0, casadi.mtimes(casadi.DM(task.axis).T, rel))
+    opti.subject_to(s[-1] == task.depth)
+    step = s[1:] - s[:-1]
+    opti.subject_to(step >= 0)  # the needle never retracts
+    b.groups.append(
+        limits.Group(
+            "needle insertion speed",
+            step * phase.n,
+            -np.inf,
+            b.options.insertion_speed,
+            "mm/s",
+            0.1 * b.options.insertion_speed,
+            phase.T,
+        )
+    )
+
+
+def entry_constraints(b, phase, task):
+    """The approach ends with the tip at the entry and the axis along the line."""
+    tips, axes = phase.tips[:, -1], phase.axes[:, -1]
+    e1, e2 = task.normals()
+    b.opti.subject_to(tips == task.entry)
+    for e in (e1, e2):
+        b.opti.subject_to(casadi.mtimes(casadi.DM(e).T, axes) == 0)
+    b.opti.subject_to(casadi.mtimes(casadi.DM(task.axis).T, axes) >= 0.5)
