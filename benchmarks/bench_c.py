@@ -166,7 +166,8 @@ def numpy_times(kin, pose, q, single=300):
 
 
 def scipy_fk_time(kin, pose, q, count=100):
-    """ns per FK by scipy.optimize.root on IK(pose) - q from home; and its max error."""
+    """ns per FK by scipy.optimize.root on IK(pose) - q from home, and how many of the
+    solves landed on the sampled pose (from home a root solve can end in another mode)."""
     home = np.asarray(kin.HOME_POSE, float)
 
     def solve(target):
@@ -176,8 +177,8 @@ def scipy_fk_time(kin, pose, q, count=100):
     t0 = time.perf_counter()
     found = np.array([solve(q[i]) for i in range(count)])
     t = (time.perf_counter() - t0) / count
-    err = np.nanmax(np.abs(found - pose[:count]))
-    return 1e9 * t, err
+    hit = np.abs(found - pose[:count]).max(-1) < 1e-6
+    return 1e9 * t, int(hit.sum()), count
 
 
 def main():
@@ -198,7 +199,7 @@ def main():
     cd = c_times(pose[small], q[small], args.cc, "double")
     cf = c_times(pose[small], q[small], args.cc, "float")
     npy = numpy_times(kin, pose, q)
-    sp_ns, sp_err = scipy_fk_time(kin, pose, q)
+    sp_ns, sp_hit, sp_count = scipy_fk_time(kin, pose, q)
     print(
         f"C: {args.cc} -O2 on this host, {min(args.n, pose.shape[0])} workspace poses; "
         f"NumPy: single pose and per pose in a batch of {pose.shape[0]}"

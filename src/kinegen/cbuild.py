@@ -13,10 +13,11 @@ Functions a row cannot satisfy leave their outputs NaN (the C writes outputs onl
 success). Without a C compiler ``find_compiler()`` is None and ``compile_shared``
 raises ``CompilerMissing``.
 
-Measured (default geometry, gcc 12 -O2, x86-64, 10,000 random rows; see
-tests/test_c_backend.py and docs/c_backend.md): the double build agrees with the NumPy
-backend to <= 1e-11 relative (|a - b| <= 1e-11 max(1, |b|)) for every function, with
-identical status codes.
+Measured (default geometry, gcc 12 -O2, x86-64, 10,000 random rows; tests/test_c_backend.py,
+docs/c_backend.md): the double build agrees with the NumPy backend to <= 1e-11 (normwise
+per row) for every function, with identical status/leg/limit except on ill-posed rows and
+on top-FK searches from arbitrary actuators; the float build to 2e-6 (IK), 1.1e-5 (top
+FK), 2.2e-4 (bottom FK, near-singular rows), 1.2e-4 (Jacobian).
 """
 
 import ctypes
@@ -452,18 +453,25 @@ def _compare_all_modes(c, kin, d):
 
 
 def check(folder, kin, rng, n):
-    """``kinegen build``'s C check: compile (double) and compare IK and FK with NumPy."""
+    """``kinegen build``'s C check: compile (double) and compare every function with
+    NumPy on n random rows; "failed" when an error exceeds 1e-11 (normwise) or a
+    status differs where the answer is well posed (see ``compare``)."""
     import tempfile
 
+    folder = Path(folder)
+    folder = folder / "c" if (folder / "c").is_dir() else folder
     if find_compiler() is None:
         return {"skipped": "no C compiler"}
     with tempfile.TemporaryDirectory(prefix="kinegen-c-") as tmp:
         c = load(compile_shared(folder, tmp), geometry_name(folder))
         report = compare(c, kin, rng, n)
-    out = {}
-    for name in ("ik", "fk", "bottom_fk_all", "jacobian"):
-        out[f"{name} max rel err"] = report[name]["max_rel"]
-        out[f"{name} status mismatches"] = report[name]["status_mismatch"]
+    out, failed = {}, False
+    for name, r in report.items():
+        mismatches = r.get("mismatch_from_ik", 0) if name in SEARCHES else r["status_mismatch"]
+        out[f"{name}: max error (normwise)"] = r["max_normwise"]
+        out[f"{name}: status mismatches"] = mismatches
+        failed |= r["max_normwise"] > 1e-11 or mismatches > 0
+    out["failed"] = failed
     return out
 
 
