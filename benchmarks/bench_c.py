@@ -212,9 +212,8 @@ def main():
         n1, nb = npy.get(name, (float("nan"), float("nan")))
         fails = f"  ({cd[name][1]} failed)" if cd[name][1] else ""
         print(f"{name:18s} {cd[name][0]:10.1f} {cf[name][0]:10.1f} {n1:11.0f} {nb:11.1f}{fails}")
-    print(
-        f"{'scipy root FK':18s} {'':10s} {'':10s} {sp_ns:11.0f} {'':11s}   (max error {sp_err:.1e})"
-    )
+    found = f"({sp_hit}/{sp_count} found the pose)"
+    print(f"{'scipy root FK':18s} {'':10s} {'':10s} {sp_ns:11.0f} {'':11s}   {found}")
     print()
     fk, ik = cd["fk"][0], cd["ik"][0]
     print(
