@@ -85,7 +85,8 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
 
 /* Every real assembly mode of the bottom module for sliders d (3): poses[0..n-1]
  * (p_x, p_y, phi), ascending in phi (a mode at phi = pi last); *n_modes >= 1.
- * Roots of the degree-4 polynomial by a Sturm sequence, each polished by
+ * Real roots of the degree-4 polynomial by the derivative cascade (near-double
+ * roots included), each polished by
  * Newton on the loop closures and kept if the residual is small, duplicates once.
  * Fails: BAD_INPUT, JOINT_LIMIT (leg, STROKE), SINGULAR (elimination degenerates),
  * UNREACHABLE (no real mode).
