@@ -50,8 +50,8 @@ def c_fk():
         return None, f"the C backend did not build: {err}"
 
     def fk(q):
-        out = [lib.fk(row) for row in np.asarray(q)]
-        return np.array([np.asarray(p, dtype=float) for p, _ in out]), np.array([s for _, s in out])
+        b = lib.batch("fk", np.asarray(q, dtype=float))
+        return b.values[0], b.status
 
     return fk, ""
 
