@@ -96,7 +96,7 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 /* ---------------------------------------------------------------- derived kernels */
 
 /* Per leg, d_i = proj_i - side_i sqrt(disc_i) (Eqs. 3-5); disc < 0: unreachable.
- * Operations: add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_ik_terms(const kg_real pose[3], kg_real proj[3], kg_real disc[3])
 {
     const kg_real p_x = pose[0];
@@ -118,7 +118,7 @@ static void paper_table1_k_bottom_ik_terms(const kg_real pose[3], kg_real proj[3
 
 
 /* Coefficients of the degree-4 polynomial in t = tan(phi/2), highest first, and the divided-out t-free factor (zero: degenerate elimination).
- * Operations: add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0. */
+ * Operations: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0. */
 static void paper_table1_k_bottom_poly(const kg_real d[3], kg_real coeffs[5], kg_real content[1])
 {
     const kg_real d_1 = d[0];
@@ -157,7 +157,7 @@ static void paper_table1_k_bottom_poly(const kg_real d[3], kg_real coeffs[5], kg
 
 
 /* p = N / Delta at a root t (Cramer on F_2 - F_1, F_3 - F_1).
- * Operations: add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0. */
+ * Operations: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0. */
 static void paper_table1_k_bottom_from_t(const kg_real d[3], const kg_real tan_half[1], kg_real num[2], kg_real den[1])
 {
     const kg_real d_1 = d[0];
@@ -204,7 +204,7 @@ static void paper_table1_k_bottom_from_t(const kg_real d[3], const kg_real tan_h
 
 
 /* Loop closure F_i = |c_i|^2 - rho_i^2 and dF/dpose, for Newton polishing.
- * Operations: add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_residual(const kg_real d[3], const kg_real pose[3], kg_real F[3], kg_real F_pose[9])
 {
     const kg_real d_1 = d[0];
@@ -246,7 +246,7 @@ static void paper_table1_k_bottom_residual(const kg_real d[3], const kg_real pos
 
 
 /* ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
- * Operations: add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[3])
 {
     const kg_real d_1 = d[0];
@@ -286,7 +286,7 @@ static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real p
 
 
 /* pose_dot = J d_dot; det_pose = 0: type II singular, det_d = 0: type I.
- * Operations: add/sub 56, mul 59, div 1, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_d[1])
 {
     const kg_real d_1 = d[0];
@@ -346,7 +346,7 @@ static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pos
 
 
 /* Parasitic q_x, q_y, psi_z of the top pose (Eqs. 13-15, as derived).
- * Operations: add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1). */
+ * Operations: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1). */
 static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasitic[3])
 {
     const kg_real q_z = pose[0];
@@ -369,7 +369,7 @@ static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasiti
 
 
 /* theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).
- * Operations: add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3). */
+ * Operations: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3). */
 static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real elev[3])
 {
     const kg_real q_z = pose[0];
@@ -420,7 +420,7 @@ static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg
 
 
 /* D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.
- * Operations: add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6). */
+ * Operations: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6). */
 static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_real theta2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
 {
     const kg_real theta_11 = theta1[0];
@@ -482,7 +482,7 @@ static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_rea
 
 
 /* (q, psi) of the platform from the spherical joints O_i3 of the legs.
- * Operations: add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3). */
+ * Operations: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3). */
 static void paper_table1_k_top_pose_from_joints(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6])
 {
     const kg_real theta_11 = theta1[0];
@@ -538,7 +538,7 @@ static void paper_table1_k_top_pose_from_joints(const kg_real theta1[3], const k
 
 
 /* ROBOT.md's top working-mode and limit quantities for a solved leg set.
- * Operations: add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6). */
+ * Operations: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6). */
 static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real theta2[3], const kg_real psi[3], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9])
 {
     const kg_real theta_11 = theta1[0];
@@ -595,7 +595,7 @@ static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real
 
 
 /* pose_dot = J theta1_dot; det_pose = 0: type II singular, det_theta = 0: type I.
- * Operations: add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5). */
+ * Operations: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5). */
 static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_theta[1])
 {
     const kg_real theta_11 = theta1[0];
@@ -770,7 +770,7 @@ static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real p
 
 
 /* T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
- * Operations: add/sub 24, mul 47, div 1, pow 4 (as mul/sqrt), trig 6 (sin 3, cos 3). */
+ * Operations: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3). */
 static void paper_table1_k_robot_transform(const kg_real pose[6], kg_real T_sc[16], kg_real tip[3])
 {
     const kg_real p_x = pose[0];
@@ -831,7 +831,7 @@ static void paper_table1_k_robot_transform(const kg_real pose[6], kg_real T_sc[1
 
 
 /* M with (omega_s, v_tip) = M pose_dot; the whole-robot Jacobian is M diag(J_b, J_t).
- * Operations: add/sub 108, mul 196, div 2, pow 10 (as mul/sqrt), trig 6 (sin 3, cos 3). */
+ * Operations: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3). */
 static void paper_table1_k_robot_twist_map(const kg_real pose[6], kg_real M[36])
 {
     const kg_real p_x = pose[0];

@@ -78,8 +78,9 @@ typedef struct paper_table1_fail {
  * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
  * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: ROBOT.md rules 2-3).
  * Operations:
- *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     around the kernels: 3 sqrt
  */
 int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fail *fail);
 
@@ -91,9 +92,10 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
  * Fails: BAD_INPUT, JOINT_LIMIT (leg, STROKE), SINGULAR (elimination degenerates),
  * UNREACHABLE (no real mode).
  * Operations:
- *     bottom_poly (1): add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_from_t (per root): add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_residual (4 per root): add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     around the kernels: the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves
  */
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail);
@@ -101,10 +103,11 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
 /* The bottom pose in the working mode (ROBOT.md rules 1-3; the candidate nearest
  * home if several qualify). Fails: as bottom_fk_all, and WRONG_MODE.
  * Operations:
- *     bottom_poly (1): add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_from_t (per root): add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_residual (4 per root): add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
+ *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     around the kernels: as bottom_fk_all, + 1 fmod per root (angle wrap)
  */
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -120,10 +123,11 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
  * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
  * WRONG_MODE (det dD/dtheta_i2 has left its home sign: ROBOT.md top rule 4).
  * Operations:
- *     top_ik_terms (1): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *     top_parasitic (1): add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
- *     top_constraints (1): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
+ *     top_ik_terms (1): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_parasitic (1): add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
+ *     top_mode_terms (1): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *     top_constraints (1): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
+ *     around the kernels: 6 acos
  */
 int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_fail *fail);
 
@@ -145,10 +149,11 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
  * seed, then the working-mode checks (ROBOT.md top rules 1-4), then the limits.
  * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
- *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (3): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
+ *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *     top_mode_terms (3): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *     around the kernels: 3 acos + 3 cos (seed); per Newton iteration 1 adjugate 3x3 solve; 4 cos (mode)
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -169,25 +174,27 @@ int paper_table1_parasitic(const kg_real top_pose[3], kg_real out[3]);
 
 /* Actuators q (6) of a pose (6). fail->leg: 1..3 bottom, 4..6 top legs 1..3.
  * Operations:
- *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_ik_terms (1): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *     top_parasitic (1): add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
- *     top_constraints (1): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
+ *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     top_ik_terms (1): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_parasitic (1): add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
+ *     top_mode_terms (1): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *     top_constraints (1): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
+ *     around the kernels: 3 sqrt, 6 acos
  */
 int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail);
 
 /* Pose (6) of actuators q (6) in the working mode of both modules.
  * Operations:
- *     bottom_poly (1): add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_from_t (per root): add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
- *     bottom_residual (4 per root): add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (3): add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
+ *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
+ *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *     top_mode_terms (3): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *     around the kernels: as bottom_fk and top_fk
  */
 int paper_table1_fk(const kg_real q[6], kg_real pose[6], paper_table1_fail *fail);
 
@@ -198,7 +205,8 @@ int paper_table1_fk_nearest(const kg_real q[6], const kg_real previous[6], kg_re
 
 /* T_sc (16, row-major 4x4) of a pose (6). Fails: BAD_INPUT.
  * Operations:
- *     robot_transform (1): add/sub 24, mul 47, div 1, pow 4 (as mul/sqrt), trig 6 (sin 3, cos 3)
+ *     robot_transform (1): add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
+ *     around the kernels: none
  */
 int paper_table1_transform(const kg_real pose[6], kg_real T_sc[16]);
 
@@ -213,9 +221,10 @@ int paper_table1_needle_tip(const kg_real pose[6], kg_real tip[3]);
  * singularity measure); J_pose and J_twist only on success.
  * Fails: BAD_INPUT, SINGULAR (a type-II determinant is zero or J overflows).
  * Operations:
- *     bottom_jacobian (1): add/sub 56, mul 59, div 1, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *     top_jacobian (1): add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5)
- *     robot_twist_map (1): add/sub 108, mul 196, div 2, pow 10 (as mul/sqrt), trig 6 (sin 3, cos 3)
+ *     bottom_jacobian (1): add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     top_jacobian (1): add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
+ *     robot_twist_map (1): add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
+ *     around the kernels: a 6x6 by 6x6 product (216 mul)
  */
 int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_pose[36],
                     kg_real J_twist[36], kg_real dets[4], paper_table1_fail *fail);
@@ -233,21 +242,22 @@ const char *paper_table1_limit_name(int limit);
 /* sizeof(kg_real) this library was built with (4: float, 8: double). */
 int paper_table1_real_size(void);
 
-/* Operation counts of every derived kernel (straight-line code; pow as mul/sqrt):
- *   bottom_ik_terms: add/sub 8, mul 4, div 0, pow 2 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *   bottom_poly: add/sub 50, mul 66, div 0, pow 6 (as mul/sqrt), trig 0
- *   bottom_from_t: add/sub 45, mul 67, div 0, pow 6 (as mul/sqrt), trig 0
- *   bottom_residual: add/sub 33, mul 19, div 0, pow 5 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *   bottom_mode_terms: add/sub 31, mul 26, div 0, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *   bottom_jacobian: add/sub 56, mul 59, div 1, pow 0 (as mul/sqrt), trig 2 (sin 1, cos 1)
- *   top_parasitic: add/sub 7, mul 16, div 1, pow 4 (as mul/sqrt), trig 5 (sin 2, cos 2, atan2 1)
- *   top_ik_terms: add/sub 25, mul 39, div 4, pow 13 (as mul/sqrt), trig 7 (sin 2, cos 2, atan2 3)
- *   top_constraints: add/sub 48, mul 48, div 0, pow 9 (as mul/sqrt), trig 12 (sin 6, cos 6)
- *   top_pose_from_joints: add/sub 50, mul 52, div 4, pow 9 (as mul/sqrt), trig 15 (sin 6, cos 6, atan2 3)
- *   top_mode_terms: add/sub 28, mul 48, div 3, pow 0 (as mul/sqrt), trig 15 (sin 9, cos 6)
- *   top_jacobian: add/sub 171, mul 253, div 12, pow 7 (as mul/sqrt), trig 10 (sin 5, cos 5)
- *   robot_transform: add/sub 24, mul 47, div 1, pow 4 (as mul/sqrt), trig 6 (sin 3, cos 3)
- *   robot_twist_map: add/sub 108, mul 196, div 2, pow 10 (as mul/sqrt), trig 6 (sin 3, cos 3)
+/* Operation counts of every derived kernel (straight-line code; integer powers as
+ * products, half-integer ones as sqrt):
+ *   bottom_ik_terms: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_poly: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *   bottom_from_t: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *   bottom_residual: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_mode_terms: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
+ *   top_ik_terms: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *   top_constraints: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
+ *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *   top_mode_terms: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *   top_jacobian: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
+ *   robot_transform: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
+ *   robot_twist_map: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
  */
 
 #ifdef __cplusplus

@@ -126,12 +126,12 @@ PUBLIC_COSTS = {
     "bottom_fk_all": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "4 per root"),
+        ("bottom_residual", "3 per root, 7 in float"),
     ],
     "bottom_fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "4 per root"),
+        ("bottom_residual", "3 per root, 7 in float"),
         ("bottom_mode_terms", "per root"),
     ],
     "top_ik": [
@@ -157,7 +157,7 @@ PUBLIC_COSTS = {
     "fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "4 per root"),
+        ("bottom_residual", "3 per root, 7 in float"),
         ("bottom_mode_terms", "per root"),
         ("top_ik_terms", "1 (seed)"),
         ("top_constraints", "per Newton iteration, + 2"),
@@ -169,6 +169,20 @@ PUBLIC_COSTS = {
 }
 
 
+# Math the solvers call around the kernels (libm calls and the 3x3 solves).
+SOLVER_COSTS = {
+    "bottom_ik": "3 sqrt",
+    "bottom_fk_all": "the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves",
+    "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
+    "top_ik": "6 acos",
+    "top_fk": "3 acos + 3 cos (seed); per Newton iteration 1 adjugate 3x3 solve; 4 cos (mode)",
+    "ik": "3 sqrt, 6 acos",
+    "fk": "as bottom_fk and top_fk",
+    "transform": "none",
+    "jacobian": "a 6x6 by 6x6 product (216 mul)",
+}
+
+
 def _costs(ops):
     out = {}
     for func, parts in PUBLIC_COSTS.items():
@@ -176,18 +190,31 @@ def _costs(ops):
             {"kernel": k, "times": times, "ops": ops[k], "text": _ops_text(ops[k])}
             for k, times in parts
         ]
+        out[func].append({"kernel": "solver", "times": "", "ops": {}, "text": SOLVER_COSTS[func]})
     return out
 
 
 def _ops_text(ops):
-    """'ADD 3, MUL 4, DIV 0, SQRT 0, TRIG 2 (sin 1, cos 1)': what a firmware engineer asks."""
+    """'add/sub 3, mul 4, div 0, sqrt 1, pow 2 (as mul), trig 2 (sin 1, cos 1)'."""
     add = ops.get("ADD", 0) + ops.get("SUB", 0) + ops.get("NEG", 0)
     trig_names = ["SIN", "COS", "TAN", "ASIN", "ACOS", "ATAN", "ATAN2"]
     trig = {n.lower(): ops[n] for n in trig_names if ops.get(n)}
     trig_text = ", ".join(f"{k} {v}" for k, v in trig.items())
-    text = f"add/sub {add}, mul {ops.get('MUL', 0)}, div {ops.get('DIV', 0)}, "
-    text += f"pow {ops.get('POW', 0)} (as mul/sqrt), trig {sum(trig.values())}"
+    sqrt = ops.get("SQRT", 0)
+    text = f"add/sub {add}, mul {ops.get('MUL', 0)}, div {ops.get('DIV', 0)}, sqrt {sqrt}, "
+    text += f"pow {ops.get('POW', 0) - sqrt} (as mul), trig {sum(trig.values())}"
     return text + (f" ({trig_text})" if trig_text else "")
+
+
+def _with_sqrt(kernel, ops):
+    """Kernel.op_count() counts x**(1/2) as POW: count the square roots apart."""
+    exprs = [e for _, e in kernel.body] + [e for p in kernel.outputs for e in p.items]
+    n = 0
+    for e in exprs:
+        for node in sp.preorder_traversal(sp.sympify(e)):
+            if node.is_Pow and node.exp.is_number and (2 * node.exp).is_odd:
+                n += 1
+    return dict(ops, SQRT=n)
 
 
 def context(desc):
@@ -195,6 +222,7 @@ def context(desc):
     ctx = base_context(desc, printer)
     for kernel, printed in zip(desc.kernels, ctx["kernels"], strict=True):
         _kernel_extra(kernel, printed)
+        printed["ops"] = _with_sqrt(kernel, printed["ops"])
         printed["ops_text"] = _ops_text(printed["ops"])
     ops = {k["name"]: k["ops"] for k in ctx["kernels"]}
     c = desc.constants
