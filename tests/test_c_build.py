@@ -113,3 +113,19 @@ def test_cortex_m4_float(tmp_path):
         print(f"{f:42s} {text:6d} {code:8d} {frame:6d} {worst:11d}")
     assert report["text_total"] < 64 * 1024
     assert max(v[2] for v in funcs.values()) < 4096
+
+
+@pytest.mark.skipif(
+    shutil.which("valgrind") is None or shutil.which("make") is None or not COMPILERS,
+    reason="no valgrind, make or cc",
+)
+def test_example_under_valgrind(tmp_path):
+    """memcheck on the example (IK, FK, tip, a failure): no invalid access, no leak."""
+    work = tmp_path / "c"
+    shutil.copytree(FOLDER, work)
+    _run(["make", "example", f"CC={COMPILERS[0]}", "OPT=-O1 -g"], cwd=work)
+    exe = work / "build" / "double" / "paper_table1_example"
+    cmd = ["valgrind", "--error-exitcode=3", "--leak-check=full", "-q", str(exe)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert "UNREACHABLE, leg 4" in res.stdout
