@@ -1773,7 +1773,8 @@ int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_f
 
 /* Newton on Eq. 25 (NumPy: _newton_top): stop one step after a step below the
  * tolerance (quadratic convergence: that step lands on the rounding floor). */
-static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], int *iterations)
+static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], int *iterations,
+                              kg_real *det_last)
 {
     kg_real D[3], J[9], det[1], step[3];
     int it, done = 0, i;
@@ -1781,6 +1782,7 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
         kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
         *iterations = it;
         paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+        *det_last = det[0];
         for (i = 0; i < 9; ++i) {
             jmax = KG_FABS(J[i]) > jmax ? KG_FABS(J[i]) : jmax;
         }
@@ -1843,14 +1845,25 @@ typedef struct paper_table1_top_terms {
 } paper_table1_top_terms;
 
 static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6],
-                               paper_table1_top_terms *limits)
+                               paper_table1_top_terms *limits, const kg_real *newton_det)
 {
     kg_real knee[3], s_above[3], D[3], J[9], det[1];
     int i, mode;
     paper_table1_k_top_pose_from_joints(theta1, theta2, pose6);
     paper_table1_k_top_mode_terms(theta1, theta2, pose6 + 3, knee, s_above, limits->cos_tilt,
                              limits->link_c);
-    paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+#ifndef KG_USE_FLOAT
+    if (newton_det != 0) {
+        /* Rule 4 needs only the sign of det at the converged theta2. Newton's last
+         * Jacobian is one step (below 1e-12 rad) away; a zero crossing within it would
+         * need |det| <= ~1e-12 max|J|^3, which Newton's singular test rejects. */
+        det[0] = *newton_det;
+    } else
+#endif
+    {
+        (void)newton_det;
+        paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+    }
     mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI &&
            KG_COS(pose6[3]) + KG_COS(pose6[4]) > KG_C(0.0) && det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
     for (i = 0; i < 3; ++i) {
@@ -1889,7 +1902,8 @@ static void paper_table1_continuation(const kg_real theta1[3], kg_real theta2[3]
         for (i = 0; i < 3; ++i) {
             th1[i] = home_theta1[i] + s * (theta1[i] - home_theta1[i]);
         }
-        (void)paper_table1_newton_top(th1, theta2, &it);
+        kg_real det_unused;
+        (void)paper_table1_newton_top(th1, theta2, &it, &det_unused);
         *iterations += it;
     }
 }
@@ -1918,19 +1932,19 @@ static int paper_table1_check_top_inputs(const kg_real theta1[3], const kg_real 
  * limits filled), -1 when not. */
 static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3], kg_real th2[3],
                               int *iterations, int *mode, kg_real pose6[6],
-                              paper_table1_top_terms *limits)
+                              paper_table1_top_terms *limits, kg_real *det_last)
 {
     int status, it = 0;
     *mode = -1;
     *iterations = 0;
     if (seed != 0) {
         paper_table1_copy(th2, seed, 3);
-        return paper_table1_newton_top(theta1, th2, iterations);
+        return paper_table1_newton_top(theta1, th2, iterations, det_last);
     }
     paper_table1_estimate_seed(theta1, th2);
-    status = paper_table1_newton_top(theta1, th2, iterations);
+    status = paper_table1_newton_top(theta1, th2, iterations, det_last);
     if (status == PAPER_TABLE1_OK) {
-        *mode = paper_table1_top_in_mode(theta1, th2, pose6, limits);
+        *mode = paper_table1_top_in_mode(theta1, th2, pose6, limits, det_last);
         if (*mode) {
             return status;
         }
@@ -1941,7 +1955,7 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
      * stage wandered; reported to the template's owner). */
     *mode = -1;
     paper_table1_continuation(theta1, th2, iterations);
-    status = paper_table1_newton_top(theta1, th2, &it);
+    status = paper_table1_newton_top(theta1, th2, &it, det_last);
     *iterations += it;
     return status;
 }
@@ -1949,7 +1963,7 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
 int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
                          int *iterations, paper_table1_fail *fail)
 {
-    kg_real th2[3], pose6[6];
+    kg_real th2[3], pose6[6], det_last = KG_C(0.0);
     paper_table1_top_terms limits;
     int status, iters = 0, mode;
     if (iterations != 0) {
@@ -1959,7 +1973,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    status = paper_table1_top_joints(theta1, seed, th2, &iters, &mode, pose6, &limits);
+    status = paper_table1_top_joints(theta1, seed, th2, &iters, &mode, pose6, &limits, &det_last);
     if (iterations != 0) {
         *iterations = iters;
     }
@@ -1973,7 +1987,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail)
 {
-    kg_real seed[3], theta2[3], out[6], prev_theta[6];
+    kg_real seed[3], theta2[3], out[6], prev_theta[6], det_last = KG_C(0.0);
     paper_table1_top_terms limits;
     int status, mode, iters;
     if (previous != 0) {
@@ -1994,12 +2008,12 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
         return status;
     }
     status = paper_table1_top_joints(theta1, previous != 0 ? seed : 0, theta2, &iters, &mode, out,
-                                &limits);
+                                &limits, &det_last);
     if (status != PAPER_TABLE1_OK) {
         return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     if (mode < 0) {
-        mode = paper_table1_top_in_mode(theta1, theta2, out, &limits);
+        mode = paper_table1_top_in_mode(theta1, theta2, out, &limits, &det_last);
     }
     if (!mode || !paper_table1_finite(out, 6)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
