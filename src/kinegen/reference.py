@@ -66,8 +66,15 @@ def leg_plane_offsets(points):
     )
 
 
-def sample_poses(robot, n, rng, box=None):
-    """n random poses that the robot's IK accepts within every limit."""
+def sample_poses(robot, n, rng, box=None, max_cond=1e4):
+    """n random poses that the robot's IK accepts within every limit.
+
+    max_cond: a singularity margin: poses whose scaled pose-Jacobian condition number
+    (Robot.conditioning) exceeds it are left out, since there IK -> FK is accurate only
+    to about cond * eps * size. For the default geometry 1e4 keeps 99.997% of the
+    reachable poses (max round-trip error 8e-11); the 3 in 1e5 beyond it reach 3e-10.
+    None keeps them all.
+    """
     lo, hi = box or (
         np.array([-90.0, -90.0, -0.4, 190.0, -0.4, -0.4]),
         np.array([90.0, 90.0, 0.4, 330.0, 0.4, 0.4]),
@@ -77,7 +84,11 @@ def sample_poses(robot, n, rng, box=None):
     while sum(len(x) for x in out) < n:
         pose = rng.uniform(lo, hi, size=(2 * n, 6))
         r = robot.ik(pose, check=False)
-        out.append(pose[r.status == 0])
+        ok = r.status == 0
+        if max_cond is not None:
+            cond = robot.conditioning(r.value[ok], pose[ok])
+            ok[ok] = (cond < max_cond).all(-1)
+        out.append(pose[ok])
     return np.concatenate(out)[:n]
 
 

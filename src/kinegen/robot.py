@@ -8,6 +8,7 @@ module's ``Result`` with a per-row status instead.
 """
 
 import importlib.util
+import json
 import os
 from pathlib import Path
 
@@ -40,14 +41,16 @@ def _import_module(path, name):
 
 def load_numpy_module(geometry, out_root=None):
     """Generate (if stale) and import the NumPy module of ``geometry``."""
+    digest = render.inputs_hash(geometry)
     if out_root is None:
-        committed = paths.GENERATED / geometry.name
-        manifest = committed / render.MANIFEST
-        if manifest.is_file() and render.inputs_hash(geometry) in manifest.read_text():
-            out_root = paths.GENERATED
+        manifest = paths.GENERATED / geometry.name / render.MANIFEST
+        if manifest.is_file() and json.loads(manifest.read_text())["inputs_sha256"] == digest:
+            out_root = paths.GENERATED  # the committed module is current: import it as is
         else:
-            out_root = _cache_root() / render.inputs_hash(geometry)[:16]
-    render.generate(geometry, out_root, backends=["python"])
+            out_root = _cache_root() / digest[:16]
+            render.generate(geometry, out_root, backends=["python"])
+    else:
+        render.generate(geometry, out_root, backends=["python"])
     path = Path(out_root) / geometry.name / "python" / f"{geometry.name}_kinematics.py"
     return _import_module(path, f"{geometry.name}_kinematics")
 
@@ -132,3 +135,16 @@ class Robot:
     def jacobian(self, q, pose):
         """(J_pose, J_twist, dets): see the generated module's ``jacobian``."""
         return self.kin.jacobian(q, pose)
+
+    def conditioning(self, q, pose):
+        """Condition numbers (..., 2) of the bottom and top pose Jacobians.
+
+        Angular rows are scaled to lengths (by |b| for phi, r_c for psi) so that the
+        number compares like with like; it grows without bound at a singularity.
+        """
+        kin = self.kin
+        rows = np.r_[1.0, 1.0, kin.METRIC_B, 1.0, kin.METRIC_R_C, kin.METRIC_R_C]
+        cols = np.r_[1.0, 1.0, 1.0, kin.L_1, kin.L_1, kin.L_1]  # theta_i1 as knee travel
+        scaled = self.kin.jacobian(q, pose)[0] * rows[:, None] / cols[None, :]
+        blocks = (scaled[..., :3, :3], scaled[..., 3:, 3:])
+        return np.stack([np.linalg.cond(b) for b in blocks], -1)
