@@ -1229,16 +1229,11 @@ def _top_solve(theta1, seed):
 
 
 def _continuation(theta1, rows):
-    """Newton along theta_1(s) = home + s (theta_1 - home), s = 1/K .. 1, from home.
-
-    A stage that does not converge keeps the last converged iterate (wrapped), so a
-    wandering Newton cannot carry the path off to arbitrary angles.
-    """
+    """Newton along theta_1(s) = home + s (theta_1 - home), s = 1/K .. 1, from home."""
     start = HOME_ACTUATORS[3:]
     theta2 = numpy.broadcast_to(HOME_THETA2, theta1[rows].shape).copy()
     for s in numpy.linspace(0.0, 1.0, CONTINUATION_STEPS + 1)[1:]:
-        stage, ok, _, _ = _newton_top(start + s * (theta1[rows] - start), theta2)
-        theta2[ok] = _wrap(stage[ok])
+        theta2 = _newton_top(start + s * (theta1[rows] - start), theta2)[0]
     return theta2
 
 
