@@ -81,11 +81,14 @@ def static_poses(b, task, start_pose):
 
 
 class Phase:
-    """One phase: poses X (6, N+1), actuators Q = IK(X), rates V, A at knots, jerk J.
+    """One phase: poses X (6, N+1), actuators Q = IK(X) and their rates V at the knots.
 
-    The rates are decision variables in normalized time tau = t / T and in actuator
-    units of ACTUATOR_SCALE, so the dynamics are linear in them whatever T is (the
-    standard time-scaling of a free-time problem); V, A, J are the physical rates.
+    Between knots each actuator is the cubic Hermite polynomial of (q, q') at the two
+    knots: C1, piecewise-constant jerk, the position-velocity-time (PVT) interpolation
+    servo drives run. Its accelerations at both ends of an interval and its jerk are
+    linear in (q, q'), so the only equalities are the task's. Rates are decision
+    variables in normalized time tau = t / T and units of ACTUATOR_SCALE (the standard
+    time-scaling of a free-time problem); V, A, J are the physical ones.
     """
 
     def __init__(self, b, name, x0, q0, n, duration):
@@ -93,31 +96,34 @@ class Phase:
         self.name, self.n = name, n
         self.x_free = casadi.diag(casadi.DM(POSE_SCALE)) @ opti.variable(6, n)
         self.X = casadi.horzcat(x0, self.x_free)
-        q_free, self.tips, self.axes = b.knots(self.x_free, name)
-        self.Q = casadi.horzcat(q0, q_free)
+        q_ik, self.tips, self.axes = b.knots(self.x_free, name)
+        # Lifted: the actuators are variables tied to the IK by equalities, so the
+        # objective and the rate limits are quadratic/linear in them and the IK's
+        # curvature enters only through the multipliers (far better Newton steps).
+        unscale_q = casadi.diag(casadi.DM(ACTUATOR_SCALE))
+        self.q_free = unscale_q @ opti.variable(6, n)
+        opti.subject_to(casadi.diag(casadi.DM(1.0 / ACTUATOR_SCALE)) @ (self.q_free - q_ik) == 0)
+        self.Q = casadi.horzcat(q0, self.q_free)
         zero = casadi.DM.zeros(6, 1)
-        self.vt, self.at = opti.variable(6, n - 1), opti.variable(6, n - 1)
-        self.jt = opti.variable(6, n)
+        self.vt = opti.variable(6, n - 1)
         vt = casadi.horzcat(zero, self.vt, zero)  # at rest at both ends
-        at = casadi.horzcat(zero, self.at, zero)
         if duration is None:
             self.T = opti.variable()
             opti.subject_to(opti.bounded(0.1, self.T, b.options.max_duration))
         else:
             self.T = casadi.DM(duration)
         dt = 1.0 / n
-        scale = casadi.diag(casadi.DM(1.0 / ACTUATOR_SCALE))
-        dq = scale @ (self.Q[:, 1:] - self.Q[:, :-1])
-        v0, a0 = vt[:, :-1], at[:, :-1]
-        opti.subject_to(dq == dt * v0 + dt**2 / 2 * a0 + dt**3 / 6 * self.jt)
-        opti.subject_to(vt[:, 1:] == v0 + dt * a0 + dt**2 / 2 * self.jt)
-        opti.subject_to(at[:, 1:] == a0 + dt * self.jt)
+        dq = casadi.diag(casadi.DM(1.0 / ACTUATOR_SCALE)) @ (self.Q[:, 1:] - self.Q[:, :-1])
+        v0, v1 = vt[:, :-1], vt[:, 1:]
+        a_start = (6 * dq - dt * (4 * v0 + 2 * v1)) / dt**2
+        a_end = (-6 * dq + dt * (2 * v0 + 4 * v1)) / dt**2
+        self.jt = (-12 * dq + 6 * dt * (v0 + v1)) / dt**3
         unscale = casadi.diag(casadi.DM(ACTUATOR_SCALE))
         self.V = unscale @ vt / self.T
-        self.A = unscale @ at / self.T**2
+        self.A = unscale @ casadi.horzcat(a_start, a_end[:, -1]) / self.T**2
         self.J = unscale @ self.jt / self.T**3
         self.h = self.T / n
-        self._rate_groups(b, unscale @ self.vt, unscale @ self.at)
+        self._rate_groups(b, unscale @ self.vt, unscale @ casadi.horzcat(a_start, a_end))
 
     def _rate_groups(self, b, v, a):
         """|v| <= vmax T, |a| <= amax T^2 in normalized time: linear in v, a and T."""
@@ -162,14 +168,12 @@ class Phase:
         s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
         X = x_start[:, None] + (x_end - x_start)[:, None] * s
         opti.set_initial(self.x_free, X[:, 1:])
-        q = kin.ik(X.T).value / ACTUATOR_SCALE
-        vt = np.gradient(q, tau, axis=0)
-        at = np.gradient(vt, tau, axis=0)
+        q = kin.ik(X.T).value
+        opti.set_initial(self.q_free, q[1:].T)
+        vt = np.gradient(q / ACTUATOR_SCALE, tau, axis=0)
         opti.set_initial(self.vt, vt[1:-1].T)
-        opti.set_initial(self.at, at[1:-1].T)
-        opti.set_initial(self.jt, (np.diff(at, axis=0) * n).T)
         if not isinstance(self.T, casadi.DM):
-            opti.set_initial(self.T, self._time_guess(q * ACTUATOR_SCALE, options, lower))
+            opti.set_initial(self.T, self._time_guess(q, options, lower))
         return X
 
     @staticmethod

@@ -1,7 +1,8 @@
 """Replay a plan through the generated FK, as the controller would run it.
 
-The actuators are interpolated with the planner's own polynomial (constant jerk per
-interval: q, q', q'' continuous) at 1 kHz, and the NumPy FK (and the C FK, when the C
+The actuators are interpolated with the planner's own polynomial (the cubic Hermite
+of (q, q') at the knots, as a PVT servo drive does) at 1 kHz, and the NumPy FK (and
+the C FK, when the C
 backend's ``kinegen.cbuild`` is present) recovers the pose; the needle tip's distance
 from the insertion line is reported at the knots and between them.
 """
@@ -22,9 +23,16 @@ def interpolate(phase, rate_hz=RATE_HZ):
     t0, t1 = phase.t[0], phase.t[-1]
     t = np.append(np.arange(t0, t1, 1.0 / rate_hz), t1)
     k = np.clip(np.searchsorted(phase.t, t, side="right") - 1, 0, len(phase.t) - 2)
-    tau = (t - phase.t[k])[:, None]
-    q = phase.q[k] + phase.qd[k] * tau + phase.qdd[k] * tau**2 / 2 + phase.jerk[k] * tau**3 / 6
-    return t, q
+    h = (phase.t[k + 1] - phase.t[k])[:, None]
+    s = (t[:, None] - phase.t[k][:, None]) / h
+    h00, h10, h01, h11 = (
+        2 * s**3 - 3 * s**2 + 1,
+        s**3 - 2 * s**2 + s,
+        3 * s**2 - 2 * s**3,
+        s**3 - s**2,
+    )
+    q0, q1, v0, v1 = phase.q[k], phase.q[k + 1], phase.qd[k], phase.qd[k + 1]
+    return t, h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
 
 
 def _numpy_fk(robot, q):

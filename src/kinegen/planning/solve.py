@@ -28,7 +28,8 @@ class PlanningError(ValueError):
 
 @dataclass
 class PhasePlan:
-    """One phase at its knots: t (N+1,), pose/q/qd/qdd (N+1, 6), jerk (N, 6)."""
+    """One phase at its knots: t (N+1,), pose/q/qd (N+1, 6); qdd (N+1, 6) the
+    acceleration at the start of each interval (the last: at the end); jerk (N, 6)."""
 
     name: str
     t: np.ndarray
