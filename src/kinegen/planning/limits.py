@@ -20,7 +20,10 @@ import numpy as np
 
 ACTUATORS = ("d_1", "d_2", "d_3", "theta_11", "theta_21", "theta_31")
 DETS = ("bottom type II", "bottom type I", "top type II", "top type I")
-N_LIMITS = 14  # rows of knot()'s "limits": d 3, theta1 3, cos_tilt 1, cos_cone 3, dets 4
+# Rows of knot()'s "limits": d 3, theta1 3, cos_tilt 1, cos_cone 3, dets 4, and the
+# reach terms disc 3, k1 3, k2 3 (the sqrt and acos arguments of the IK).
+N_LIMITS = 23
+EPS = 1e-6
 
 
 @dataclass
@@ -54,7 +57,16 @@ def knot_function(module):
     pose = casadi.SX.sym("pose", 6)
     lt = module.limit_terms_expr(pose)
     t_sc, tip = module.robot_transform(pose)
-    lim = casadi.vertcat(lt["d"], lt["theta1"], lt["cos_tilt"], lt["cos_cone"], lt["dets"])
+    lim = casadi.vertcat(
+        lt["d"],
+        lt["theta1"],
+        lt["cos_tilt"],
+        lt["cos_cone"],
+        lt["dets"],
+        lt["disc"],
+        lt["k1"],
+        lt["k2"],
+    )
     return casadi.Function(
         "knot",
         [pose],
@@ -64,9 +76,33 @@ def knot_function(module):
     )
 
 
-def pose_groups(module, lim, home_dets, margin, where):
-    """Limit groups of the knot limits (14 x n): strokes, angles, tilt, cones, margins."""
+def pose_groups(module, lim, home_dets, margin, where, reach=False):
+    """Limit groups of the knot limits: strokes, angles, tilt, cones, margins (and with
+    ``reach`` the IK's domain: each leg able to close its loop)."""
     groups = []
+    if reach:
+        for i in range(3):
+            groups.append(
+                Group(
+                    f"rail reach of bottom leg {i + 1}",
+                    lim[14 + i, :],
+                    EPS,
+                    math.inf,
+                    "mm^2",
+                    100.0,
+                )
+            )
+            for k, row in (("knee", 17), ("S joint", 20)):
+                groups.append(
+                    Group(
+                        f"reach of top leg {i + 1} ({k})",
+                        lim[row + i, :],
+                        -1 + EPS,
+                        1 - EPS,
+                        "",
+                        0.01,
+                    )
+                )
     for i in range(3):
         groups.append(
             Group(
@@ -137,6 +173,20 @@ def apply(opti, groups, elastic):
         else:
             opti.subject_to(expr <= ub * g.factor)
     return penalty
+
+
+def active(sol, groups, tol=1e-6):
+    """Names of the groups at one of their bounds in a solution (the binding limits)."""
+    names = []
+    for g in groups:
+        value = np.atleast_1d(np.asarray(sol.value(g.expr), dtype=float)).ravel()
+        f = float(sol.value(g.factor)) if not isinstance(g.factor, float) else g.factor
+        span = tol * max(1.0, g.scale)
+        low = math.isfinite(g.lb) and np.any(value <= g.lb * f + span)
+        high = math.isfinite(g.ub) and np.any(value >= g.ub * f - span)
+        if low or high:
+            names.append(f"{g.name} ({'lower' if low else 'upper'} limit)")
+    return names
 
 
 def binding(sol, groups, tol=1e-3):

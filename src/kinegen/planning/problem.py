@@ -33,11 +33,12 @@ class Builder:
         self.home_dets = np.asarray(functions["limit_terms"](pose=home)["dets"]).ravel()
         self.ik = functions["ik"]
 
-    def knots(self, poses, where):
+    def knots(self, poses, where, reach=False):
         """q, tip, axis of the columns of ``poses``; their limits become groups."""
         out = limits.knot_function(self.module).map(poses.shape[1])(pose=poses)
         margin = self.options.singularity_margin
-        self.groups += limits.pose_groups(self.module, out["limits"], self.home_dets, margin, where)
+        lim = out["limits"]
+        self.groups += limits.pose_groups(self.module, lim, self.home_dets, margin, where, reach)
         return out["q"], out["tip"], out["axis"]
 
     def solve(self, objective):
@@ -59,25 +60,32 @@ class Builder:
         return self.opti.solve()
 
 
-def static_poses(b, task, start_pose):
+def static_poses(b, task, start_pose, nearest=False):
     """Entry pose (tip at the entry, axis along the line) and target pose (tip at the
-    target, same axis), each nearest its predecessor. Returns (x_entry, x_target) MX."""
+    target, same axis), each nearest its predecessor. Returns (x, objective, gaps):
+    x (6, 2) MX. ``nearest``: the tips only as close as the limits allow (the
+    diagnosis of an unreachable line), gaps their distances from entry and target."""
     opti = b.opti
     x = opti.variable(6, 2)
-    _, tip_e, axis_e = b.knots(x[:, 0], "at the entry")
-    _, tip_t, axis_t = b.knots(x[:, 1], "at the target")
-    tips, axes = casadi.horzcat(tip_e, tip_t), casadi.horzcat(axis_e, axis_t)
+    _, tip_e, axis_e = b.knots(x[:, 0], "at the entry", reach=nearest)
+    _, tip_t, axis_t = b.knots(x[:, 1], "at the target", reach=nearest)
+    axes = casadi.horzcat(axis_e, axis_t)
     e1, e2 = task.normals()
-    opti.subject_to(tips[:, 0] == task.entry)
-    opti.subject_to(tips[:, 1] == task.target)
+    gaps = casadi.vertcat(casadi.norm_2(tip_e - task.entry), casadi.norm_2(tip_t - task.target))
+    if not nearest:
+        opti.subject_to(tip_e == task.entry)
+        opti.subject_to(tip_t == task.target)
     for e in (e1, e2):
         opti.subject_to(casadi.mtimes(e.reshape(1, 3), axes) == 0)
     opti.subject_to(casadi.mtimes(task.axis.reshape(1, 3), axes) >= 0.5)
     scale = casadi.DM(1.0 / POSE_SCALE)
     objective = casadi.sumsqr((x[:, 0] - start_pose) * scale)
     objective += casadi.sumsqr((x[:, 1] - x[:, 0]) * scale)
+    if nearest:
+        tips = casadi.vertcat(tip_e - task.entry, tip_t - task.target)
+        objective = casadi.sumsqr(tips) + 1e-6 * objective
     opti.set_initial(x, np.column_stack([start_pose, start_pose]))
-    return x, objective
+    return x, objective, gaps
 
 
 class Phase:

@@ -83,14 +83,33 @@ def _solve_or_diagnose(build, what):
 
 
 def _static(module, f, options, task, start_pose):
-    def build(elastic):
-        b = Builder(module, f, options, elastic)
-        x, objective = static_poses(b, task, start_pose)
-        return b, objective, lambda sol: np.asarray(sol.value(x))
-
-    what = "the needle line is outside the workspace (no pose reaches entry and target)"
-    x, stats = _solve_or_diagnose(build, what)
-    return x[:, 0], x[:, 1], stats
+    b = Builder(module, f, options)
+    x, objective, _ = static_poses(b, task, start_pose)
+    try:
+        sol = b.solve(objective)
+        x = np.asarray(sol.value(x))
+        return x[:, 0], x[:, 1], b.opti.stats()
+    except RuntimeError:
+        status = b.opti.stats().get("return_status", "unknown")
+    # Diagnosis: the tips as close to entry and target as every limit allows.
+    d = Builder(module, f, options)
+    _, objective, gaps = static_poses(d, task, start_pose, nearest=True)
+    try:
+        sol = d.solve(objective)
+    except RuntimeError:
+        raise PlanningError(f"the needle line is out of reach: IPOPT failed ({status})") from None
+    gap_e, gap_t = np.asarray(sol.value(gaps)).ravel()
+    which = "entry" if gap_e > 1e-3 else "target"
+    gap = gap_e if which == "entry" else gap_t
+    if gap <= 1e-3:
+        raise PlanningError(f"the needle line is reachable but IPOPT failed ({status})")
+    where = "at the entry" if which == "entry" else "at the target"
+    binding = [n for n in limits.active(sol, d.groups) if n.startswith(where)]
+    raise PlanningError(
+        f"the {which} is outside the workspace along this axis: the nearest tip is "
+        f"{gap:.3f} mm away, {where} the limits that bind are",
+        [n.removeprefix(where + ": ") for n in binding] or ["none found"],
+    )
 
 
 def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, durations):
