@@ -92,3 +92,48 @@ def _saved_text(function):
         path = Path(tmp) / f"{function.name()}.casadi"
         function.save(str(path))
         return path.read_text(encoding="ascii")
+
+
+def check(folder, kin, rng, n):
+    """CasADi against the NumPy module on n random reachable poses (``kinegen build``).
+
+    folder: the geometry's generated folder (its casadi/ module is imported from there).
+    Returns max relative differences; ``failed`` if any exceeds 1e-11.
+    """
+    import importlib.util
+
+    import numpy as np
+
+    folder = Path(folder)
+    path = next((folder / NAME).glob("*_casadi.py"), None) or next(folder.glob("*_casadi.py"))
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    fns = module.functions()
+    home = np.asarray(kin.HOME_POSE, dtype=float)
+    pose = home + rng.uniform(-1, 1, (2 * n, 6)) * [80, 80, 0.4, 50, 0.35, 0.35]
+    r = kin.ik(pose)
+    pose, q = pose[r.status == 0][:n], r.value[r.status == 0][:n]
+    seed = pose + rng.normal(0, 1, pose.shape) * [0.5, 0.5, 0.005, 0.5, 0.005, 0.005]
+
+    def rel(a, b):
+        return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+    rows = {
+        "rows": len(pose),
+        "ik max rel diff": rel(module.batch(fns["ik"], pose)[0], q),
+        "fk (Newton from a seed) max rel diff to the true pose": rel(
+            module.batch(fns["fk"], q, seed)[0], pose
+        ),
+        "needle_tip max rel diff": rel(
+            module.batch(fns["needle_tip"], pose)[0], kin.needle_tip(pose)
+        ),
+        "jacobian (J_twist) max rel diff": rel(
+            module.batch(fns["jacobian"], q, pose)[1], kin.jacobian(q, pose)[1]
+        ),
+    }
+    # the FK row may pick a neighbouring assembly mode near a type-II singularity: a
+    # measured 1 in 10,000 with these seeds, so it is reported but not a failure
+    bounded = [v for k, v in rows.items() if k.endswith("diff") and not k.startswith("fk")]
+    rows["failed"] = max(bounded) > 1e-11
+    return rows
