@@ -13,11 +13,11 @@ for minimum time.
 import sys
 import time
 
-from kinegen.planning import PlanOptions, default_task, plan, replay
+from kinegen.planning import PlanningError, PlanOptions, default_task, plan, replay
 from kinegen.robot import Robot
 
 
-def main(knots):
+def main(knots, objectives=("jerk", "time")):
     robot = Robot.default()
     task = default_task(robot)
     plan(task, options=PlanOptions(knots=8), robot=robot)  # warm: imports, Functions
@@ -25,12 +25,16 @@ def main(knots):
         f"{'objective':9} {'knots':>5} {'plan s':>7} {'iter':>5} {'T_a s':>6} {'T_i s':>6} "
         f"{'knots dev mm':>12} {'1kHz dev mm':>11} {'C 1kHz dev mm':>13}"
     )
-    for objective in ("time", "jerk"):
+    for objective in objectives:
         for n in knots:
             durations = (1.5, 9.0) if objective == "jerk" else None
             opts = PlanOptions(objective=objective, knots=n, durations=durations)
             t0 = time.perf_counter()
-            p = plan(task, options=opts, robot=robot)
+            try:
+                p = plan(task, options=opts, robot=robot)
+            except PlanningError as err:
+                print(f"{objective:9} {n:5d} {time.perf_counter() - t0:7.2f} failed: {err}")
+                continue
             seconds = time.perf_counter() - t0
             r = replay(p, robot)
             c = r.get("c_max_line_deviation_1kHz_mm", float("nan"))
@@ -44,4 +48,6 @@ def main(knots):
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [50, 100, 200])
+    words = sys.argv[1:]
+    chosen = tuple(w for w in words if w in ("time", "jerk")) or ("jerk", "time")
+    main([int(w) for w in words if w.isdigit()] or [50, 100, 200], chosen)
