@@ -22,8 +22,17 @@ def test_committed_default_is_what_the_pipeline_renders(tmp_path):
 
 
 def test_every_generated_file_has_a_provenance_header(tmp_path):
+    """Text files open with a banner; CasADi's serialized .casadi files cannot hold one,
+    so MANIFEST.json (geometry hash, inputs hash, version) lists them instead."""
+    import json
+
     g = default_geometry()
-    for rel in render.generate(g, tmp_path, force=True)["files"]:
+    files = render.generate(g, tmp_path, force=True)["files"]
+    manifest = json.loads((tmp_path / g.name / render.MANIFEST).read_text())
+    assert manifest["geometry_sha256"] == g.sha256 and sorted(manifest["files"]) == files
+    for rel in files:
+        if rel.endswith(".casadi"):
+            continue
         head = (tmp_path / g.name / rel).read_text()[:600]
         assert "kinegen" in head and g.sha256 in head and "templates/" in head, rel
 
