@@ -26,6 +26,7 @@ class PlanOptions:
     singularity_margin: every velocity-Jacobian determinant keeps its home sign and at
       least this fraction of its home magnitude.
     max_duration: upper bound of each phase (s); a plan needing longer is refused.
+    expand: expand the NLP to SX before solving (slower to build, see docs/planning.md).
     """
 
     objective: str = "time"
@@ -43,6 +44,7 @@ class PlanOptions:
     tolerance: float = 1e-6
     max_iter: int = 500
     verbose: bool = False
+    expand: bool = False
     ipopt: dict = field(default_factory=dict)
 
     def __post_init__(self):

@@ -12,6 +12,8 @@ insertion to the target, the tip on the line and the axis along it at every knot
 roll about the needle axis is free throughout (the task is 5-DoF).
 """
 
+import time
+
 import casadi
 import numpy as np
 
@@ -32,6 +34,7 @@ class Builder:
         home = np.asarray(module.HOME_POSE, dtype=float)
         self.home_dets = np.asarray(functions["limit_terms"](pose=home)["dets"]).ravel()
         self.ik = functions["ik"]
+        self.started = time.perf_counter()
 
     def knots(self, poses, where, reach=False):
         """q, tip, axis of the columns of ``poses``; their limits become groups."""
@@ -42,6 +45,7 @@ class Builder:
         return out["q"], out["tip"], out["axis"]
 
     def solve(self, objective):
+        self.python_seconds = time.perf_counter() - self.started  # the Opti calls
         penalty = limits.apply(self.opti, self.groups, self.elastic)
         if self.elastic:
             objective = penalty + 1e-6 * objective
@@ -56,8 +60,23 @@ class Builder:
             "mu_strategy": "adaptive",
         }
         ipopt.update(self.options.ipopt)
-        self.opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
-        return self.opti.solve()
+        # No expand: the mapped knot Function (SX inside) keeps one copy of the IK and
+        # of its derivatives; expanding inlines 2N copies and builds the Hessian over
+        # all of them, 5-10 x slower to set up for a few ms per iteration less.
+        plugin = {"expand": self.options.expand, "print_time": False, "record_time": True}
+        self.opti.solver("ipopt", plugin, ipopt)
+        t0 = time.perf_counter()
+        try:
+            return self.opti.solve()
+        finally:
+            # Opti builds the NLP Functions and IPOPT inside solve(): the build is what
+            # the solve's own wall time (record_time) does not cover.
+            total = time.perf_counter() - t0
+            try:
+                solve = self.opti.stats().get("t_wall_total", float("nan"))
+            except RuntimeError:  # failed before IPOPT ran: all of it was the build
+                solve = 0.0
+            self.seconds = {"build": total - solve + self.python_seconds, "solve": solve}
 
 
 def static_poses(b, task, start_pose, nearest=False):
@@ -184,6 +203,15 @@ class Phase:
             opti.set_initial(self.T, self._time_guess(q, options, lower))
         return X
 
+    def warm(self, opti, phase_plan):
+        """Start from a solved plan of the same knots (poses, actuators, rates, T)."""
+        opti.set_initial(self.x_free, phase_plan.pose[1:].T)
+        opti.set_initial(self.q_free, phase_plan.q[1:].T)
+        T = phase_plan.duration
+        opti.set_initial(self.vt, (phase_plan.qd[1:-1] * T / ACTUATOR_SCALE).T)
+        if not isinstance(self.T, casadi.DM):
+            opti.set_initial(self.T, T)
+
     @staticmethod
     def _time_guess(q, options, lower):
         """Long enough for the blend's peak rates (1.9 x and 5.8 x the mean ones)."""
@@ -191,6 +219,14 @@ class Phase:
         t_v = 1.875 * span / options.velocity_limits()
         t_a = np.sqrt(5.77 * span / options.acceleration_limits())
         return float(max(1.0, lower, 1.2 * t_v.max(), 1.2 * t_a.max()))
+
+
+def blend_duration(x_start, x_end, kin, options, lower=0.0, n=50):
+    """A duration in which the minimum-jerk blend of the poses keeps the rate limits."""
+    tau = np.linspace(0.0, 1.0, n + 1)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    X = x_start[:, None] + (x_end - x_start)[:, None] * s
+    return Phase._time_guess(kin.ik(X.T).value, options, lower)
 
 
 def insertion_constraints(b, phase, task):

@@ -11,7 +11,14 @@ from ..robot import Robot
 from . import limits
 from .model import casadi_functions
 from .options import PlanOptions
-from .problem import Builder, Phase, entry_constraints, insertion_constraints, static_poses
+from .problem import (
+    Builder,
+    Phase,
+    blend_duration,
+    entry_constraints,
+    insertion_constraints,
+    static_poses,
+)
 from .task import Task
 
 MIN_JERK_STRETCH = 1.5  # default durations of a minimum-jerk plan: 1.5 x the minimum times
@@ -68,7 +75,7 @@ def _solve_or_diagnose(build, what):
     b, objective, read = build(elastic=False)
     try:
         sol = b.solve(objective)
-        return read(sol), b.opti.stats()
+        return read(sol), {**b.opti.stats(), "seconds": b.seconds}
     except RuntimeError:
         status = b.opti.stats().get("return_status", "unknown")
     e, objective, _ = build(elastic=True)
@@ -112,7 +119,7 @@ def _static(module, f, options, task, start_pose):
     )
 
 
-def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, durations):
+def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, durations, warm=None):
     n = int(options.knots)
 
     def build(elastic):
@@ -123,9 +130,13 @@ def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, du
         insertion = Phase(b, "insertion", approach.X[:, -1], approach.Q[:, -1], n, ti)
         entry_constraints(b, approach, task)
         insertion_constraints(b, insertion, task)
-        approach.guess(b.opti, start_pose, x_entry, kin, options)
-        slowest = 1.5 * task.depth / options.insertion_speed
-        insertion.guess(b.opti, x_entry, x_target, kin, options, slowest)
+        if warm is None:
+            approach.guess(b.opti, start_pose, x_entry, kin, options)
+            slowest = 1.5 * task.depth / options.insertion_speed
+            insertion.guess(b.opti, x_entry, x_target, kin, options, slowest)
+        else:
+            approach.warm(b.opti, warm[0])
+            insertion.warm(b.opti, warm[1])
         if durations is None:
             smooth = approach.smoothing_cost(b) + insertion.smoothing_cost(b)
             objective = approach.T + insertion.T + options.jerk_weight * smooth
@@ -136,6 +147,15 @@ def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, du
 
     what = "no trajectory satisfies the limits"
     return _solve_or_diagnose(build, what)
+
+
+def _slow_durations(kin, options, task, start_pose, x_entry, x_target):
+    """Durations within which the minimum-jerk blends keep every rate limit."""
+    slowest = 1.5 * task.depth / options.insertion_speed
+    return (
+        blend_duration(start_pose, x_entry, kin, options),
+        blend_duration(x_entry, x_target, kin, options, slowest),
+    )
 
 
 def _read(sol, phase):
@@ -171,15 +191,22 @@ def plan(task, start=None, options=None, robot=None):
     x_entry, x_target, static_stats = _static(module, f, options, task, start_pose)
     t_static = time.perf_counter()
     durations = options.durations
-    phases, stats = None, {}
-    if durations is None and options.objective == "jerk":
-        fastest, _ = _trajectory(
-            module, f, robot.kin, options, task, start_pose, x_entry, x_target, None
-        )
-        durations = tuple(MIN_JERK_STRETCH * p.duration for p in fastest)
-    phases, stats = _trajectory(
-        module, f, robot.kin, options, task, start_pose, x_entry, x_target, durations
-    )
+    args = (module, f, robot.kin, options, task, start_pose, x_entry, x_target)
+    runs = []  # stats of every trajectory solve (the minimum-time one warm-started)
+    if durations is None:
+        # Minimum time from a cold start wanders (T overshoots, then IPOPT creeps back
+        # with mu already tiny: 500+ iterations at 100 knots). From the minimum-jerk
+        # plan over durations the blend can surely run in, it is a short local descent.
+        slow = _slow_durations(robot.kin, options, task, start_pose, x_entry, x_target)
+        feasible, warm_stats = _trajectory(*args, slow)
+        fastest, stats = _trajectory(*args, None, warm=feasible)
+        runs.extend([warm_stats, stats])
+        phases = fastest
+        if options.objective == "jerk":
+            durations = tuple(MIN_JERK_STRETCH * p.duration for p in fastest)
+    if durations is not None:
+        phases, stats = _trajectory(*args, durations)
+        runs.append(stats)
     phases[1].t += phases[0].t[-1]
     t_end = time.perf_counter()
     return Plan(
@@ -194,6 +221,10 @@ def plan(task, start=None, options=None, robot=None):
             "static_seconds": t_static - t_load,
             "trajectory_seconds": t_end - t_static,
             "total_seconds": t_end - t0,
+            # build: Opti calls and CasADi's NLP/IPOPT setup; solve: IPOPT's wall time
+            "build_seconds": sum(r["seconds"]["build"] for r in runs),
+            "solve_seconds": sum(r["seconds"]["solve"] for r in runs),
+            "trajectory_solves": len(runs),
             "ipopt_iterations": int(stats.get("iter_count", -1)),
             "ipopt_seconds": float(stats.get("t_wall_total", np.nan)),
             "static_iterations": int(static_stats.get("iter_count", -1)),
