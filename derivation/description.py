@@ -223,6 +223,60 @@ def symbolic_kernels():
             ],
         )
     )
+    k1, k2, theta, knees, heights, tilt, links, det_d = top.ik_solution_terms()
+    ks.append(
+        Kernel(
+            "top_ik_solution",
+            "top_ik_terms, top_parasitic, top_mode_terms and det of top_constraints fused "
+            "at theta = (acos(k1) - elev, -acos(k2) - elev); valid where |k1|, |k2| <= 1.",
+            _inputs(POSE_T),
+            [
+                _port("k1", k1, "law-of-cosines argument, knee"),
+                _port("k2", k2, "law-of-cosines argument, S joint"),
+                _port("theta", theta, "theta_11..theta_31, theta_12..theta_32 [rad]"),
+                _port("knee", knees, "sin(theta_i1 - theta_i2), > 0: outward"),
+                _port("s_above", heights, "O_i3 above O_i2 [mm]"),
+                _port("cos_tilt", [tilt], "z_c . z_b"),
+                _matrix_port("link_c", links, "r_i2 / l_2 in {c}"),
+                _port("det", [det_d], "det dD/dtheta_i2"),
+            ],
+        )
+    )
+    pose6, knees, heights, tilt, links, cos_sum = top.fk_check_terms()
+    ks.append(
+        Kernel(
+            "top_fk_terms",
+            "top_pose_from_joints and top_mode_terms fused for solved joints, with the "
+            "rotation taken from the joint triangle instead of sin/cos of psi.",
+            _inputs(ACTIVE, PASSIVE),
+            [
+                _port("pose6", pose6, "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z"),
+                _port("knee", knees, "sin(theta_i1 - theta_i2), > 0: outward"),
+                _port("s_above", heights, "O_i3 above O_i2 [mm]"),
+                _port("cos_tilt", [tilt], "z_c . z_b"),
+                _matrix_port("link_c", links, "r_i2 / l_2 in {c}"),
+                _port("cos_sum", [cos_sum], "cos(psi_x) + cos(psi_y)"),
+            ],
+        )
+    )
+    cos1, sin1 = top.active_trig_symbols()
+    F1, JF1, det1 = top.distance_constraints_trig()
+    ks.append(
+        Kernel(
+            "top_constraints_trig",
+            "top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.",
+            _inputs(
+                ("cos1", tuple(cos1), "cos(theta_i1)"),
+                ("sin1", tuple(sin1), "sin(theta_i1)"),
+                PASSIVE,
+            ),
+            [
+                _port("D", list(F1), "squared S-joint distances - 3 r_c^2 [mm^2]"),
+                _matrix_port("D_theta2", JF1, "dD/dtheta_i2"),
+                _port("det", [det1], "det dD/dtheta_i2"),
+            ],
+        )
+    )
     gx, gt = top.constraint_jacobians()
     jt, det_tx, det_tt = velocity.implicit_jacobian(gx, gt, "t")
     ks.append(
@@ -305,6 +359,9 @@ def describe(geometry):
         "top_pose_from_joints",
         "top_mode_terms",
         "top_jacobian",
+        "top_ik_solution",
+        "top_fk_terms",
+        "top_constraints_trig",
         "robot_transform",
         "robot_twist_map",
     ]

@@ -184,3 +184,83 @@ def constraint_jacobians():
     """dG/d(q_z, psi_x, psi_y) (type II) and dG/dtheta_i1 (type I, diagonal)."""
     G = leg_length_constraints()
     return G.jacobian(sp.Matrix([q_z, psi_x, psi_y])), G.jacobian(sp.Matrix(theta1))
+
+
+def ik_solution_terms():
+    """The closed-form IK with every limit and mode quantity of its solution, fused.
+
+    theta_i1, theta_i2 of ik_leg_terms substituted into the knee signs, S-joint
+    heights, tilt, upper links and det dD/dtheta_i2, so one kernel shares their trig.
+    Returns (k1, k2, theta (theta_11..theta_31, theta_12..theta_32), knee, s_above,
+    cos_tilt, link_c, det_d) in terms of (q_z, psi_x, psi_y).
+    """
+    from .velocity import determinant
+
+    legs = ik_leg_terms()
+    _, _, pz, _ = parasitic_motion()
+    th1 = [sp.acos(leg[2]) - sp.atan2(leg[1], leg[0]) for leg in legs]
+    th2 = [-sp.acos(leg[3]) - sp.atan2(leg[1], leg[0]) for leg in legs]
+    sub = {psi_z: pz} | {theta1[i]: th1[i] for i in range(3)}
+    sub |= {theta2[i]: th2[i] for i in range(3)}
+    _, jac = distance_constraints()
+
+    def fused(e):
+        # sin/cos of acos(k) - atan2(h, rho) expand to sqrt(1 - k^2), rho / |(rho, h)|:
+        # no trig of the solved angles is left, only that of psi_x, psi_y.
+        return sp.expand_trig(e.xreplace(sub))
+
+    return (
+        [leg[2] for leg in legs],
+        [leg[3] for leg in legs],
+        th1 + th2,
+        [fused(e) for e in knee_signs()],
+        [fused(e) for e in s_joint_heights()],
+        fused(rotation()[2, 2]),
+        upper_links_in_platform().applyfunc(fused),
+        fused(determinant(jac, "d")),
+    )
+
+
+def fk_check_terms():
+    """Pose and mode/limit quantities of solved joints, from R_bc of the joint triangle.
+
+    Returns (pose6, knee, s_above, cos_tilt, link_c, cos_sum) with cos_sum =
+    cos(psi_x) + cos(psi_y) (ROBOT.md top rule); the rotation comes straight from the
+    spherical joints, so no sin/cos of the recovered angles is needed.
+    """
+    q, rot, psi = pose_from_joints()
+    links = sp.Matrix.vstack(*[link(1, theta2[i], i).T for i in range(3)])
+    # sin(theta_i1 - theta_i2) expanded shares the sin/cos the joint points need;
+    # cos(atan2(y, x)) is x / |(x, y)| (SymPy evaluates it so).
+    return (
+        list(q) + list(psi),
+        [sp.expand_trig(e) for e in knee_signs()],
+        s_joint_heights(),
+        rot[2, 2],
+        (rot.T * links.T).T,
+        sp.cos(psi[0]) + sp.cos(psi[1]),
+    )
+
+
+def active_trig_symbols():
+    """cos(theta_i1), sin(theta_i1) as inputs: constant over a Newton solve in theta_i2."""
+    cos1 = list(sp.symbols("cos_theta_11 cos_theta_21 cos_theta_31", real=True))
+    sin1 = list(sp.symbols("sin_theta_11 sin_theta_21 sin_theta_31", real=True))
+    return cos1, sin1
+
+
+def distance_constraints_trig():
+    """distance_constraints with cos/sin(theta_i1) as symbols (see active_trig_symbols).
+
+    Newton on theta_i2 keeps theta_i1 fixed; taking their trig as inputs evaluates it
+    once per solve instead of once per iteration. Returns (F, J, det J).
+    """
+    from .velocity import determinant
+
+    cos1, sin1 = active_trig_symbols()
+    sub = {sp.cos(theta1[i]): cos1[i] for i in range(3)}
+    sub |= {sp.sin(theta1[i]): sin1[i] for i in range(3)}
+    F, J = distance_constraints()
+    out = F.xreplace(sub), J.xreplace(sub), determinant(J, "d").xreplace(sub)
+    assert not (set(theta1) & set().union(*(e.free_symbols for e in out[0]))), "theta1 left"
+    return out

@@ -481,119 +481,6 @@ static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_rea
 }
 
 
-/* (q, psi) of the platform from the spherical joints O_i3 of the legs.
- * Operations: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3). */
-static void paper_table1_k_top_pose_from_joints(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6])
-{
-    const kg_real theta_11 = theta1[0];
-    const kg_real theta_21 = theta1[1];
-    const kg_real theta_31 = theta1[2];
-    const kg_real theta_12 = theta2[0];
-    const kg_real theta_22 = theta2[1];
-    const kg_real theta_32 = theta2[2];
-    const kg_real w0 = KG_COS(theta_11);
-    const kg_real w1 = KG_COS(theta_12);
-    const kg_real w2 = KG_COS(theta_21);
-    const kg_real w3 = KG_COS(theta_22);
-    const kg_real w4 = KG_COS(theta_31);
-    const kg_real w5 = KG_COS(theta_32);
-    const kg_real w6 = KG_C(33.333333333333336)*w2 + KG_C(33.333333333333336)*w3 + KG_C(33.333333333333336)*w4 + KG_C(33.333333333333336)*w5;
-    const kg_real w7 = KG_C(57.735026918962575)*w2 + KG_C(57.735026918962575)*w3 - KG_C(57.735026918962575)*w4 - KG_C(57.735026918962575)*w5;
-    const kg_real w8 = KG_SIN(theta_11);
-    const kg_real w9 = KG_SIN(theta_12);
-    const kg_real w10 = KG_SIN(theta_21);
-    const kg_real w11 = KG_SIN(theta_22);
-    const kg_real w12 = KG_SIN(theta_31);
-    const kg_real w13 = KG_SIN(theta_32);
-    const kg_real w14 = KG_C(66.666666666666671)*w10 + KG_C(66.666666666666671)*w11 + KG_C(66.666666666666671)*w12 + KG_C(66.666666666666671)*w13;
-    const kg_real w15 = KG_C(173.20508075688772)*w2 + KG_C(173.20508075688772)*w3 + KG_C(47.999977619994787);
-    const kg_real w16 = KG_C(200.0)*w8 + KG_C(200.0)*w9;
-    const kg_real w17 = -KG_C(200.0)*w12 - KG_C(200.0)*w13 + w16;
-    const kg_real w18 = -KG_C(173.20508075688772)*w4 - KG_C(173.20508075688772)*w5 + KG_C(-47.999977619994787);
-    const kg_real w19 = -KG_C(200.0)*w10 - KG_C(200.0)*w11 + w16;
-    const kg_real w20 = w15*w17 - w18*w19;
-    const kg_real w21 = KG_C(200.0)*w0 + KG_C(200.0)*w1 + KG_C(83.138400000000004);
-    const kg_real w22 = -w21 - KG_C(100.0)*w4 - KG_C(100.0)*w5;
-    const kg_real w23 = -KG_C(100.0)*w2 - w21 - KG_C(100.0)*w3;
-    const kg_real w24 = -w15*w22 + w18*w23;
-    const kg_real w25 = (w24*w24);
-    const kg_real w26 = -w17*w23 + w19*w22;
-    const kg_real w27 = (w26*w26);
-    const kg_real w28 = (w20*w20) + w25 + w27;
-    const kg_real w29 = (KG_C(1.0)/KG_SQRT(w28));
-    const kg_real w30 = w26*w29;
-    const kg_real w31 = w24*w29;
-    const kg_real w32 = (KG_C(1.0)/w28);
-    const kg_real w33 = -w7;
-    const kg_real w34 = w14 - KG_C(133.33333333333334)*w8 - KG_C(133.33333333333334)*w9;
-    const kg_real w35 = KG_C(133.33333333333334)*w0 + KG_C(133.33333333333334)*w1 + w6 + KG_C(55.425600000000003);
-    const kg_real w36 = (KG_C(1.0)/KG_SQRT((w33*w33) + (w34*w34) + (w35*w35)));
-    pose6[0] = KG_C(66.666666666666671)*w0 + KG_C(66.666666666666671)*w1 - w6;
-    pose6[1] = w7;
-    pose6[2] = -w14 - KG_C(66.666666666666671)*w8 - KG_C(66.666666666666671)*w9;
-    pose6[3] = KG_ATAN2(-w30, w31);
-    pose6[4] = KG_ATAN2(w20*w29, KG_SQRT(w25*w32 + w27*w32));
-    pose6[5] = KG_ATAN2(-w30*w34*w36 + w31*w33*w36, w35*w36);
-}
-
-
-/* ROBOT.md's top working-mode and limit quantities for a solved leg set.
- * Operations: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6). */
-static void paper_table1_k_top_mode_terms(const kg_real theta1[3], const kg_real theta2[3], const kg_real psi[3], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9])
-{
-    const kg_real theta_11 = theta1[0];
-    const kg_real theta_21 = theta1[1];
-    const kg_real theta_31 = theta1[2];
-    const kg_real theta_12 = theta2[0];
-    const kg_real theta_22 = theta2[1];
-    const kg_real theta_32 = theta2[2];
-    const kg_real psi_x = psi[0];
-    const kg_real psi_y = psi[1];
-    const kg_real psi_z = psi[2];
-    const kg_real w0 = KG_SIN(theta_12);
-    const kg_real w1 = KG_SIN(theta_22);
-    const kg_real w2 = KG_SIN(theta_32);
-    const kg_real w3 = KG_COS(psi_x);
-    const kg_real w4 = KG_COS(psi_y);
-    const kg_real w5 = w3*w4;
-    const kg_real w6 = KG_SIN(psi_x);
-    const kg_real w7 = KG_SIN(psi_z);
-    const kg_real w8 = w6*w7;
-    const kg_real w9 = KG_SIN(psi_y);
-    const kg_real w10 = KG_COS(psi_z);
-    const kg_real w11 = -w10*w3*w9 + w8;
-    const kg_real w12 = KG_COS(theta_12);
-    const kg_real w13 = w10*w6;
-    const kg_real w14 = w3*w7;
-    const kg_real w15 = w13 + w14*w9;
-    const kg_real w16 = w13*w9 + w14;
-    const kg_real w17 = KG_COS(theta_22);
-    const kg_real w18 = (KG_C(0.5))*w4;
-    const kg_real w19 = w17*w18;
-    const kg_real w20 = w10*w3 - w8*w9;
-    const kg_real w21 = KG_C(0.8660254037844386)*w17;
-    const kg_real w22 = (KG_C(0.5))*w9;
-    const kg_real w23 = KG_COS(theta_32);
-    const kg_real w24 = KG_C(0.8660254037844386)*w23;
-    knee[0] = KG_SIN(theta_11 - theta_12);
-    knee[1] = KG_SIN(theta_21 - theta_22);
-    knee[2] = KG_SIN(theta_31 - theta_32);
-    s_above[0] = -KG_C(200.0)*w0;
-    s_above[1] = -KG_C(200.0)*w1;
-    s_above[2] = -KG_C(200.0)*w2;
-    cos_tilt[0] = w5;
-    link_c[0] = -w0*w11 + w10*w12*w4;
-    link_c[1] = -w0*w15 - w12*w4*w7;
-    link_c[2] = -w0*w5 + w12*w9;
-    link_c[3] = -w1*w11 - w10*w19 + KG_C(0.8660254037844386)*w16*w17;
-    link_c[4] = -w1*w15 + w19*w7 + w20*w21;
-    link_c[5] = -w1*w5 - w17*w22 - w21*w4*w6;
-    link_c[6] = -w10*w18*w23 - w11*w2 - w16*w24;
-    link_c[7] = -w15*w2 - w20*w24 + (KG_C(0.5))*w23*w4*w7;
-    link_c[8] = -w2*w5 - w22*w23 + KG_C(0.8660254037844386)*w23*w4*w6;
-}
-
-
 /* pose_dot = J theta1_dot; det_pose = 0: type II singular, det_theta = 0: type I.
  * Operations: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5). */
 static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_theta[1])
@@ -766,6 +653,310 @@ static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real p
     J[8] = -w150*(-w135*w137 + w140*w84);
     det_pose[0] = w143;
     det_theta[0] = w145*w147*w149;
+}
+
+
+/* top_ik_terms, top_parasitic, top_mode_terms and det of top_constraints fused at theta = (acos(k1) - elev, -acos(k2) - elev); valid where |k1|, |k2| <= 1.
+ * Operations: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3). */
+static void paper_table1_k_top_ik_solution(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real theta[6], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9], kg_real det[1])
+{
+    const kg_real q_z = pose[0];
+    const kg_real psi_x = pose[1];
+    const kg_real psi_y = pose[2];
+    const kg_real w0 = KG_SIN(psi_x);
+    const kg_real w1 = (w0*w0);
+    const kg_real w2 = KG_SIN(psi_y);
+    const kg_real w3 = KG_COS(psi_x);
+    const kg_real w4 = KG_COS(psi_y);
+    const kg_real w5 = w3 + w4;
+    const kg_real w6 = (w2*w2);
+    const kg_real w7 = w1*w6;
+    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w5*w5) + w7));
+    const kg_real w9 = w2*w8;
+    const kg_real w10 = w1*w9;
+    const kg_real w11 = w5*w9;
+    const kg_real w12 = w11*w3;
+    const kg_real w13 = q_z - KG_C(60.0)*w10 - KG_C(60.0)*w12;
+    const kg_real w14 = (w13*w13);
+    const kg_real w15 = w7*w8;
+    const kg_real w16 = w5*w8;
+    const kg_real w17 = w16*w3;
+    const kg_real w18 = -KG_C(90.0)*w4*w5*w8;
+    const kg_real w19 = -KG_C(30.0)*w15 - KG_C(30.0)*w17 - w18 + KG_C(-55.425600000000003);
+    const kg_real w20 = (w19*w19);
+    const kg_real w21 = KG_SQRT(w14 + w20);
+    const kg_real w22 = KG_C(0.0025000000000000001)*w21;
+    const kg_real w23 = w0*w16;
+    const kg_real w24 = KG_C(51.96152422706632)*w23;
+    const kg_real w25 = w0*w3;
+    const kg_real w26 = w25*w6*w8;
+    const kg_real w27 = KG_C(51.96152422706632)*w26;
+    const kg_real w28 = q_z + KG_C(30.0)*w10 + KG_C(30.0)*w12;
+    const kg_real w29 = w24 - w27 + w28;
+    const kg_real w30 = (w29*w29);
+    const kg_real w31 = w0*w4;
+    const kg_real w32 = w31*w9;
+    const kg_real w33 = w0*w11;
+    const kg_real w34 = w25*w9;
+    const kg_real w35 = KG_C(77.94228634059948)*w33 - KG_C(77.94228634059948)*w34;
+    const kg_real w36 = KG_C(25.98076211353316)*w32 + w35;
+    const kg_real w37 = KG_C(60.0)*w1*w6*w8 + KG_C(60.0)*w3*w5*w8 - w36 + KG_C(-55.425600000000003);
+    const kg_real w38 = (w37*w37);
+    const kg_real w39 = KG_SQRT(w30 + w38);
+    const kg_real w40 = KG_C(0.0025000000000000001)*w39;
+    const kg_real w41 = -w24 + w27 + w28;
+    const kg_real w42 = (w41*w41);
+    const kg_real w43 = KG_C(60.0)*w15 + KG_C(60.0)*w17 + w36 + KG_C(-55.425600000000003);
+    const kg_real w44 = (w43*w43);
+    const kg_real w45 = KG_SQRT(w42 + w44);
+    const kg_real w46 = KG_C(0.0025000000000000001)*w45;
+    const kg_real w47 = KG_ATAN2(w13, w19);
+    const kg_real w48 = KG_ACOS(w22);
+    const kg_real w49 = KG_ATAN2(w29, w37);
+    const kg_real w50 = KG_ACOS(w40);
+    const kg_real w51 = KG_ATAN2(w41, w43);
+    const kg_real w52 = KG_ACOS(w46);
+    const kg_real w53 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w14 - KG_C(6.2500000000000003e-06)*w20 + KG_C(1.0));
+    const kg_real w54 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w30 - KG_C(6.2500000000000003e-06)*w38 + KG_C(1.0));
+    const kg_real w55 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w42 - KG_C(6.2500000000000003e-06)*w44 + KG_C(1.0));
+    const kg_real w56 = KG_C(0.5)*q_z;
+    const kg_real w57 = w53/w21;
+    const kg_real w58 = w19*w57;
+    const kg_real w59 = w54/w39;
+    const kg_real w60 = w37*w59;
+    const kg_real w61 = KG_C(25.98076211353316)*w23;
+    const kg_real w62 = KG_C(25.98076211353316)*w26;
+    const kg_real w63 = KG_C(15.0)*w10 + KG_C(15.0)*w12 + w56;
+    const kg_real w64 = w55/w45;
+    const kg_real w65 = w43*w64;
+    const kg_real w66 = w3*w4;
+    const kg_real w67 = -w10 - w12;
+    const kg_real w68 = KG_C(0.0025000000000000001)*q_z;
+    const kg_real w69 = -KG_C(0.14999999999999999)*w10 - KG_C(0.14999999999999999)*w12 + w58 + w68;
+    const kg_real w70 = -w13*w57 - KG_C(0.074999999999999997)*w15 - KG_C(0.074999999999999997)*w17 + KG_C(0.22500000000000001)*w4*w5*w8 + KG_C(-0.13856400000000002);
+    const kg_real w71 = w16*w4;
+    const kg_real w72 = w23 - w26;
+    const kg_real w73 = w2*w70;
+    const kg_real w74 = KG_C(0.12990381056766578)*w23;
+    const kg_real w75 = KG_C(0.12990381056766578)*w26;
+    const kg_real w76 = KG_C(0.074999999999999997)*w10 + KG_C(0.074999999999999997)*w12 + w68;
+    const kg_real w77 = w60 + w74 - w75 + w76;
+    const kg_real w78 = w33 - w34;
+    const kg_real w79 = KG_C(0.064951905283832892)*w32 + KG_C(0.19485571585149869)*w33 - KG_C(0.19485571585149869)*w34;
+    const kg_real w80 = KG_C(0.14999999999999999)*w1*w6*w8 - w29*w59 + KG_C(0.14999999999999999)*w3*w5*w8 - w79 + KG_C(-0.13856400000000002);
+    const kg_real w81 = KG_C(0.8660254037844386)*w80;
+    const kg_real w82 = (KG_C(0.5))*w71;
+    const kg_real w83 = w15 + w17;
+    const kg_real w84 = (KG_C(0.5))*w32;
+    const kg_real w85 = (KG_C(0.5))*w2;
+    const kg_real w86 = w65 - w74 + w75 + w76;
+    const kg_real w87 = KG_C(0.14999999999999999)*w15 + KG_C(0.14999999999999999)*w17 - w41*w64 + w79 + KG_C(-0.13856400000000002);
+    const kg_real w88 = KG_C(0.8660254037844386)*w87;
+    const kg_real w89 = KG_C(38.97114317029974)*w34;
+    const kg_real w90 = KG_C(38.97114317029974)*w33;
+    const kg_real w91 = KG_C(12.99038105676658)*w32;
+    const kg_real w92 = KG_C(2.7755575615628914e-17)*w15 + KG_C(2.7755575615628914e-17)*w17 + w18 + KG_C(5.5511151231257827e-17);
+    const kg_real w93 = -w89 + w90 + w91 - w92;
+    const kg_real w94 = KG_C(400.0)*w69;
+    const kg_real w95 = KG_C(51.96152422706632)*w23;
+    const kg_real w96 = KG_C(51.96152422706632)*w26;
+    const kg_real w97 = KG_C(90.0)*w10 + KG_C(90.0)*w12;
+    const kg_real w98 = w95 - w96 - w97;
+    const kg_real w99 = KG_C(400.0)*w70;
+    const kg_real w100 = KG_C(25.98076211353316)*w32 + w35;
+    const kg_real w101 = KG_C(200.0)*w86;
+    const kg_real w102 = KG_C(41569.219381653056)*w72;
+    const kg_real w103 = KG_C(103.92304845413264)*w15 + KG_C(103.92304845413264)*w17 + KG_C(-1.1102230246251565e-16);
+    const kg_real w104 = KG_C(346.41016151377545)*w86;
+    const kg_real w105 = w89 - w90 - w91 - w92;
+    const kg_real w106 = KG_C(200.0)*w77;
+    const kg_real w107 = -w95 + w96 - w97;
+    const kg_real w108 = KG_C(51.96152422706632)*w15;
+    const kg_real w109 = KG_C(51.96152422706632)*w17;
+    const kg_real w110 = KG_C(22.5)*w32 + KG_C(67.5)*w33 - KG_C(67.5)*w34;
+    k1[0] = w22;
+    k1[1] = w40;
+    k1[2] = w46;
+    k2[0] = w22;
+    k2[1] = w40;
+    k2[2] = w46;
+    theta[0] = -w47 + w48;
+    theta[1] = -w49 + w50;
+    theta[2] = -w51 + w52;
+    theta[3] = -w47 - w48;
+    theta[4] = -w49 - w50;
+    theta[5] = -w51 - w52;
+    knee[0] = KG_C(0.0050000000000000001)*w21*w53;
+    knee[1] = KG_C(0.0050000000000000001)*w39*w54;
+    knee[2] = KG_C(0.0050000000000000001)*w45*w55;
+    s_above[0] = -KG_C(30.0)*w10 - KG_C(30.0)*w12 + w56 + KG_C(200.0)*w58;
+    s_above[1] = KG_C(200.0)*w60 + w61 - w62 + w63;
+    s_above[2] = -w61 + w62 + w63 + KG_C(200.0)*w65;
+    cos_tilt[0] = w66;
+    link_c[0] = w67*w69 + w70*w71;
+    link_c[1] = w31*w73*w8 + w69*w72;
+    link_c[2] = w66*w69 + w73;
+    link_c[3] = w67*w77 + w78*w81 - w80*w82;
+    link_c[4] = w72*w77 - w80*w84 + w81*w83;
+    link_c[5] = w3*w4*w77 - w31*w81 - w80*w85;
+    link_c[6] = w67*w86 - w78*w88 - w82*w87;
+    link_c[7] = w72*w86 - w83*w88 - w84*w87;
+    link_c[8] = w31*w88 + w66*w86 - w85*w87;
+    det[0] = -(w105*w94 - w107*w99)*(-w100*w106 - w102*w80 + KG_C(346.41016151377545)*w103*w77)*(w101*w93 + w104*(w108 + w109 + w110 + KG_C(-5.5511151231257827e-17)) + KG_C(400.0)*w87*w98) - (w93*w94 - w98*w99)*(w100*w101 + w102*w87 + w103*w104)*(w105*w106 + KG_C(400.0)*w107*w80 - KG_C(346.41016151377545)*w77*(-w108 - w109 + w110 + KG_C(5.5511151231257827e-17)));
+}
+
+
+/* top_pose_from_joints and top_mode_terms fused for solved joints, with the rotation taken from the joint triangle instead of sin/cos of psi.
+ * Operations: add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3). */
+static void paper_table1_k_top_fk_terms(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9], kg_real cos_sum[1])
+{
+    const kg_real theta_11 = theta1[0];
+    const kg_real theta_21 = theta1[1];
+    const kg_real theta_31 = theta1[2];
+    const kg_real theta_12 = theta2[0];
+    const kg_real theta_22 = theta2[1];
+    const kg_real theta_32 = theta2[2];
+    const kg_real w0 = KG_COS(theta_11);
+    const kg_real w1 = KG_COS(theta_12);
+    const kg_real w2 = KG_COS(theta_21);
+    const kg_real w3 = KG_COS(theta_22);
+    const kg_real w4 = KG_COS(theta_31);
+    const kg_real w5 = KG_COS(theta_32);
+    const kg_real w6 = KG_C(33.333333333333336)*w2 + KG_C(33.333333333333336)*w3 + KG_C(33.333333333333336)*w4 + KG_C(33.333333333333336)*w5;
+    const kg_real w7 = KG_C(57.735026918962575)*w2 + KG_C(57.735026918962575)*w3 - KG_C(57.735026918962575)*w4 - KG_C(57.735026918962575)*w5;
+    const kg_real w8 = KG_SIN(theta_11);
+    const kg_real w9 = KG_SIN(theta_12);
+    const kg_real w10 = KG_SIN(theta_21);
+    const kg_real w11 = KG_SIN(theta_22);
+    const kg_real w12 = KG_SIN(theta_31);
+    const kg_real w13 = KG_SIN(theta_32);
+    const kg_real w14 = KG_C(66.666666666666671)*w10 + KG_C(66.666666666666671)*w11 + KG_C(66.666666666666671)*w12 + KG_C(66.666666666666671)*w13;
+    const kg_real w15 = KG_C(173.20508075688772)*w2 + KG_C(173.20508075688772)*w3 + KG_C(47.999977619994787);
+    const kg_real w16 = -KG_C(200.0)*w13;
+    const kg_real w17 = KG_C(200.0)*w9;
+    const kg_real w18 = w17 + KG_C(200.0)*w8;
+    const kg_real w19 = -KG_C(200.0)*w12 + w16 + w18;
+    const kg_real w20 = -KG_C(173.20508075688772)*w4 - KG_C(173.20508075688772)*w5 + KG_C(-47.999977619994787);
+    const kg_real w21 = -KG_C(200.0)*w11;
+    const kg_real w22 = -KG_C(200.0)*w10 + w18 + w21;
+    const kg_real w23 = w15*w19 - w20*w22;
+    const kg_real w24 = (w23*w23);
+    const kg_real w25 = KG_C(200.0)*w0 + KG_C(200.0)*w1 + KG_C(83.138400000000004);
+    const kg_real w26 = -w25 - KG_C(100.0)*w4 - KG_C(100.0)*w5;
+    const kg_real w27 = -KG_C(100.0)*w2 - w25 - KG_C(100.0)*w3;
+    const kg_real w28 = -w15*w26 + w20*w27;
+    const kg_real w29 = (w28*w28);
+    const kg_real w30 = -w19*w27 + w22*w26;
+    const kg_real w31 = (w30*w30);
+    const kg_real w32 = w24 + w29 + w31;
+    const kg_real w33 = (KG_C(1.0)/KG_SQRT(w32));
+    const kg_real w34 = w30*w33;
+    const kg_real w35 = w28*w33;
+    const kg_real w36 = w23*w33;
+    const kg_real w37 = (KG_C(1.0)/w32);
+    const kg_real w38 = w29*w37 + w31*w37;
+    const kg_real w39 = KG_SQRT(w38);
+    const kg_real w40 = -w7;
+    const kg_real w41 = w14 - KG_C(133.33333333333334)*w8 - KG_C(133.33333333333334)*w9;
+    const kg_real w42 = KG_C(133.33333333333334)*w0 + KG_C(133.33333333333334)*w1 + w6 + KG_C(55.425600000000003);
+    const kg_real w43 = (KG_C(1.0)/KG_SQRT((w40*w40) + (w41*w41) + (w42*w42)));
+    const kg_real w44 = w40*w43;
+    const kg_real w45 = w41*w43;
+    const kg_real w46 = -w34*w45 + w35*w44;
+    const kg_real w47 = w42*w43;
+    const kg_real w48 = -w34*w47 + w36*w44;
+    const kg_real w49 = -w46;
+    const kg_real w50 = (KG_C(0.5))*w3;
+    const kg_real w51 = (KG_C(0.5))*w49;
+    const kg_real w52 = w28*w33*w42*w43 - w36*w45;
+    const kg_real w53 = (KG_C(0.5))*w5;
+    const kg_real w54 = KG_C(0.8660254037844386)*w5;
+    pose6[0] = KG_C(66.666666666666671)*w0 + KG_C(66.666666666666671)*w1 - w6;
+    pose6[1] = w7;
+    pose6[2] = -w14 - KG_C(66.666666666666671)*w8 - KG_C(66.666666666666671)*w9;
+    pose6[3] = KG_ATAN2(-w34, w35);
+    pose6[4] = KG_ATAN2(w36, w39);
+    pose6[5] = KG_ATAN2(w46, w47);
+    knee[0] = -w0*w9 + w1*w8;
+    knee[1] = w10*w3 - w11*w2;
+    knee[2] = w12*w5 - w13*w4;
+    s_above[0] = -w17;
+    s_above[1] = w21;
+    s_above[2] = w16;
+    cos_tilt[0] = w35;
+    link_c[0] = w1*w42*w43 - w45*w9;
+    link_c[1] = w1*w49 - w48*w9;
+    link_c[2] = w1*w36 - w35*w9;
+    link_c[3] = -w11*w45 + KG_C(0.8660254037844386)*w3*w40*w43 - w47*w50;
+    link_c[4] = -w11*w48 - w3*w51 + KG_C(0.8660254037844386)*w3*w52;
+    link_c[5] = -w11*w35 + KG_C(0.8660254037844386)*w3*w30*w33 - w36*w50;
+    link_c[6] = -w13*w45 - w44*w54 - w47*w53;
+    link_c[7] = -w13*w48 - w5*w51 - KG_C(0.8660254037844386)*w5*w52;
+    link_c[8] = -w13*w35 - w34*w54 - w36*w53;
+    cos_sum[0] = w35/w39 + w39/KG_SQRT(w24*w37 + w38);
+}
+
+
+/* top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.
+ * Operations: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3). */
+static void paper_table1_k_top_constraints_trig(const kg_real cos1[3], const kg_real sin1[3], const kg_real theta2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
+{
+    const kg_real cos_theta_11 = cos1[0];
+    const kg_real cos_theta_21 = cos1[1];
+    const kg_real cos_theta_31 = cos1[2];
+    const kg_real sin_theta_11 = sin1[0];
+    const kg_real sin_theta_21 = sin1[1];
+    const kg_real sin_theta_31 = sin1[2];
+    const kg_real theta_12 = theta2[0];
+    const kg_real theta_22 = theta2[1];
+    const kg_real theta_32 = theta2[2];
+    const kg_real w0 = KG_COS(theta_22);
+    const kg_real w1 = KG_C(173.20508075688772)*cos_theta_21 + KG_C(173.20508075688772)*w0;
+    const kg_real w2 = -w1 + KG_C(-47.999977619994787);
+    const kg_real w3 = KG_C(200.0)*sin_theta_21;
+    const kg_real w4 = KG_SIN(theta_22);
+    const kg_real w5 = KG_C(200.0)*w4;
+    const kg_real w6 = KG_SIN(theta_12);
+    const kg_real w7 = KG_C(200.0)*sin_theta_11 + KG_C(200.0)*w6;
+    const kg_real w8 = w3 + w5 - w7;
+    const kg_real w9 = KG_C(100.0)*cos_theta_21 + KG_C(100.0)*w0;
+    const kg_real w10 = KG_COS(theta_12);
+    const kg_real w11 = KG_C(200.0)*cos_theta_11 + KG_C(200.0)*w10 + KG_C(83.138400000000004);
+    const kg_real w12 = w11 + w9;
+    const kg_real w13 = KG_COS(theta_32);
+    const kg_real w14 = KG_C(173.20508075688772)*cos_theta_31 + KG_C(173.20508075688772)*w13;
+    const kg_real w15 = w14 + KG_C(47.999977619994787);
+    const kg_real w16 = KG_SIN(theta_32);
+    const kg_real w17 = -KG_C(200.0)*sin_theta_31 - KG_C(200.0)*w16;
+    const kg_real w18 = -w17 - w7;
+    const kg_real w19 = KG_C(100.0)*cos_theta_31 + w11 + KG_C(100.0)*w13;
+    const kg_real w20 = KG_C(100.0)*cos_theta_31 + KG_C(100.0)*w13 - w9;
+    const kg_real w21 = -w17 - w3 - w5;
+    const kg_real w22 = w1 + w14 + KG_C(95.999955239989575);
+    const kg_real w23 = KG_C(400.0)*w8;
+    const kg_real w24 = KG_C(400.0)*w6;
+    const kg_real w25 = -w10*w23 - w12*w24;
+    const kg_real w26 = KG_C(346.41016151377545)*w4;
+    const kg_real w27 = w0*w23 - w12*w5 + w2*w26;
+    const kg_real w28 = -KG_C(400.0)*w10*w18 - w19*w24;
+    const kg_real w29 = KG_C(200.0)*w16;
+    const kg_real w30 = KG_C(346.41016151377545)*w16;
+    const kg_real w31 = KG_C(400.0)*w13*w18 - w15*w30 - w19*w29;
+    const kg_real w32 = -KG_C(400.0)*w0*w21 + KG_C(200.0)*w20*w4 - w22*w26;
+    const kg_real w33 = KG_C(400.0)*w13*w21 - w20*w29 - w22*w30;
+    D[0] = (w12*w12) + (w2*w2) + (w8*w8) + KG_C(-10800.0);
+    D[1] = (w15*w15) + (w18*w18) + (w19*w19) + KG_C(-10800.0);
+    D[2] = (w20*w20) + (w21*w21) + (w22*w22) + KG_C(-10800.0);
+    D_theta2[0] = w25;
+    D_theta2[1] = w27;
+    D_theta2[2] = KG_C(0.0);
+    D_theta2[3] = w28;
+    D_theta2[4] = KG_C(0.0);
+    D_theta2[5] = w31;
+    D_theta2[6] = KG_C(0.0);
+    D_theta2[7] = w32;
+    D_theta2[8] = w33;
+    det[0] = -w25*w31*w32 - w27*w28*w33;
 }
 
 
@@ -1683,17 +1874,15 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
 
 /* ---------------------------------------------------------------- top module */
 
-/* Tilt and S-joint cone limits; knee and s_above (ROBOT.md top rules 1-2) returned. */
-static int paper_table1_check_top_limits(const kg_real theta1[3], const kg_real theta2[3],
-                                    const kg_real psi[3], kg_real knee[3], kg_real s_above[3],
-                                    paper_table1_fail *fail)
+static kg_real paper_table1_clip1(kg_real x)
 {
-    kg_real cos_tilt[1], link_c[9];
+    return x < KG_C(-1.0) ? KG_C(-1.0) : (x > KG_C(1.0) ? KG_C(1.0) : x);
+}
+
+/* The S-joint cone limit from the upper links in {c} (as check_top_limits). */
+static int paper_table1_check_cones(const kg_real link_c[9], paper_table1_fail *fail)
+{
     int i;
-    paper_table1_k_top_mode_terms(theta1, theta2, psi, knee, s_above, cos_tilt, link_c);
-    if (cos_tilt[0] < COS_TILT_LIMIT) {
-        return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, 0, PAPER_TABLE1_LIMIT_TILT);
-    }
     for (i = 0; i < 3; ++i) {
         const kg_real c = link_c[3 * i] * home_link_c[3 * i] +
                           link_c[3 * i + 1] * home_link_c[3 * i + 1] +
@@ -1705,39 +1894,32 @@ static int paper_table1_check_top_limits(const kg_real theta1[3], const kg_real 
     return PAPER_TABLE1_OK;
 }
 
-static kg_real paper_table1_clip1(kg_real x)
-{
-    return x < KG_C(-1.0) ? KG_C(-1.0) : (x > KG_C(1.0) ? KG_C(1.0) : x);
-}
-
+/* One fused kernel (top_ik_solution) gives the angles and every quantity the checks
+ * need, so the trig of the pose and of the angles is shared; the checks then run in
+ * the NumPy order (first cause wins). Its outputs past k1, k2 are used only once
+ * |k1|, |k2| <= 1 is known, where acos needs no clipping. */
 int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_table1_fail *fail)
 {
-    kg_real k1[3], k2[3], elev[3], par[3], psi[3], knee[3], s_above[3], out[6];
-    kg_real D[3], J[9], det[1];
+    kg_real k1[3], k2[3], out[6], knee[3], s_above[3], cos_tilt[1], link_c[9], det[1];
     int i, status;
     if (!paper_table1_finite(pose, 3)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    paper_table1_k_top_ik_terms(pose, k1, k2, elev);
+    paper_table1_k_top_ik_solution(pose, k1, k2, out, knee, s_above, cos_tilt, link_c, det);
     for (i = 0; i < 3; ++i) {
         if (KG_FABS(k1[i]) > KG_C(1.0) || KG_FABS(k2[i]) > KG_C(1.0)) {
             return paper_table1_fail_with(fail, PAPER_TABLE1_UNREACHABLE, i + 1, PAPER_TABLE1_LIMIT_LEG_REACH);
         }
     }
     for (i = 0; i < 3; ++i) {
-        out[i] = KG_ACOS(paper_table1_clip1(k1[i])) - elev[i];
-        out[i + 3] = -KG_ACOS(paper_table1_clip1(k2[i])) - elev[i];
-    }
-    for (i = 0; i < 3; ++i) {
         if (out[i] < THETA_MIN || out[i] > THETA_MAX) {
             return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_ACTIVE_ANGLE);
         }
     }
-    paper_table1_k_top_parasitic(pose, par);
-    psi[0] = pose[1];
-    psi[1] = pose[2];
-    psi[2] = par[2];
-    status = paper_table1_check_top_limits(out, out + 3, psi, knee, s_above, fail);
+    if (cos_tilt[0] < COS_TILT_LIMIT) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, 0, PAPER_TABLE1_LIMIT_TILT);
+    }
+    status = paper_table1_check_cones(link_c, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
@@ -1750,7 +1932,6 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
         }
     }
     /* ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode. */
-    paper_table1_k_top_constraints(out, out + 3, D, J, det);
     if (det[0] * HOME_DET_TOP_SIGN <= KG_C(0.0)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
@@ -1776,12 +1957,16 @@ int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_f
 static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], int *iterations,
                               kg_real *det_last)
 {
-    kg_real D[3], J[9], det[1], step[3];
+    kg_real D[3], J[9], det[1], step[3], cos1[3], sin1[3];
     int it, done = 0, i;
+    for (i = 0; i < 3; ++i) { /* theta1 is fixed: its trig once, not per iteration */
+        cos1[i] = KG_COS(theta1[i]);
+        sin1[i] = KG_SIN(theta1[i]);
+    }
     for (it = 1; it <= PAPER_TABLE1_NEWTON_MAX_ITER; ++it) {
         kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
         *iterations = it;
-        paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+        paper_table1_k_top_constraints_trig(cos1, sin1, theta2, D, J, det);
         *det_last = det[0];
         for (i = 0; i < 9; ++i) {
             jmax = KG_FABS(J[i]) > jmax ? KG_FABS(J[i]) : jmax;
@@ -1847,11 +2032,12 @@ typedef struct paper_table1_top_terms {
 static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6],
                                paper_table1_top_terms *limits, const kg_real *newton_det)
 {
-    kg_real knee[3], s_above[3], D[3], J[9], det[1];
+    kg_real knee[3], s_above[3], D[3], J[9], det[1], cos_sum[1];
     int i, mode;
-    paper_table1_k_top_pose_from_joints(theta1, theta2, pose6);
-    paper_table1_k_top_mode_terms(theta1, theta2, pose6 + 3, knee, s_above, limits->cos_tilt,
-                             limits->link_c);
+    /* One kernel for the pose and the mode/limit terms: R_bc comes from the joint
+     * triangle, not from sin/cos of the recovered psi. */
+    paper_table1_k_top_fk_terms(theta1, theta2, pose6, knee, s_above, limits->cos_tilt, limits->link_c,
+                           cos_sum);
 #ifndef KG_USE_FLOAT
     if (newton_det != 0) {
         /* Rule 4 needs only the sign of det at the converged theta2. Newton's last
@@ -1864,8 +2050,8 @@ static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta
         (void)newton_det;
         paper_table1_k_top_constraints(theta1, theta2, D, J, det);
     }
-    mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI &&
-           KG_COS(pose6[3]) + KG_COS(pose6[4]) > KG_C(0.0) && det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
+    mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI && cos_sum[0] > KG_C(0.0) &&
+           det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
     for (i = 0; i < 3; ++i) {
         mode = mode && knee[i] > KG_C(0.0) && s_above[i] > KG_C(0.0);
     }
@@ -1875,19 +2061,10 @@ static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta
 /* The tilt and cone limits from precomputed terms (as check_top_limits). */
 static int paper_table1_top_limits(const paper_table1_top_terms *t, paper_table1_fail *fail)
 {
-    int i;
     if (t->cos_tilt[0] < COS_TILT_LIMIT) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, 0, PAPER_TABLE1_LIMIT_TILT);
     }
-    for (i = 0; i < 3; ++i) {
-        const kg_real c = t->link_c[3 * i] * home_link_c[3 * i] +
-                          t->link_c[3 * i + 1] * home_link_c[3 * i + 1] +
-                          t->link_c[3 * i + 2] * home_link_c[3 * i + 2];
-        if (c < COS_CONE_LIMIT) {
-            return paper_table1_fail_with(fail, PAPER_TABLE1_JOINT_LIMIT, i + 1, PAPER_TABLE1_LIMIT_CONE);
-        }
-    }
-    return PAPER_TABLE1_OK;
+    return paper_table1_check_cones(t->link_c, fail);
 }
 
 /* Newton along theta_1(s) = home + s (theta_1 - home), s = 1/K .. 1, from the home

@@ -123,11 +123,8 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
  * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
  * WRONG_MODE (det dD/dtheta_i2 has left its home sign: ROBOT.md top rule 4).
  * Operations:
- *     top_ik_terms (1): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_parasitic (1): add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
- *     top_constraints (1): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
- *     around the kernels: 6 acos
+ *     top_ik_solution (1): add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *     around the kernels: none
  */
 int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_fail *fail);
 
@@ -150,10 +147,9 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
  * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
  *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (3): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
- *     around the kernels: 3 acos + 3 cos (seed); per Newton iteration 1 adjugate 3x3 solve; 4 cos (mode)
+ *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
+ *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *     around the kernels: 3 acos + 3 cos (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -176,11 +172,8 @@ int paper_table1_parasitic(const kg_real top_pose[3], kg_real out[3]);
  * Operations:
  *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
  *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *     top_ik_terms (1): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_parasitic (1): add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
- *     top_mode_terms (1): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
- *     top_constraints (1): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
- *     around the kernels: 3 sqrt, 6 acos
+ *     top_ik_solution (1): add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *     around the kernels: 3 sqrt
  */
 int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail);
 
@@ -191,9 +184,8 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
  *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints (per Newton iteration, + 2): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
- *     top_pose_from_joints (2): add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
- *     top_mode_terms (3): add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
+ *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
+ *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
  *     around the kernels: as bottom_fk and top_fk
  */
 int paper_table1_fk(const kg_real q[6], kg_real pose[6], paper_table1_fail *fail);
@@ -256,6 +248,9 @@ int paper_table1_real_size(void);
  *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
  *   top_mode_terms: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
  *   top_jacobian: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
+ *   top_ik_solution: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *   top_fk_terms: add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *   top_constraints_trig: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
  *   robot_transform: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
  *   robot_twist_map: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
  */

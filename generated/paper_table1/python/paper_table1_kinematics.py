@@ -79,7 +79,9 @@ class Result(NamedTuple):
 
 def _stack(batch, shape, items):
     """Stack scalar expressions into an array (..., *shape), broadcasting constants."""
-    out = numpy.stack([numpy.broadcast_to(numpy.asarray(x, float), batch) for x in items], -1)
+    out = numpy.empty(batch + (len(items),))
+    for i, x in enumerate(items):
+        out[..., i] = x
     return out.reshape(batch + shape)
 
 
@@ -774,6 +776,286 @@ def top_jacobian(theta1, pose):
     )
 
 
+def top_ik_solution(pose):
+    """top_ik_terms, top_parasitic, top_mode_terms and det of top_constraints fused at theta = (acos(k1) - elev, -acos(k2) - elev); valid where |k1|, |k2| <= 1.
+
+    pose: (..., 3) top pose q_z [mm], psi_x, psi_y [rad]
+    Returns k1 (..., 3), k2 (..., 3), theta (..., 6), knee (..., 3), s_above (..., 3), cos_tilt (..., 1), link_c (..., 3, 3), det (..., 1).
+    Operations: ACOS 3, ADD 54, ATAN2 3, COS 2, DIV 13, MUL 169, NEG 8, POW 16, SIN 2, SUB 73.
+    """
+    pose = numpy.asarray(pose, dtype=float)
+    q_z = pose[..., 0]
+    psi_x = pose[..., 1]
+    psi_y = pose[..., 2]
+    batch = numpy.broadcast_shapes(pose.shape[:-1], )
+    w0 = numpy.sin(psi_x)
+    w1 = w0**2
+    w2 = numpy.sin(psi_y)
+    w3 = numpy.cos(psi_x)
+    w4 = numpy.cos(psi_y)
+    w5 = w3 + w4
+    w6 = w2**2
+    w7 = w1*w6
+    w8 = 1/numpy.sqrt(w5**2 + w7)
+    w9 = w2*w8
+    w10 = w1*w9
+    w11 = w5*w9
+    w12 = w11*w3
+    w13 = q_z - 60.0*w10 - 60.0*w12
+    w14 = w13**2
+    w15 = w7*w8
+    w16 = w5*w8
+    w17 = w16*w3
+    w18 = -90.0*w4*w5*w8
+    w19 = -30.0*w15 - 30.0*w17 - w18 - 55.425600000000003
+    w20 = w19**2
+    w21 = numpy.sqrt(w14 + w20)
+    w22 = 0.0025*w21
+    w23 = w0*w16
+    w24 = 51.961524227066319*w23
+    w25 = w0*w3
+    w26 = w25*w6*w8
+    w27 = 51.961524227066319*w26
+    w28 = q_z + 30.0*w10 + 30.0*w12
+    w29 = w24 - w27 + w28
+    w30 = w29**2
+    w31 = w0*w4
+    w32 = w31*w9
+    w33 = w0*w11
+    w34 = w25*w9
+    w35 = 77.942286340599478*w33 - 77.942286340599478*w34
+    w36 = 25.980762113533159*w32 + w35
+    w37 = 60.0*w1*w6*w8 + 60.0*w3*w5*w8 - w36 - 55.425600000000003
+    w38 = w37**2
+    w39 = numpy.sqrt(w30 + w38)
+    w40 = 0.0025*w39
+    w41 = -w24 + w27 + w28
+    w42 = w41**2
+    w43 = 60.0*w15 + 60.0*w17 + w36 - 55.425600000000003
+    w44 = w43**2
+    w45 = numpy.sqrt(w42 + w44)
+    w46 = 0.0025*w45
+    w47 = numpy.arctan2(w13, w19)
+    w48 = numpy.arccos(w22)
+    w49 = numpy.arctan2(w29, w37)
+    w50 = numpy.arccos(w40)
+    w51 = numpy.arctan2(w41, w43)
+    w52 = numpy.arccos(w46)
+    w53 = numpy.sqrt(-6.25e-6*w14 - 6.25e-6*w20 + 1)
+    w54 = numpy.sqrt(-6.25e-6*w30 - 6.25e-6*w38 + 1)
+    w55 = numpy.sqrt(-6.25e-6*w42 - 6.25e-6*w44 + 1)
+    w56 = 0.5*q_z
+    w57 = w53/w21
+    w58 = w19*w57
+    w59 = w54/w39
+    w60 = w37*w59
+    w61 = 25.980762113533159*w23
+    w62 = 25.980762113533159*w26
+    w63 = 15.0*w10 + 15.0*w12 + w56
+    w64 = w55/w45
+    w65 = w43*w64
+    w66 = w3*w4
+    w67 = -w10 - w12
+    w68 = 0.0025*q_z
+    w69 = -0.15*w10 - 0.15*w12 + w58 + w68
+    w70 = -w13*w57 - 0.075*w15 - 0.075*w17 + 0.225*w4*w5*w8 - 0.13856400000000001
+    w71 = w16*w4
+    w72 = w23 - w26
+    w73 = w2*w70
+    w74 = 0.1299038105676658*w23
+    w75 = 0.1299038105676658*w26
+    w76 = 0.075*w10 + 0.075*w12 + w68
+    w77 = w60 + w74 - w75 + w76
+    w78 = w33 - w34
+    w79 = 0.064951905283832899*w32 + 0.1948557158514987*w33 - 0.1948557158514987*w34
+    w80 = 0.15*w1*w6*w8 - w29*w59 + 0.15*w3*w5*w8 - w79 - 0.13856400000000001
+    w81 = 0.86602540378443865*w80
+    w82 = (1/2)*w71
+    w83 = w15 + w17
+    w84 = (1/2)*w32
+    w85 = (1/2)*w2
+    w86 = w65 - w74 + w75 + w76
+    w87 = 0.15*w15 + 0.15*w17 - w41*w64 + w79 - 0.13856400000000001
+    w88 = 0.86602540378443865*w87
+    w89 = 38.971143170299739*w34
+    w90 = 38.971143170299739*w33
+    w91 = 12.99038105676658*w32
+    w92 = 2.7755575615628914e-17*w15 + 2.7755575615628914e-17*w17 + w18 + 5.5511151231257827e-17
+    w93 = -w89 + w90 + w91 - w92
+    w94 = 400.0*w69
+    w95 = 51.961524227066319*w23
+    w96 = 51.961524227066319*w26
+    w97 = 90.0*w10 + 90.0*w12
+    w98 = w95 - w96 - w97
+    w99 = 400.0*w70
+    w100 = 25.980762113533159*w32 + w35
+    w101 = 200.0*w86
+    w102 = 41569.219381653055*w72
+    w103 = 103.92304845413264*w15 + 103.92304845413264*w17 - 1.1102230246251565e-16
+    w104 = 346.41016151377546*w86
+    w105 = w89 - w90 - w91 - w92
+    w106 = 200.0*w77
+    w107 = -w95 + w96 - w97
+    w108 = 51.961524227066319*w15
+    w109 = 51.961524227066319*w17
+    w110 = 22.5*w32 + 67.5*w33 - 67.5*w34
+    return (
+        _stack(batch, (3,), [w22, w40, w46]),
+        _stack(batch, (3,), [w22, w40, w46]),
+        _stack(batch, (6,), [-w47 + w48, -w49 + w50, -w51 + w52, -w47 - w48, -w49 - w50, -w51 - w52]),
+        _stack(batch, (3,), [0.005*w21*w53, 0.005*w39*w54, 0.005*w45*w55]),
+        _stack(batch, (3,), [-30.0*w10 - 30.0*w12 + w56 + 200.0*w58, 200.0*w60 + w61 - w62 + w63, -w61 + w62 + w63 + 200.0*w65]),
+        _stack(batch, (1,), [w66]),
+        _stack(batch, (3, 3,), [w67*w69 + w70*w71, w31*w73*w8 + w69*w72, w66*w69 + w73, w67*w77 + w78*w81 - w80*w82, w72*w77 - w80*w84 + w81*w83, w3*w4*w77 - w31*w81 - w80*w85, w67*w86 - w78*w88 - w82*w87, w72*w86 - w83*w88 - w84*w87, w31*w88 + w66*w86 - w85*w87]),
+        _stack(batch, (1,), [-(w105*w94 - w107*w99)*(-w100*w106 - w102*w80 + 346.41016151377546*w103*w77)*(w101*w93 + w104*(w108 + w109 + w110 - 5.5511151231257827e-17) + 400.0*w87*w98) - (w93*w94 - w98*w99)*(w100*w101 + w102*w87 + w103*w104)*(w105*w106 + 400.0*w107*w80 - 346.41016151377546*w77*(-w108 - w109 + w110 + 5.5511151231257827e-17))]),
+    )
+
+
+def top_fk_terms(theta1, theta2):
+    """top_pose_from_joints and top_mode_terms fused for solved joints, with the rotation taken from the joint triangle instead of sin/cos of psi.
+
+    theta1: (..., 3) active angles theta_11..theta_31 [rad]
+    theta2: (..., 3) passive angles theta_12..theta_32 [rad]
+    Returns pose6 (..., 6), knee (..., 3), s_above (..., 3), cos_tilt (..., 1), link_c (..., 3, 3), cos_sum (..., 1).
+    Operations: ADD 25, ATAN2 3, COS 6, DIV 10, MUL 97, NEG 15, POW 10, SIN 6, SUB 39.
+    """
+    theta1 = numpy.asarray(theta1, dtype=float)
+    theta_11 = theta1[..., 0]
+    theta_21 = theta1[..., 1]
+    theta_31 = theta1[..., 2]
+    theta2 = numpy.asarray(theta2, dtype=float)
+    theta_12 = theta2[..., 0]
+    theta_22 = theta2[..., 1]
+    theta_32 = theta2[..., 2]
+    batch = numpy.broadcast_shapes(theta1.shape[:-1], theta2.shape[:-1], )
+    w0 = numpy.cos(theta_11)
+    w1 = numpy.cos(theta_12)
+    w2 = numpy.cos(theta_21)
+    w3 = numpy.cos(theta_22)
+    w4 = numpy.cos(theta_31)
+    w5 = numpy.cos(theta_32)
+    w6 = 33.333333333333333*w2 + 33.333333333333333*w3 + 33.333333333333333*w4 + 33.333333333333333*w5
+    w7 = 57.735026918962577*w2 + 57.735026918962577*w3 - 57.735026918962577*w4 - 57.735026918962577*w5
+    w8 = numpy.sin(theta_11)
+    w9 = numpy.sin(theta_12)
+    w10 = numpy.sin(theta_21)
+    w11 = numpy.sin(theta_22)
+    w12 = numpy.sin(theta_31)
+    w13 = numpy.sin(theta_32)
+    w14 = 66.666666666666667*w10 + 66.666666666666667*w11 + 66.666666666666667*w12 + 66.666666666666667*w13
+    w15 = 173.20508075688773*w2 + 173.20508075688773*w3 + 47.999977619994785
+    w16 = -200.0*w13
+    w17 = 200.0*w9
+    w18 = w17 + 200.0*w8
+    w19 = -200.0*w12 + w16 + w18
+    w20 = -173.20508075688773*w4 - 173.20508075688773*w5 - 47.999977619994785
+    w21 = -200.0*w11
+    w22 = -200.0*w10 + w18 + w21
+    w23 = w15*w19 - w20*w22
+    w24 = w23**2
+    w25 = 200.0*w0 + 200.0*w1 + 83.138400000000004
+    w26 = -w25 - 100.0*w4 - 100.0*w5
+    w27 = -100.0*w2 - w25 - 100.0*w3
+    w28 = -w15*w26 + w20*w27
+    w29 = w28**2
+    w30 = -w19*w27 + w22*w26
+    w31 = w30**2
+    w32 = w24 + w29 + w31
+    w33 = 1/numpy.sqrt(w32)
+    w34 = w30*w33
+    w35 = w28*w33
+    w36 = w23*w33
+    w37 = w32**(-1.0)
+    w38 = w29*w37 + w31*w37
+    w39 = numpy.sqrt(w38)
+    w40 = -w7
+    w41 = w14 - 133.33333333333333*w8 - 133.33333333333333*w9
+    w42 = 133.33333333333333*w0 + 133.33333333333333*w1 + w6 + 55.425600000000003
+    w43 = 1/numpy.sqrt(w40**2 + w41**2 + w42**2)
+    w44 = w40*w43
+    w45 = w41*w43
+    w46 = -w34*w45 + w35*w44
+    w47 = w42*w43
+    w48 = -w34*w47 + w36*w44
+    w49 = -w46
+    w50 = (1/2)*w3
+    w51 = (1/2)*w49
+    w52 = w28*w33*w42*w43 - w36*w45
+    w53 = (1/2)*w5
+    w54 = 0.86602540378443865*w5
+    return (
+        _stack(batch, (6,), [66.666666666666667*w0 + 66.666666666666667*w1 - w6, w7, -w14 - 66.666666666666667*w8 - 66.666666666666667*w9, numpy.arctan2(-w34, w35), numpy.arctan2(w36, w39), numpy.arctan2(w46, w47)]),
+        _stack(batch, (3,), [-w0*w9 + w1*w8, w10*w3 - w11*w2, w12*w5 - w13*w4]),
+        _stack(batch, (3,), [-w17, w21, w16]),
+        _stack(batch, (1,), [w35]),
+        _stack(batch, (3, 3,), [w1*w42*w43 - w45*w9, w1*w49 - w48*w9, w1*w36 - w35*w9, -w11*w45 + 0.86602540378443865*w3*w40*w43 - w47*w50, -w11*w48 - w3*w51 + 0.86602540378443865*w3*w52, -w11*w35 + 0.86602540378443865*w3*w30*w33 - w36*w50, -w13*w45 - w44*w54 - w47*w53, -w13*w48 - w5*w51 - 0.86602540378443865*w5*w52, -w13*w35 - w34*w54 - w36*w53]),
+        _stack(batch, (1,), [w35/w39 + w39/numpy.sqrt(w24*w37 + w38)]),
+    )
+
+
+def top_constraints_trig(cos1, sin1, theta2):
+    """top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.
+
+    cos1: (..., 3) cos(theta_i1)
+    sin1: (..., 3) sin(theta_i1)
+    theta2: (..., 3) passive angles theta_12..theta_32 [rad]
+    Returns D (..., 3), D_theta2 (..., 3, 3), det (..., 1).
+    Operations: ADD 21, COS 3, MUL 48, NEG 7, POW 9, SIN 3, SUB 20.
+    """
+    cos1 = numpy.asarray(cos1, dtype=float)
+    cos_theta_11 = cos1[..., 0]
+    cos_theta_21 = cos1[..., 1]
+    cos_theta_31 = cos1[..., 2]
+    sin1 = numpy.asarray(sin1, dtype=float)
+    sin_theta_11 = sin1[..., 0]
+    sin_theta_21 = sin1[..., 1]
+    sin_theta_31 = sin1[..., 2]
+    theta2 = numpy.asarray(theta2, dtype=float)
+    theta_12 = theta2[..., 0]
+    theta_22 = theta2[..., 1]
+    theta_32 = theta2[..., 2]
+    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], theta2.shape[:-1], )
+    w0 = numpy.cos(theta_22)
+    w1 = 173.20508075688773*cos_theta_21 + 173.20508075688773*w0
+    w2 = -w1 - 47.999977619994785
+    w3 = 200.0*sin_theta_21
+    w4 = numpy.sin(theta_22)
+    w5 = 200.0*w4
+    w6 = numpy.sin(theta_12)
+    w7 = 200.0*sin_theta_11 + 200.0*w6
+    w8 = w3 + w5 - w7
+    w9 = 100.0*cos_theta_21 + 100.0*w0
+    w10 = numpy.cos(theta_12)
+    w11 = 200.0*cos_theta_11 + 200.0*w10 + 83.138400000000004
+    w12 = w11 + w9
+    w13 = numpy.cos(theta_32)
+    w14 = 173.20508075688773*cos_theta_31 + 173.20508075688773*w13
+    w15 = w14 + 47.999977619994785
+    w16 = numpy.sin(theta_32)
+    w17 = -200.0*sin_theta_31 - 200.0*w16
+    w18 = -w17 - w7
+    w19 = 100.0*cos_theta_31 + w11 + 100.0*w13
+    w20 = 100.0*cos_theta_31 + 100.0*w13 - w9
+    w21 = -w17 - w3 - w5
+    w22 = w1 + w14 + 95.99995523998957
+    w23 = 400.0*w8
+    w24 = 400.0*w6
+    w25 = -w10*w23 - w12*w24
+    w26 = 346.41016151377546*w4
+    w27 = w0*w23 - w12*w5 + w2*w26
+    w28 = -400.0*w10*w18 - w19*w24
+    w29 = 200.0*w16
+    w30 = 346.41016151377546*w16
+    w31 = 400.0*w13*w18 - w15*w30 - w19*w29
+    w32 = -400.0*w0*w21 + 200.0*w20*w4 - w22*w26
+    w33 = 400.0*w13*w21 - w20*w29 - w22*w30
+    return (
+        _stack(batch, (3,), [w12**2 + w2**2 + w8**2 - 10800.0, w15**2 + w18**2 + w19**2 - 10800.0, w20**2 + w21**2 + w22**2 - 10800.0]),
+        _stack(batch, (3, 3,), [w25, w27, 0, w28, 0, w31, 0, w32, w33]),
+        _stack(batch, (1,), [-w25*w31*w32 - w27*w28*w33]),
+    )
+
+
 def robot_transform(pose):
     """T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
 
@@ -1020,10 +1302,8 @@ def _polish_bottom(d, pose):
     """Newton steps on the three loop closures from each candidate pose."""
     for _ in range(POLISH_STEPS):
         F, J = bottom_residual(d, pose)
-        ok = numpy.abs(numpy.linalg.det(J)) > 0
-        step = numpy.zeros_like(pose)
-        step[ok] = numpy.linalg.solve(J[ok], F[ok][..., None])[..., 0]
-        pose = pose - step
+        step = _solve3(J, F)
+        pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
     pose[..., 2] = _wrap(pose[..., 2])
     return pose
 

@@ -134,25 +134,16 @@ PUBLIC_COSTS = {
         ("bottom_residual", "3 per root, 7 in float"),
         ("bottom_mode_terms", "per root"),
     ],
-    "top_ik": [
-        ("top_ik_terms", "1"),
-        ("top_parasitic", "1"),
-        ("top_mode_terms", "1"),
-        ("top_constraints", "1"),
-    ],
+    "top_ik": [("top_ik_solution", "1")],
     "top_fk": [
         ("top_ik_terms", "1 (seed)"),
-        ("top_constraints", "per Newton iteration, + 2"),
-        ("top_pose_from_joints", "2"),
-        ("top_mode_terms", "3"),
+        ("top_constraints_trig", "per Newton iteration"),
+        ("top_fk_terms", "1, 2 after a continuation"),
     ],
     "ik": [
         ("bottom_ik_terms", "1"),
         ("bottom_mode_terms", "1"),
-        ("top_ik_terms", "1"),
-        ("top_parasitic", "1"),
-        ("top_mode_terms", "1"),
-        ("top_constraints", "1"),
+        ("top_ik_solution", "1"),
     ],
     "fk": [
         ("bottom_poly", "1"),
@@ -160,13 +151,17 @@ PUBLIC_COSTS = {
         ("bottom_residual", "3 per root, 7 in float"),
         ("bottom_mode_terms", "per root"),
         ("top_ik_terms", "1 (seed)"),
-        ("top_constraints", "per Newton iteration, + 2"),
-        ("top_pose_from_joints", "2"),
-        ("top_mode_terms", "3"),
+        ("top_constraints_trig", "per Newton iteration"),
+        ("top_fk_terms", "1, 2 after a continuation"),
     ],
     "transform": [("robot_transform", "1")],
     "jacobian": [("bottom_jacobian", "1"), ("top_jacobian", "1"), ("robot_twist_map", "1")],
 }
+
+
+# Kernels the C solvers no longer call (fused into top_ik_solution / top_fk_terms):
+# left out of the C file, where an unused static function would fail -Werror.
+UNUSED_KERNELS = ("top_pose_from_joints", "top_mode_terms")
 
 
 # Math the solvers call around the kernels (libm calls and the 3x3 solves).
@@ -174,9 +169,10 @@ SOLVER_COSTS = {
     "bottom_ik": "3 sqrt",
     "bottom_fk_all": "the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves",
     "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
-    "top_ik": "6 acos",
-    "top_fk": "3 acos + 3 cos (seed); per Newton iteration 1 adjugate 3x3 solve; 4 cos (mode)",
-    "ik": "3 sqrt, 6 acos",
+    "top_ik": "none",
+    "top_fk": "3 acos + 3 cos (seed), 3 sin + 3 cos per Newton solve; "
+    "per iteration 1 adjugate 3x3 solve",
+    "ik": "3 sqrt",
     "fk": "as bottom_fk and top_fk",
     "transform": "none",
     "jacobian": "a 6x6 by 6x6 product (216 mul)",
@@ -231,6 +227,7 @@ def context(desc):
         PREFIX=desc.name.upper(),
         modes=c["poly_degree"] + 1,
         costs=_costs(ops),
+        unused_kernels=UNUSED_KERNELS,
         lit={
             k: ([c_real(x) for x in v] if isinstance(v, list) else c_real(v))
             for k, v in c.items()
