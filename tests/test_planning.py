@@ -48,6 +48,27 @@ def test_insertion_speed_bounds_the_minimum_time(robot):
     assert np.all(adv >= -1e-9)  # the needle never retracts
 
 
+def test_minimum_time_converges_and_some_rate_limit_binds(robot):
+    """The demo at 50 knots (it hit the iteration cap at 100 before the warm start).
+    Minimum time is only minimal if the approach runs at some limit: a velocity or
+    acceleration, checked on the plan's own rates against the options, or the
+    insertion at its speed limit (30 mm at 5 mm/s: 6 s)."""
+    task = default_task(robot)
+    opts = PlanOptions(objective="time", knots=50)
+    p = plan(task, options=opts, robot=robot)
+    report = replay(p, robot, use_c=False)
+    assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6
+    a = p.approach
+    usage = max(
+        np.max(np.abs(a.qd) / opts.velocity_limits()),
+        np.max(np.abs(a.qdd) / opts.acceleration_limits()),
+    )
+    assert 0.999 <= usage <= 1 + 1e-6
+    assert p.insertion.duration == pytest.approx(task.depth / opts.insertion_speed, rel=1e-3)
+    # Faster than the minimum-jerk blend durations it was warm-started from.
+    assert p.approach.duration < 1.0
+
+
 def test_target_out_of_reach_names_the_limit(robot):
     task = default_task(robot)
     far = Task(task.entry, task.entry + 300.0 * task.axis)
