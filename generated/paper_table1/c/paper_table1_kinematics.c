@@ -1503,16 +1503,39 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
         }
         paper_table1_k_rr_normalize(der[k], d - k); /* positive scaling keeps the roots */
     }
-    /* der[d - 1] is linear: its root starts the cascade. */
+    /* der[d - 1] is linear: its root starts the cascade. For d >= 3 the quadratic
+     * der[d - 2] is solved in closed form instead (its roots only split the next
+     * level's interval, so the formula's rounding is far inside KG_RR_SPLIT_TOL);
+     * this saves two bracketed Newton runs. */
     nf = 0;
-    if (d >= 1) {
+    if (d >= 3) {
+        const kg_real *a = der[d - 2];
+        const kg_real disc = a[1] * a[1] - KG_C(4.0) * a[2] * a[0];
+        if (disc > KG_C(0.0)) {
+            /* The cancellation-free pair: q = -(a1 + sign(a1) sqrt(disc)) / 2. */
+            const kg_real sq = KG_SQRT(disc);
+            const kg_real qq = KG_C(-0.5) * (a[1] + (a[1] < KG_C(0.0) ? -sq : sq));
+            kg_real x1 = qq / a[2], x2 = qq != KG_C(0.0) ? a[0] / qq : x1;
+            if (x1 > x2) {
+                const kg_real tmp = x1;
+                x1 = x2;
+                x2 = tmp;
+            }
+            if (x1 > KG_C(-1.0) && x1 < KG_C(1.0)) {
+                found[nf++] = x1;
+            }
+            if (x2 > KG_C(-1.0) && x2 < KG_C(1.0) && x2 > x1) {
+                found[nf++] = x2;
+            }
+        }
+    } else if (d >= 1) {
         const kg_real *a = der[d - 1];
         const kg_real x = -a[0] / a[1];
         if (x > KG_C(-1.0) && x < KG_C(1.0)) {
             found[nf++] = x;
         }
     }
-    for (k = d - 2; k >= 0; --k) {
+    for (k = d >= 3 ? d - 3 : d - 2; k >= 0; --k) {
         const kg_real *a = der[k];
         const int dk = d - k;
         np = 0;
