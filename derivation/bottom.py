@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.polys.rings import ring
 
-from .symbols import a, b, cross2, d, p_x, p_y, phi, rho, rot2, u_vec
+from .symbols import a, b, cross2, d, p_x, p_y, phi, rho, rot2, t, u_vec
 
 POSE = (p_x, p_y, phi)
 
@@ -183,3 +183,17 @@ def _content_in(poly, var, R):
     if content.is_ground:
         return R.one
     return content.monic()
+
+
+def residual_in_tan_half():
+    """loop_closure and dF/dpose with cos(phi), sin(phi) rational in t = tan(phi/2).
+
+    A root t of the polynomial seeds the Newton polish at phi = 2 atan(t); its first
+    residual then needs no sin/cos. Returns (F, dF/dpose) in (d, p_x, p_y, t).
+    """
+    sub = {sp.cos(phi): (1 - t**2) / (1 + t**2), sp.sin(phi): 2 * t / (1 + t**2)}
+    fx, _ = constraint_jacobians()
+    F = sp.Matrix(loop_closure()).xreplace(sub)
+    J = fx.xreplace(sub)
+    assert phi not in F.free_symbols | J.free_symbols, "phi left after substitution"
+    return F, J

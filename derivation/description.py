@@ -141,6 +141,18 @@ def symbolic_kernels():
             ],
         )
     )
+    ft, jt_half = bottom.residual_in_tan_half()
+    ks.append(
+        Kernel(
+            "bottom_residual_t",
+            "bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.",
+            _inputs(SLIDERS, ("pose_t", (p_x, p_y, t), "p_x, p_y [mm], t = tan(phi/2)")),
+            [
+                _port("F", list(ft), "residuals [mm^2]"),
+                _matrix_port("F_pose", jt_half, "dF/d(p_x, p_y, phi)"),
+            ],
+        )
+    )
     ks.append(
         Kernel(
             "bottom_mode_terms",
@@ -351,6 +363,7 @@ def describe(geometry):
         "bottom_poly",
         "bottom_from_t",
         "bottom_residual",
+        "bottom_residual_t",
         "bottom_mode_terms",
         "bottom_jacobian",
         "top_parasitic",

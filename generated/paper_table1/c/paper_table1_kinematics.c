@@ -245,6 +245,51 @@ static void paper_table1_k_bottom_residual(const kg_real d[3], const kg_real pos
 }
 
 
+/* bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.
+ * Operations: add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0. */
+static void paper_table1_k_bottom_residual_t(const kg_real d[3], const kg_real pose_t[3], kg_real F[3], kg_real F_pose[9])
+{
+    const kg_real d_1 = d[0];
+    const kg_real d_2 = d[1];
+    const kg_real d_3 = d[2];
+    const kg_real p_x = pose_t[0];
+    const kg_real p_y = pose_t[1];
+    const kg_real t = pose_t[2];
+    const kg_real w0 = (t*t);
+    const kg_real w1 = (KG_C(1.0)/(w0 + KG_C(1.0)));
+    const kg_real w2 = KG_C(1.0) - w0;
+    const kg_real w3 = w1*w2;
+    const kg_real w4 = KG_C(50.0)*w3;
+    const kg_real w5 = p_x + w4 + KG_C(-160.0);
+    const kg_real w6 = t*w1;
+    const kg_real w7 = KG_C(100.0)*w6;
+    const kg_real w8 = -KG_C(1.0)*d_1 + p_y + w7;
+    const kg_real w9 = -p_y + w7;
+    const kg_real w10 = -KG_C(1.0)*d_2 - w9;
+    const kg_real w11 = p_x - w4 + KG_C(160.0);
+    const kg_real w12 = (w11*w11) + KG_C(-40000.0);
+    const kg_real w13 = -KG_C(1.0)*d_3 - w9;
+    const kg_real w14 = KG_C(2.0)*p_x;
+    const kg_real w15 = KG_C(100.0)*w3;
+    const kg_real w16 = KG_C(200.0)*w6;
+    const kg_real w17 = w14 - w15 + KG_C(320.0);
+    const kg_real w18 = -KG_C(2.0)*p_y + w16;
+    const kg_real w19 = w11*w16;
+    F[0] = (w5*w5) + (w8*w8) + KG_C(-62500.0);
+    F[1] = (w10*w10) + w12;
+    F[2] = w12 + (w13*w13);
+    F_pose[0] = w14 + w15 + KG_C(-320.0);
+    F_pose[1] = -KG_C(2.0)*d_1 + KG_C(2.0)*p_y + w16;
+    F_pose[2] = KG_C(100.0)*w1*w2*w8 - w16*w5;
+    F_pose[3] = w17;
+    F_pose[4] = -KG_C(2.0)*d_2 - w18;
+    F_pose[5] = -w10*w15 + w19;
+    F_pose[6] = w17;
+    F_pose[7] = -KG_C(2.0)*d_3 - w18;
+    F_pose[8] = -w13*w15 + w19;
+}
+
+
 /* ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
  * Operations: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[3])
@@ -1733,13 +1778,19 @@ static int paper_table1_check_sliders(const kg_real d[3], paper_table1_fail *fai
     return PAPER_TABLE1_OK;
 }
 
-/* Newton steps on the three loop closures from a candidate pose (NumPy: _polish_bottom). */
-static void paper_table1_polish_bottom(const kg_real d[3], kg_real pose[3])
+/* Newton steps on the three loop closures from a candidate pose (NumPy: _polish_bottom).
+ * pose_t = (p_x, p_y, t) when the candidate came from a root t: the first residual is
+ * then taken with sin/cos(phi) rational in t (no trig); 0 for the phi = pi slot. */
+static void paper_table1_polish_bottom(const kg_real d[3], kg_real pose[3], const kg_real *pose_t)
 {
     kg_real F[3], J[9], step[3];
     int it;
     for (it = 0; it < KG_POLISH_STEPS; ++it) {
-        paper_table1_k_bottom_residual(d, pose, F, J);
+        if (it == 0 && pose_t != 0) {
+            paper_table1_k_bottom_residual_t(d, pose_t, F, J);
+        } else {
+            paper_table1_k_bottom_residual(d, pose, F, J);
+        }
         if (paper_table1_solve3(J, F, step)) {
             pose[0] -= step[0];
             pose[1] -= step[1];
@@ -1777,7 +1828,7 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
      * certify (status != OK) are still candidates: the residual test below decides. */
     (void)paper_table1_k_real_roots_cascade(coeffs, roots, &n_roots);
     for (k = 0; k <= n_roots; ++k) {
-        kg_real pose[3], F[3], J[9];
+        kg_real pose[3], F[3], J[9], pose_t[3];
         int ok = 1;
         if (k < n_roots) {
             kg_real tt[1], num[2], den[1];
@@ -1789,6 +1840,9 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
             pose[0] = num[0] / den[0];
             pose[1] = num[1] / den[0];
             pose[2] = KG_C(2.0) * KG_ATAN(roots[k]);
+            pose_t[0] = pose[0];
+            pose_t[1] = pose[1];
+            pose_t[2] = roots[k];
         } else {
             /* A vanishing leading coefficient is a root at t = inf (phi = pi); p there
              * comes from Newton on the loop closures (NumPy: the last slot). */
@@ -1802,7 +1856,7 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
         if (!paper_table1_finite(pose, 3)) {
             continue;
         }
-        paper_table1_polish_bottom(d, pose);
+        paper_table1_polish_bottom(d, pose, k < n_roots ? pose_t : 0);
         paper_table1_k_bottom_residual(d, pose, F, J);
         for (i = 0; i < 3; ++i) {
             if (!(KG_FABS(F[i]) <= KG_RESIDUAL_TOL)) {

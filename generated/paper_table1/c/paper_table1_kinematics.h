@@ -94,7 +94,8 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
  *     around the kernels: the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves
  */
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
@@ -105,7 +106,8 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
  *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *     around the kernels: as bottom_fk_all, + 1 fmod per root (angle wrap)
  */
@@ -181,7 +183,8 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (3 per root, 7 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
+ *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
  *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
@@ -240,6 +243,7 @@ int paper_table1_real_size(void);
  *   bottom_poly: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_from_t: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_residual: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_residual_t: add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_mode_terms: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)

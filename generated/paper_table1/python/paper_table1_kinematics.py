@@ -246,6 +246,49 @@ def bottom_residual(d, pose):
     )
 
 
+def bottom_residual_t(d, pose_t):
+    """bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.
+
+    d: (..., 3) slider displacements d_1..d_3 [mm]
+    pose_t: (..., 3) p_x, p_y [mm], t = tan(phi/2)
+    Returns F (..., 3), F_pose (..., 3, 3).
+    Operations: ADD 10, DIV 1, MUL 22, NEG 4, POW 6, SUB 18.
+    """
+    d = numpy.asarray(d, dtype=float)
+    d_1 = d[..., 0]
+    d_2 = d[..., 1]
+    d_3 = d[..., 2]
+    pose_t = numpy.asarray(pose_t, dtype=float)
+    p_x = pose_t[..., 0]
+    p_y = pose_t[..., 1]
+    t = pose_t[..., 2]
+    batch = numpy.broadcast_shapes(d.shape[:-1], pose_t.shape[:-1], )
+    w0 = t**2
+    w1 = (w0 + 1)**(-1.0)
+    w2 = 1 - w0
+    w3 = w1*w2
+    w4 = 50.0*w3
+    w5 = p_x + w4 - 160.0
+    w6 = t*w1
+    w7 = 100.0*w6
+    w8 = -1.0*d_1 + p_y + w7
+    w9 = -p_y + w7
+    w10 = -1.0*d_2 - w9
+    w11 = p_x - w4 + 160.0
+    w12 = w11**2 - 40000.0
+    w13 = -1.0*d_3 - w9
+    w14 = 2*p_x
+    w15 = 100.0*w3
+    w16 = 200.0*w6
+    w17 = w14 - w15 + 320.0
+    w18 = -2*p_y + w16
+    w19 = w11*w16
+    return (
+        _stack(batch, (3,), [w5**2 + w8**2 - 62500.0, w10**2 + w12, w12 + w13**2]),
+        _stack(batch, (3, 3,), [w14 + w15 - 320.0, -2.0*d_1 + 2*p_y + w16, 100.0*w1*w2*w8 - w16*w5, w17, -2.0*d_2 - w18, -w10*w15 + w19, w17, -2.0*d_3 - w18, -w13*w15 + w19]),
+    )
+
+
 def bottom_mode_terms(d, pose):
     """ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
 

@@ -126,12 +126,14 @@ PUBLIC_COSTS = {
     "bottom_fk_all": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "3 per root, 7 in float"),
+        ("bottom_residual_t", "1 per root"),
+        ("bottom_residual", "2 per root, 6 in float"),
     ],
     "bottom_fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "3 per root, 7 in float"),
+        ("bottom_residual_t", "1 per root"),
+        ("bottom_residual", "2 per root, 6 in float"),
         ("bottom_mode_terms", "per root"),
     ],
     "top_ik": [("top_ik_solution", "1")],
@@ -148,7 +150,8 @@ PUBLIC_COSTS = {
     "fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual", "3 per root, 7 in float"),
+        ("bottom_residual_t", "1 per root"),
+        ("bottom_residual", "2 per root, 6 in float"),
         ("bottom_mode_terms", "per root"),
         ("top_ik_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
