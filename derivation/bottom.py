@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.polys.rings import ring
 
-from .symbols import a, b, cross2, d, p_x, p_y, phi, rho, rot2, t, u_vec
+from .symbols import a, b, cross2, d, p_x, p_y, phi, rho, rot2, u_vec
 
 POSE = (p_x, p_y, phi)
 
@@ -185,15 +185,21 @@ def _content_in(poly, var, R):
     return content.monic()
 
 
-def residual_in_tan_half():
-    """loop_closure and dF/dpose with cos(phi), sin(phi) rational in t = tan(phi/2).
+def platform_trig_symbols():
+    """cos(phi), sin(phi) as inputs: the FK carries them from a root t (rational in t)
+    along the Newton polish by angle addition, so its kernels need no sin or cos."""
+    return sp.symbols("cos_phi sin_phi", real=True)
 
-    A root t of the polynomial seeds the Newton polish at phi = 2 atan(t); its first
-    residual then needs no sin/cos. Returns (F, dF/dpose) in (d, p_x, p_y, t).
-    """
-    sub = {sp.cos(phi): (1 - t**2) / (1 + t**2), sp.sin(phi): 2 * t / (1 + t**2)}
+
+def of_platform_trig(exprs):
+    """exprs with cos(phi), sin(phi) replaced by platform_trig_symbols()."""
+    c, s = platform_trig_symbols()
+    out = [sp.sympify(e).xreplace({sp.cos(phi): c, sp.sin(phi): s}) for e in exprs]
+    assert not any(phi in e.free_symbols for e in out), "phi left after substitution"
+    return out
+
+
+def residual_of_trig():
+    """loop_closure and dF/dpose in (d, p_x, p_y, cos phi, sin phi)."""
     fx, _ = constraint_jacobians()
-    F = sp.Matrix(loop_closure()).xreplace(sub)
-    J = fx.xreplace(sub)
-    assert phi not in F.free_symbols | J.free_symbols, "phi left after substitution"
-    return F, J
+    return of_platform_trig(loop_closure()), sp.Matrix(3, 3, of_platform_trig(fx))

@@ -44,6 +44,7 @@ def solver_constants(geometry, desc):
     psi = np.array([home[4], home[5], par[2]])
     modes_t = evaluate(desc.kernel("top_mode_terms"), theta1=th1_home, theta2=th2_home, psi=psi)
     j_top = evaluate(desc.kernel("top_jacobian"), theta1=th1_home, pose=top_home)["J"]
+    h_top = _home_top_hessian(desc.kernel("top_jacobian"), th1_home, top_home, j_top)
     n = np.array([g.bottom.rail_direction[1], -g.bottom.rail_direction[0]])
     rails = [float(np.dot(n, a)) for a in g.bottom.slider_reference]
     b_mean = float(np.mean([math.hypot(*b) for b in g.bottom.platform_joints]))
@@ -65,6 +66,7 @@ def solver_constants(geometry, desc):
         "home_det_top_sign": int(np.sign(det_top[0])),
         "home_link_c": [float(x) for x in modes_t["link_c"].ravel()],
         "home_top_jacobian": [float(x) for x in j_top.ravel()],
+        "home_top_hessian": [float(x) for x in h_top.ravel()],
         "metric_b": b_mean,
         "metric_r_c": g.top.platform_radius,
         "r_b": g.top.base_radius,
@@ -72,3 +74,21 @@ def solver_constants(geometry, desc):
         "l_2": g.top.upper_link,
         "needle_length": g.needle_length,
     }
+
+
+def _home_top_hessian(jacobian_kernel, theta1, pose, jac, h=1e-5):
+    """H[m, k, l] = d^2 pose_m / dtheta1_k dtheta1_l at home, the FK seed's second order.
+
+    Central differences of the Jacobian kernel along the solution's tangent, (theta1,
+    pose) +- h (e_l, J e_l): its pose error O(h^2) moves J by O(h^2) too, so the
+    difference is good to ~1e-9 relative, far more than a Newton seed needs (and no FK
+    solve is needed at generation time). Symmetrized in k, l.
+    """
+    out = np.zeros((3, 3, 3))
+    for col in range(3):
+        step = np.zeros(3)
+        step[col] = h
+        jp = evaluate(jacobian_kernel, theta1=theta1 + step, pose=pose + jac @ step)["J"]
+        jm = evaluate(jacobian_kernel, theta1=theta1 - step, pose=pose - jac @ step)["J"]
+        out[:, :, col] = (jp - jm) / (2 * h)
+    return 0.5 * (out + out.transpose(0, 2, 1))

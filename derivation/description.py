@@ -141,18 +141,21 @@ def symbolic_kernels():
             ],
         )
     )
-    ft, jt_half = bottom.residual_in_tan_half()
+    cos_phi, sin_phi = bottom.platform_trig_symbols()
+    pose_cs = ("pose_cs", (p_x, p_y, cos_phi, sin_phi), "p_x, p_y [mm], cos(phi), sin(phi)")
+    f_cs, j_cs = bottom.residual_of_trig()
     ks.append(
         Kernel(
-            "bottom_residual_t",
-            "bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.",
-            _inputs(SLIDERS, ("pose_t", (p_x, p_y, t), "p_x, p_y [mm], t = tan(phi/2)")),
+            "bottom_residual_trig",
+            "bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).",
+            _inputs(SLIDERS, pose_cs),
             [
-                _port("F", list(ft), "residuals [mm^2]"),
-                _matrix_port("F_pose", jt_half, "dF/d(p_x, p_y, phi)"),
+                _port("F", f_cs, "residuals [mm^2]"),
+                _matrix_port("F_pose", j_cs, "dF/d(p_x, p_y, phi)"),
             ],
         )
     )
+    det_a = velocity.determinant(bottom.type2_matrix(), "a")
     ks.append(
         Kernel(
             "bottom_mode_terms",
@@ -160,8 +163,24 @@ def symbolic_kernels():
             _inputs(SLIDERS, POSE_B),
             [
                 _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
-                _port("det_a", [velocity.determinant(bottom.type2_matrix(), "a")], "det A"),
+                _port("det_a", [det_a], "det A"),
                 _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
+            ],
+        )
+    )
+    ks.append(
+        Kernel(
+            "bottom_mode_terms_trig",
+            "bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.",
+            _inputs(SLIDERS, pose_cs),
+            [
+                _port("side", bottom.of_platform_trig(bottom.rod_sides()), "(B_i - s_i) . u [mm]"),
+                _port("det_a", bottom.of_platform_trig([det_a]), "det A"),
+                _port(
+                    "offset",
+                    bottom.of_platform_trig(bottom.rail_offsets()),
+                    "B_i across the rails [mm]",
+                ),
             ],
         )
     )
@@ -197,6 +216,20 @@ def symbolic_kernels():
                 _port("k1", [leg[2] for leg in legs], "law-of-cosines argument, knee"),
                 _port("k2", [leg[3] for leg in legs], "law-of-cosines argument, S joint"),
                 _port("elev", [sp.atan2(leg[1], leg[0]) for leg in legs], "atan2(h, rho)"),
+            ],
+        )
+    )
+    ks.append(
+        Kernel(
+            "top_seed_terms",
+            "top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive "
+            "angles and, without trig, their cos/sin.",
+            _inputs(POSE_T),
+            [
+                _port("k1", [leg[2] for leg in legs], "law-of-cosines argument, knee"),
+                _port("k2", [leg[3] for leg in legs], "law-of-cosines argument, S joint"),
+                _port("rho", [leg[0] for leg in legs], "radial offset of O_i3 [mm]"),
+                _port("h", [leg[1] for leg in legs], "height of O_i3 [mm]"),
             ],
         )
     )
@@ -254,34 +287,37 @@ def symbolic_kernels():
             ],
         )
     )
+    cos1, sin1, cos2, sin2 = top.joint_trig_symbols()
+    joint_trig = (
+        ("cos1", tuple(cos1), "cos(theta_i1)"),
+        ("sin1", tuple(sin1), "sin(theta_i1)"),
+        ("cos2", tuple(cos2), "cos(theta_i2)"),
+        ("sin2", tuple(sin2), "sin(theta_i2)"),
+    )
     pose6, knees, heights, tilt, links, cos_sum = top.fk_check_terms()
+    jt = top.of_joint_trig
     ks.append(
         Kernel(
             "top_fk_terms",
-            "top_pose_from_joints and top_mode_terms fused for solved joints, with the "
-            "rotation taken from the joint triangle instead of sin/cos of psi.",
-            _inputs(ACTIVE, PASSIVE),
+            "top_pose_from_joints and top_mode_terms fused for solved joints, of the "
+            "joints' cos/sin (Newton's), the rotation from the joint triangle.",
+            _inputs(*joint_trig),
             [
-                _port("pose6", pose6, "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z"),
-                _port("knee", knees, "sin(theta_i1 - theta_i2), > 0: outward"),
-                _port("s_above", heights, "O_i3 above O_i2 [mm]"),
-                _port("cos_tilt", [tilt], "z_c . z_b"),
-                _matrix_port("link_c", links, "r_i2 / l_2 in {c}"),
-                _port("cos_sum", [cos_sum], "cos(psi_x) + cos(psi_y)"),
+                _port("pose6", [jt(e) for e in pose6], "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z"),
+                _port("knee", [jt(e) for e in knees], "sin(theta_i1 - theta_i2), > 0: outward"),
+                _port("s_above", [jt(e) for e in heights], "O_i3 above O_i2 [mm]"),
+                _port("cos_tilt", [jt(tilt)], "z_c . z_b"),
+                _matrix_port("link_c", jt(links), "r_i2 / l_2 in {c}"),
+                _port("cos_sum", [jt(cos_sum)], "cos(psi_x) + cos(psi_y)"),
             ],
         )
     )
-    cos1, sin1 = top.active_trig_symbols()
     F1, JF1, det1 = top.distance_constraints_trig()
     ks.append(
         Kernel(
             "top_constraints_trig",
-            "top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.",
-            _inputs(
-                ("cos1", tuple(cos1), "cos(theta_i1)"),
-                ("sin1", tuple(sin1), "sin(theta_i1)"),
-                PASSIVE,
-            ),
+            "top_constraints of the joints' cos/sin: Newton's per-iteration kernel.",
+            _inputs(*joint_trig),
             [
                 _port("D", list(F1), "squared S-joint distances - 3 r_c^2 [mm^2]"),
                 _matrix_port("D_theta2", JF1, "dD/dtheta_i2"),
@@ -363,11 +399,13 @@ def describe(geometry):
         "bottom_poly",
         "bottom_from_t",
         "bottom_residual",
-        "bottom_residual_t",
+        "bottom_residual_trig",
         "bottom_mode_terms",
+        "bottom_mode_terms_trig",
         "bottom_jacobian",
         "top_parasitic",
         "top_ik_terms",
+        "top_seed_terms",
         "top_constraints",
         "top_pose_from_joints",
         "top_mode_terms",

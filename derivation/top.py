@@ -242,25 +242,36 @@ def fk_check_terms():
     )
 
 
-def active_trig_symbols():
-    """cos(theta_i1), sin(theta_i1) as inputs: constant over a Newton solve in theta_i2."""
-    cos1 = list(sp.symbols("cos_theta_11 cos_theta_21 cos_theta_31", real=True))
-    sin1 = list(sp.symbols("sin_theta_11 sin_theta_21 sin_theta_31", real=True))
-    return cos1, sin1
+def joint_trig_symbols():
+    """cos/sin(theta_i1) and cos/sin(theta_i2) as inputs of Newton's kernel.
+
+    theta_i1 is constant over a Newton solve in theta_i2, so its trig is taken once; the
+    trig of theta_i2 is carried along the iteration by the angle-addition formulas (each
+    step is small), so no kernel call needs sin or cos. Returns (cos1, sin1, cos2, sin2).
+    """
+    names = ("cos_theta_{}1", "sin_theta_{}1", "cos_theta_{}2", "sin_theta_{}2")
+    return tuple(list(sp.symbols([n.format(i) for i in (1, 2, 3)], real=True)) for n in names)
+
+
+def of_joint_trig(expr):
+    """expr (a SymPy expression or Matrix) with the joints' cos/sin as the symbols of
+    joint_trig_symbols(); no theta may be left."""
+    cos1, sin1, cos2, sin2 = joint_trig_symbols()
+    sub = {}
+    for angles, cos_s, sin_s in ((theta1, cos1, sin1), (theta2, cos2, sin2)):
+        sub |= {sp.cos(angles[i]): cos_s[i] for i in range(3)}
+        sub |= {sp.sin(angles[i]): sin_s[i] for i in range(3)}
+    out = sp.sympify(expr).xreplace(sub)
+    assert not (set(theta1) | set(theta2)) & out.free_symbols, "a joint angle is left"
+    return out
 
 
 def distance_constraints_trig():
-    """distance_constraints with cos/sin(theta_i1) as symbols (see active_trig_symbols).
+    """distance_constraints of the joints' cos/sin (see joint_trig_symbols).
 
-    Newton on theta_i2 keeps theta_i1 fixed; taking their trig as inputs evaluates it
-    once per solve instead of once per iteration. Returns (F, J, det J).
+    Returns (F, J, det J).
     """
     from .velocity import determinant
 
-    cos1, sin1 = active_trig_symbols()
-    sub = {sp.cos(theta1[i]): cos1[i] for i in range(3)}
-    sub |= {sp.sin(theta1[i]): sin1[i] for i in range(3)}
     F, J = distance_constraints()
-    out = F.xreplace(sub), J.xreplace(sub), determinant(J, "d").xreplace(sub)
-    assert not (set(theta1) & set().union(*(e.free_symbols for e in out[0]))), "theta1 left"
-    return out
+    return of_joint_trig(F), of_joint_trig(J), of_joint_trig(determinant(J, "d"))

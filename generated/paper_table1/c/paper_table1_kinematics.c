@@ -47,6 +47,9 @@
 /* Solver settings (the NumPy backend's, scaled for float where eps matters). */
 #ifdef KG_USE_FLOAT
 #define KG_NEWTON_STEP_TOL KG_C(2e-5) /* rad; float noise in the step is ~1e-6 */
+#define KG_NEWTON_NEAR KG_C(1e-2)
+#define KG_DET_REUSE_TOL KG_C(1e-2)
+#define KG_SMALL_STEP KG_C(0.05) /* rad; sin/cos of a Newton step as polynomials */
 #define KG_RESIDUAL_TOL KG_C(1.0)     /* mm^2 of |c_i|^2 - rho_i^2 (float: ~1e-2 noise) */
 #define KG_DEDUPE_TOL KG_C(1e-3)
 #define KG_SINGULAR_TOL KG_C(1e-6)
@@ -54,6 +57,9 @@
 #define KG_POLISH_STEPS 6 /* float roots of the polynomial are rough: Newton finishes */
 #else
 #define KG_NEWTON_STEP_TOL KG_C(1e-12)
+#define KG_NEWTON_NEAR KG_C(1e-2) /* rad */
+#define KG_DET_REUSE_TOL KG_C(1e-4) /* |det| / max|J|^3 whose sign a 1e-6 step keeps */
+#define KG_SMALL_STEP KG_C(0.05)
 #define KG_RESIDUAL_TOL KG_C(1e-6)
 #define KG_DEDUPE_TOL KG_C(1e-8)
 #define KG_SINGULAR_TOL KG_C(1e-12)
@@ -75,6 +81,7 @@ static const kg_real home_pose[6] = { KG_C(0.0), KG_C(0.0), KG_C(0.0), KG_C(250.
 static const kg_real home_theta2[3] = { KG_C(-2.4480315381615005), KG_C(-2.4480315381615005), KG_C(-2.4480315381615005) };
 static const kg_real home_link_c[9] = { KG_C(-0.7689743471182412), KG_C(0.0), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(-0.66595131946294994), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(0.66595131946294994), KG_C(0.6392796363674309) };
 static const kg_real home_top_jacobian[9] = { KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(0.0), KG_C(-2.9376879211625133), KG_C(2.9376879211625133), KG_C(3.3921498241565784), KG_C(-1.6960749120782892), KG_C(-1.6960749120782892) };
+static const kg_real home_top_hessian[27] = { KG_C(-487.62312375458799), KG_C(207.61670489974901), KG_C(207.61670489974901), KG_C(207.61670489974901), KG_C(-487.62312373540334), KG_C(207.61670482869474), KG_C(207.61670489974901), KG_C(207.61670482869474), KG_C(-487.62312373540334), KG_C(0.0), KG_C(11.986756029102464), KG_C(-11.986756029102464), KG_C(11.986756029102464), KG_C(-14.076467100454513), KG_C(0.0), KG_C(-11.986756029102464), KG_C(0.0), KG_C(14.076467100454513), KG_C(16.254104134527658), KG_C(-6.920556820549927), KG_C(-6.920556820549927), KG_C(-6.920556820549927), KG_C(-8.1270520621679054), KG_C(13.841113636281486), KG_C(-6.920556820549927), KG_C(13.841113636281486), KG_C(-8.1270520621679054) };
 static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.65696999865881822), KG_C(-0.65696999865881822) };
 #define THETA_MIN KG_C(-1.7453292519943295)
 #define THETA_MAX KG_C(0.3490658503988659)
@@ -203,90 +210,44 @@ static void paper_table1_k_bottom_from_t(const kg_real d[3], const kg_real tan_h
 }
 
 
-/* Loop closure F_i = |c_i|^2 - rho_i^2 and dF/dpose, for Newton polishing.
- * Operations: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1). */
-static void paper_table1_k_bottom_residual(const kg_real d[3], const kg_real pose[3], kg_real F[3], kg_real F_pose[9])
+/* bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).
+ * Operations: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0. */
+static void paper_table1_k_bottom_residual_trig(const kg_real d[3], const kg_real pose_cs[4], kg_real F[3], kg_real F_pose[9])
 {
     const kg_real d_1 = d[0];
     const kg_real d_2 = d[1];
     const kg_real d_3 = d[2];
-    const kg_real p_x = pose[0];
-    const kg_real p_y = pose[1];
-    const kg_real phi = pose[2];
-    const kg_real w0 = KG_COS(phi);
-    const kg_real w1 = KG_C(50.0)*w0;
-    const kg_real w2 = p_x + w1 + KG_C(-160.0);
-    const kg_real w3 = KG_SIN(phi);
-    const kg_real w4 = KG_C(50.0)*w3;
-    const kg_real w5 = -KG_C(1.0)*d_1 + p_y + w4;
-    const kg_real w6 = -p_y + w4;
-    const kg_real w7 = -KG_C(1.0)*d_2 - w6;
-    const kg_real w8 = p_x - w1 + KG_C(160.0);
-    const kg_real w9 = (w8*w8) + KG_C(-40000.0);
-    const kg_real w10 = -KG_C(1.0)*d_3 - w6;
-    const kg_real w11 = KG_C(2.0)*p_x;
-    const kg_real w12 = KG_C(100.0)*w0;
-    const kg_real w13 = KG_C(100.0)*w3;
-    const kg_real w14 = w11 - w12 + KG_C(320.0);
-    const kg_real w15 = -KG_C(2.0)*p_y + w13;
-    const kg_real w16 = -KG_C(100.0)*w3*w8;
-    F[0] = (w2*w2) + (w5*w5) + KG_C(-62500.0);
-    F[1] = (w7*w7) + w9;
-    F[2] = (w10*w10) + w9;
-    F_pose[0] = w11 + w12 + KG_C(-320.0);
-    F_pose[1] = -KG_C(2.0)*d_1 + KG_C(2.0)*p_y + w13;
-    F_pose[2] = w12*w5 - w13*w2;
-    F_pose[3] = w14;
-    F_pose[4] = -KG_C(2.0)*d_2 - w15;
-    F_pose[5] = -w12*w7 - w16;
-    F_pose[6] = w14;
-    F_pose[7] = -KG_C(2.0)*d_3 - w15;
-    F_pose[8] = -w10*w12 - w16;
-}
-
-
-/* bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.
- * Operations: add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0. */
-static void paper_table1_k_bottom_residual_t(const kg_real d[3], const kg_real pose_t[3], kg_real F[3], kg_real F_pose[9])
-{
-    const kg_real d_1 = d[0];
-    const kg_real d_2 = d[1];
-    const kg_real d_3 = d[2];
-    const kg_real p_x = pose_t[0];
-    const kg_real p_y = pose_t[1];
-    const kg_real t = pose_t[2];
-    const kg_real w0 = (t*t);
-    const kg_real w1 = (KG_C(1.0)/(w0 + KG_C(1.0)));
-    const kg_real w2 = KG_C(1.0) - w0;
-    const kg_real w3 = w1*w2;
-    const kg_real w4 = KG_C(50.0)*w3;
-    const kg_real w5 = p_x + w4 + KG_C(-160.0);
-    const kg_real w6 = t*w1;
-    const kg_real w7 = KG_C(100.0)*w6;
-    const kg_real w8 = -KG_C(1.0)*d_1 + p_y + w7;
-    const kg_real w9 = -p_y + w7;
-    const kg_real w10 = -KG_C(1.0)*d_2 - w9;
-    const kg_real w11 = p_x - w4 + KG_C(160.0);
-    const kg_real w12 = (w11*w11) + KG_C(-40000.0);
-    const kg_real w13 = -KG_C(1.0)*d_3 - w9;
-    const kg_real w14 = KG_C(2.0)*p_x;
-    const kg_real w15 = KG_C(100.0)*w3;
-    const kg_real w16 = KG_C(200.0)*w6;
-    const kg_real w17 = w14 - w15 + KG_C(320.0);
-    const kg_real w18 = -KG_C(2.0)*p_y + w16;
-    const kg_real w19 = w11*w16;
-    F[0] = (w5*w5) + (w8*w8) + KG_C(-62500.0);
-    F[1] = (w10*w10) + w12;
-    F[2] = w12 + (w13*w13);
-    F_pose[0] = w14 + w15 + KG_C(-320.0);
-    F_pose[1] = -KG_C(2.0)*d_1 + KG_C(2.0)*p_y + w16;
-    F_pose[2] = KG_C(100.0)*w1*w2*w8 - w16*w5;
-    F_pose[3] = w17;
-    F_pose[4] = -KG_C(2.0)*d_2 - w18;
-    F_pose[5] = -w10*w15 + w19;
-    F_pose[6] = w17;
-    F_pose[7] = -KG_C(2.0)*d_3 - w18;
-    F_pose[8] = -w13*w15 + w19;
+    const kg_real p_x = pose_cs[0];
+    const kg_real p_y = pose_cs[1];
+    const kg_real cos_phi = pose_cs[2];
+    const kg_real sin_phi = pose_cs[3];
+    const kg_real w0 = KG_C(50.0)*cos_phi;
+    const kg_real w1 = p_x + w0 + KG_C(-160.0);
+    const kg_real w2 = KG_C(50.0)*sin_phi;
+    const kg_real w3 = -KG_C(1.0)*d_1 + p_y + w2;
+    const kg_real w4 = -p_y + w2;
+    const kg_real w5 = -KG_C(1.0)*d_2 - w4;
+    const kg_real w6 = p_x - w0 + KG_C(160.0);
+    const kg_real w7 = (w6*w6) + KG_C(-40000.0);
+    const kg_real w8 = -KG_C(1.0)*d_3 - w4;
+    const kg_real w9 = KG_C(2.0)*p_x;
+    const kg_real w10 = KG_C(100.0)*cos_phi;
+    const kg_real w11 = KG_C(100.0)*sin_phi;
+    const kg_real w12 = -w10 + w9 + KG_C(320.0);
+    const kg_real w13 = -KG_C(2.0)*p_y + w11;
+    const kg_real w14 = -KG_C(100.0)*sin_phi*w6;
+    F[0] = (w1*w1) + (w3*w3) + KG_C(-62500.0);
+    F[1] = (w5*w5) + w7;
+    F[2] = w7 + (w8*w8);
+    F_pose[0] = w10 + w9 + KG_C(-320.0);
+    F_pose[1] = -KG_C(2.0)*d_1 + KG_C(2.0)*p_y + w11;
+    F_pose[2] = -w1*w11 + w10*w3;
+    F_pose[3] = w12;
+    F_pose[4] = -KG_C(2.0)*d_2 - w13;
+    F_pose[5] = -w10*w5 - w14;
+    F_pose[6] = w12;
+    F_pose[7] = -KG_C(2.0)*d_3 - w13;
+    F_pose[8] = -w10*w8 - w14;
 }
 
 
@@ -327,6 +288,44 @@ static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real p
     offset[0] = w18 + w8;
     offset[1] = w19;
     offset[2] = w19;
+}
+
+
+/* bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.
+ * Operations: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0. */
+static void paper_table1_k_bottom_mode_terms_trig(const kg_real d[3], const kg_real pose_cs[4], kg_real side[3], kg_real det_a[1], kg_real offset[3])
+{
+    const kg_real d_1 = d[0];
+    const kg_real d_2 = d[1];
+    const kg_real d_3 = d[2];
+    const kg_real p_x = pose_cs[0];
+    const kg_real p_y = pose_cs[1];
+    const kg_real cos_phi = pose_cs[2];
+    const kg_real sin_phi = pose_cs[3];
+    const kg_real w0 = KG_C(50.0)*sin_phi;
+    const kg_real w1 = -KG_C(1.0)*d_1 + w0;
+    const kg_real w2 = KG_C(1.0)*d_2;
+    const kg_real w3 = -KG_C(1.0)*p_y + w0;
+    const kg_real w4 = KG_C(1.0)*d_3;
+    const kg_real w5 = -p_y + w0;
+    const kg_real w6 = -w2 - w5;
+    const kg_real w7 = p_y + w1;
+    const kg_real w8 = KG_C(50.0)*cos_phi;
+    const kg_real w9 = p_x + w8 + KG_C(-160.0);
+    const kg_real w10 = -w0*w9 + w7*w8;
+    const kg_real w11 = p_x - w8 + KG_C(160.0);
+    const kg_real w12 = -KG_C(50.0)*sin_phi*w11;
+    const kg_real w13 = -w12 - w6*w8;
+    const kg_real w14 = -w4 - w5;
+    const kg_real w15 = -w12 - w14*w8;
+    const kg_real w16 = KG_C(1.0)*p_x - w8;
+    side[0] = KG_C(1.0)*p_y + w1;
+    side[1] = -w2 - w3;
+    side[2] = -w3 - w4;
+    det_a[0] = w10*w11*w14 - w10*w11*w6 + w11*w13*w7 - w11*w15*w7 - w13*w14*w9 + w15*w6*w9;
+    offset[0] = KG_C(1.0)*p_x + w8;
+    offset[1] = w16;
+    offset[2] = w16;
 }
 
 
@@ -413,9 +412,9 @@ static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasiti
 }
 
 
-/* theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).
- * Operations: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3). */
-static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real elev[3])
+/* top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
+ * Operations: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2). */
+static void paper_table1_k_top_seed_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real rho[3], kg_real h[3])
 {
     const kg_real q_z = pose[0];
     const kg_real psi_x = pose[1];
@@ -458,71 +457,12 @@ static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg
     k2[0] = w17;
     k2[1] = w28;
     k2[2] = w31;
-    elev[0] = KG_ATAN2(w12, w16);
-    elev[1] = KG_ATAN2(w23, w27);
-    elev[2] = KG_ATAN2(w29, w30);
-}
-
-
-/* D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.
- * Operations: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6). */
-static void paper_table1_k_top_constraints(const kg_real theta1[3], const kg_real theta2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
-{
-    const kg_real theta_11 = theta1[0];
-    const kg_real theta_21 = theta1[1];
-    const kg_real theta_31 = theta1[2];
-    const kg_real theta_12 = theta2[0];
-    const kg_real theta_22 = theta2[1];
-    const kg_real theta_32 = theta2[2];
-    const kg_real w0 = KG_COS(theta_21);
-    const kg_real w1 = KG_COS(theta_22);
-    const kg_real w2 = KG_C(173.20508075688772)*w0 + KG_C(173.20508075688772)*w1;
-    const kg_real w3 = -w2 + KG_C(-47.999977619994787);
-    const kg_real w4 = KG_C(200.0)*KG_SIN(theta_21);
-    const kg_real w5 = KG_SIN(theta_22);
-    const kg_real w6 = KG_C(200.0)*w5;
-    const kg_real w7 = KG_SIN(theta_12);
-    const kg_real w8 = KG_C(200.0)*w7 + KG_C(200.0)*KG_SIN(theta_11);
-    const kg_real w9 = w4 + w6 - w8;
-    const kg_real w10 = KG_C(100.0)*w0 + KG_C(100.0)*w1;
-    const kg_real w11 = KG_COS(theta_12);
-    const kg_real w12 = KG_C(200.0)*w11 + KG_C(200.0)*KG_COS(theta_11) + KG_C(83.138400000000004);
-    const kg_real w13 = w10 + w12;
-    const kg_real w14 = KG_COS(theta_31);
-    const kg_real w15 = KG_COS(theta_32);
-    const kg_real w16 = KG_C(173.20508075688772)*w14 + KG_C(173.20508075688772)*w15;
-    const kg_real w17 = w16 + KG_C(47.999977619994787);
-    const kg_real w18 = KG_SIN(theta_32);
-    const kg_real w19 = -KG_C(200.0)*w18 - KG_C(200.0)*KG_SIN(theta_31);
-    const kg_real w20 = -w19 - w8;
-    const kg_real w21 = w12 + KG_C(100.0)*w14 + KG_C(100.0)*w15;
-    const kg_real w22 = -w10 + KG_C(100.0)*w14 + KG_C(100.0)*w15;
-    const kg_real w23 = -w19 - w4 - w6;
-    const kg_real w24 = w16 + w2 + KG_C(95.999955239989575);
-    const kg_real w25 = KG_C(400.0)*w9;
-    const kg_real w26 = KG_C(400.0)*w7;
-    const kg_real w27 = -w11*w25 - w13*w26;
-    const kg_real w28 = KG_C(346.41016151377545)*w5;
-    const kg_real w29 = w1*w25 - w13*w6 + w28*w3;
-    const kg_real w30 = -KG_C(400.0)*w11*w20 - w21*w26;
-    const kg_real w31 = KG_C(200.0)*w18;
-    const kg_real w32 = KG_C(346.41016151377545)*w18;
-    const kg_real w33 = KG_C(400.0)*w15*w20 - w17*w32 - w21*w31;
-    const kg_real w34 = -KG_C(400.0)*w1*w23 + KG_C(200.0)*w22*w5 - w24*w28;
-    const kg_real w35 = KG_C(400.0)*w15*w23 - w22*w31 - w24*w32;
-    D[0] = (w13*w13) + (w3*w3) + (w9*w9) + KG_C(-10800.0);
-    D[1] = (w17*w17) + (w20*w20) + (w21*w21) + KG_C(-10800.0);
-    D[2] = (w22*w22) + (w23*w23) + (w24*w24) + KG_C(-10800.0);
-    D_theta2[0] = w27;
-    D_theta2[1] = w29;
-    D_theta2[2] = KG_C(0.0);
-    D_theta2[3] = w30;
-    D_theta2[4] = KG_C(0.0);
-    D_theta2[5] = w33;
-    D_theta2[6] = KG_C(0.0);
-    D_theta2[7] = w34;
-    D_theta2[8] = w35;
-    det[0] = -w27*w33*w34 - w29*w30*w35;
+    rho[0] = w16;
+    rho[1] = w27;
+    rho[2] = w30;
+    h[0] = w12;
+    h[1] = w23;
+    h[2] = w29;
 }
 
 
@@ -851,100 +791,9 @@ static void paper_table1_k_top_ik_solution(const kg_real pose[3], kg_real k1[3],
 }
 
 
-/* top_pose_from_joints and top_mode_terms fused for solved joints, with the rotation taken from the joint triangle instead of sin/cos of psi.
- * Operations: add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3). */
-static void paper_table1_k_top_fk_terms(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9], kg_real cos_sum[1])
-{
-    const kg_real theta_11 = theta1[0];
-    const kg_real theta_21 = theta1[1];
-    const kg_real theta_31 = theta1[2];
-    const kg_real theta_12 = theta2[0];
-    const kg_real theta_22 = theta2[1];
-    const kg_real theta_32 = theta2[2];
-    const kg_real w0 = KG_COS(theta_11);
-    const kg_real w1 = KG_COS(theta_12);
-    const kg_real w2 = KG_COS(theta_21);
-    const kg_real w3 = KG_COS(theta_22);
-    const kg_real w4 = KG_COS(theta_31);
-    const kg_real w5 = KG_COS(theta_32);
-    const kg_real w6 = KG_C(33.333333333333336)*w2 + KG_C(33.333333333333336)*w3 + KG_C(33.333333333333336)*w4 + KG_C(33.333333333333336)*w5;
-    const kg_real w7 = KG_C(57.735026918962575)*w2 + KG_C(57.735026918962575)*w3 - KG_C(57.735026918962575)*w4 - KG_C(57.735026918962575)*w5;
-    const kg_real w8 = KG_SIN(theta_11);
-    const kg_real w9 = KG_SIN(theta_12);
-    const kg_real w10 = KG_SIN(theta_21);
-    const kg_real w11 = KG_SIN(theta_22);
-    const kg_real w12 = KG_SIN(theta_31);
-    const kg_real w13 = KG_SIN(theta_32);
-    const kg_real w14 = KG_C(66.666666666666671)*w10 + KG_C(66.666666666666671)*w11 + KG_C(66.666666666666671)*w12 + KG_C(66.666666666666671)*w13;
-    const kg_real w15 = KG_C(173.20508075688772)*w2 + KG_C(173.20508075688772)*w3 + KG_C(47.999977619994787);
-    const kg_real w16 = -KG_C(200.0)*w13;
-    const kg_real w17 = KG_C(200.0)*w9;
-    const kg_real w18 = w17 + KG_C(200.0)*w8;
-    const kg_real w19 = -KG_C(200.0)*w12 + w16 + w18;
-    const kg_real w20 = -KG_C(173.20508075688772)*w4 - KG_C(173.20508075688772)*w5 + KG_C(-47.999977619994787);
-    const kg_real w21 = -KG_C(200.0)*w11;
-    const kg_real w22 = -KG_C(200.0)*w10 + w18 + w21;
-    const kg_real w23 = w15*w19 - w20*w22;
-    const kg_real w24 = (w23*w23);
-    const kg_real w25 = KG_C(200.0)*w0 + KG_C(200.0)*w1 + KG_C(83.138400000000004);
-    const kg_real w26 = -w25 - KG_C(100.0)*w4 - KG_C(100.0)*w5;
-    const kg_real w27 = -KG_C(100.0)*w2 - w25 - KG_C(100.0)*w3;
-    const kg_real w28 = -w15*w26 + w20*w27;
-    const kg_real w29 = (w28*w28);
-    const kg_real w30 = -w19*w27 + w22*w26;
-    const kg_real w31 = (w30*w30);
-    const kg_real w32 = w24 + w29 + w31;
-    const kg_real w33 = (KG_C(1.0)/KG_SQRT(w32));
-    const kg_real w34 = w30*w33;
-    const kg_real w35 = w28*w33;
-    const kg_real w36 = w23*w33;
-    const kg_real w37 = (KG_C(1.0)/w32);
-    const kg_real w38 = w29*w37 + w31*w37;
-    const kg_real w39 = KG_SQRT(w38);
-    const kg_real w40 = -w7;
-    const kg_real w41 = w14 - KG_C(133.33333333333334)*w8 - KG_C(133.33333333333334)*w9;
-    const kg_real w42 = KG_C(133.33333333333334)*w0 + KG_C(133.33333333333334)*w1 + w6 + KG_C(55.425600000000003);
-    const kg_real w43 = (KG_C(1.0)/KG_SQRT((w40*w40) + (w41*w41) + (w42*w42)));
-    const kg_real w44 = w40*w43;
-    const kg_real w45 = w41*w43;
-    const kg_real w46 = -w34*w45 + w35*w44;
-    const kg_real w47 = w42*w43;
-    const kg_real w48 = -w34*w47 + w36*w44;
-    const kg_real w49 = -w46;
-    const kg_real w50 = (KG_C(0.5))*w3;
-    const kg_real w51 = (KG_C(0.5))*w49;
-    const kg_real w52 = w28*w33*w42*w43 - w36*w45;
-    const kg_real w53 = (KG_C(0.5))*w5;
-    const kg_real w54 = KG_C(0.8660254037844386)*w5;
-    pose6[0] = KG_C(66.666666666666671)*w0 + KG_C(66.666666666666671)*w1 - w6;
-    pose6[1] = w7;
-    pose6[2] = -w14 - KG_C(66.666666666666671)*w8 - KG_C(66.666666666666671)*w9;
-    pose6[3] = KG_ATAN2(-w34, w35);
-    pose6[4] = KG_ATAN2(w36, w39);
-    pose6[5] = KG_ATAN2(w46, w47);
-    knee[0] = -w0*w9 + w1*w8;
-    knee[1] = w10*w3 - w11*w2;
-    knee[2] = w12*w5 - w13*w4;
-    s_above[0] = -w17;
-    s_above[1] = w21;
-    s_above[2] = w16;
-    cos_tilt[0] = w35;
-    link_c[0] = w1*w42*w43 - w45*w9;
-    link_c[1] = w1*w49 - w48*w9;
-    link_c[2] = w1*w36 - w35*w9;
-    link_c[3] = -w11*w45 + KG_C(0.8660254037844386)*w3*w40*w43 - w47*w50;
-    link_c[4] = -w11*w48 - w3*w51 + KG_C(0.8660254037844386)*w3*w52;
-    link_c[5] = -w11*w35 + KG_C(0.8660254037844386)*w3*w30*w33 - w36*w50;
-    link_c[6] = -w13*w45 - w44*w54 - w47*w53;
-    link_c[7] = -w13*w48 - w5*w51 - KG_C(0.8660254037844386)*w5*w52;
-    link_c[8] = -w13*w35 - w34*w54 - w36*w53;
-    cos_sum[0] = w35/w39 + w39/KG_SQRT(w24*w37 + w38);
-}
-
-
-/* top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.
- * Operations: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3). */
-static void paper_table1_k_top_constraints_trig(const kg_real cos1[3], const kg_real sin1[3], const kg_real theta2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
+/* top_pose_from_joints and top_mode_terms fused for solved joints, of the joints' cos/sin (Newton's), the rotation from the joint triangle.
+ * Operations: add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3). */
+static void paper_table1_k_top_fk_terms(const kg_real cos1[3], const kg_real sin1[3], const kg_real cos2[3], const kg_real sin2[3], kg_real pose6[6], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9], kg_real cos_sum[1])
 {
     const kg_real cos_theta_11 = cos1[0];
     const kg_real cos_theta_21 = cos1[1];
@@ -952,56 +801,138 @@ static void paper_table1_k_top_constraints_trig(const kg_real cos1[3], const kg_
     const kg_real sin_theta_11 = sin1[0];
     const kg_real sin_theta_21 = sin1[1];
     const kg_real sin_theta_31 = sin1[2];
-    const kg_real theta_12 = theta2[0];
-    const kg_real theta_22 = theta2[1];
-    const kg_real theta_32 = theta2[2];
-    const kg_real w0 = KG_COS(theta_22);
-    const kg_real w1 = KG_C(173.20508075688772)*cos_theta_21 + KG_C(173.20508075688772)*w0;
-    const kg_real w2 = -w1 + KG_C(-47.999977619994787);
-    const kg_real w3 = KG_C(200.0)*sin_theta_21;
-    const kg_real w4 = KG_SIN(theta_22);
-    const kg_real w5 = KG_C(200.0)*w4;
-    const kg_real w6 = KG_SIN(theta_12);
-    const kg_real w7 = KG_C(200.0)*sin_theta_11 + KG_C(200.0)*w6;
-    const kg_real w8 = w3 + w5 - w7;
-    const kg_real w9 = KG_C(100.0)*cos_theta_21 + KG_C(100.0)*w0;
-    const kg_real w10 = KG_COS(theta_12);
-    const kg_real w11 = KG_C(200.0)*cos_theta_11 + KG_C(200.0)*w10 + KG_C(83.138400000000004);
-    const kg_real w12 = w11 + w9;
-    const kg_real w13 = KG_COS(theta_32);
-    const kg_real w14 = KG_C(173.20508075688772)*cos_theta_31 + KG_C(173.20508075688772)*w13;
-    const kg_real w15 = w14 + KG_C(47.999977619994787);
-    const kg_real w16 = KG_SIN(theta_32);
-    const kg_real w17 = -KG_C(200.0)*sin_theta_31 - KG_C(200.0)*w16;
-    const kg_real w18 = -w17 - w7;
-    const kg_real w19 = KG_C(100.0)*cos_theta_31 + w11 + KG_C(100.0)*w13;
-    const kg_real w20 = KG_C(100.0)*cos_theta_31 + KG_C(100.0)*w13 - w9;
-    const kg_real w21 = -w17 - w3 - w5;
-    const kg_real w22 = w1 + w14 + KG_C(95.999955239989575);
-    const kg_real w23 = KG_C(400.0)*w8;
-    const kg_real w24 = KG_C(400.0)*w6;
-    const kg_real w25 = -w10*w23 - w12*w24;
-    const kg_real w26 = KG_C(346.41016151377545)*w4;
-    const kg_real w27 = w0*w23 - w12*w5 + w2*w26;
-    const kg_real w28 = -KG_C(400.0)*w10*w18 - w19*w24;
-    const kg_real w29 = KG_C(200.0)*w16;
-    const kg_real w30 = KG_C(346.41016151377545)*w16;
-    const kg_real w31 = KG_C(400.0)*w13*w18 - w15*w30 - w19*w29;
-    const kg_real w32 = -KG_C(400.0)*w0*w21 + KG_C(200.0)*w20*w4 - w22*w26;
-    const kg_real w33 = KG_C(400.0)*w13*w21 - w20*w29 - w22*w30;
-    D[0] = (w12*w12) + (w2*w2) + (w8*w8) + KG_C(-10800.0);
-    D[1] = (w15*w15) + (w18*w18) + (w19*w19) + KG_C(-10800.0);
-    D[2] = (w20*w20) + (w21*w21) + (w22*w22) + KG_C(-10800.0);
-    D_theta2[0] = w25;
-    D_theta2[1] = w27;
+    const kg_real cos_theta_12 = cos2[0];
+    const kg_real cos_theta_22 = cos2[1];
+    const kg_real cos_theta_32 = cos2[2];
+    const kg_real sin_theta_12 = sin2[0];
+    const kg_real sin_theta_22 = sin2[1];
+    const kg_real sin_theta_32 = sin2[2];
+    const kg_real w0 = KG_C(33.333333333333336)*cos_theta_21 + KG_C(33.333333333333336)*cos_theta_22 + KG_C(33.333333333333336)*cos_theta_31 + KG_C(33.333333333333336)*cos_theta_32;
+    const kg_real w1 = KG_C(57.735026918962575)*cos_theta_21 + KG_C(57.735026918962575)*cos_theta_22 - KG_C(57.735026918962575)*cos_theta_31 - KG_C(57.735026918962575)*cos_theta_32;
+    const kg_real w2 = KG_C(66.666666666666671)*sin_theta_21 + KG_C(66.666666666666671)*sin_theta_22 + KG_C(66.666666666666671)*sin_theta_31 + KG_C(66.666666666666671)*sin_theta_32;
+    const kg_real w3 = KG_C(173.20508075688772)*cos_theta_21 + KG_C(173.20508075688772)*cos_theta_22 + KG_C(47.999977619994787);
+    const kg_real w4 = -KG_C(200.0)*sin_theta_32;
+    const kg_real w5 = KG_C(200.0)*sin_theta_12;
+    const kg_real w6 = KG_C(200.0)*sin_theta_11 + w5;
+    const kg_real w7 = -KG_C(200.0)*sin_theta_31 + w4 + w6;
+    const kg_real w8 = -KG_C(173.20508075688772)*cos_theta_31 - KG_C(173.20508075688772)*cos_theta_32 + KG_C(-47.999977619994787);
+    const kg_real w9 = -KG_C(200.0)*sin_theta_22;
+    const kg_real w10 = -KG_C(200.0)*sin_theta_21 + w6 + w9;
+    const kg_real w11 = -w10*w8 + w3*w7;
+    const kg_real w12 = (w11*w11);
+    const kg_real w13 = KG_C(200.0)*cos_theta_11 + KG_C(200.0)*cos_theta_12 + KG_C(83.138400000000004);
+    const kg_real w14 = -KG_C(100.0)*cos_theta_31 - KG_C(100.0)*cos_theta_32 - w13;
+    const kg_real w15 = -KG_C(100.0)*cos_theta_21 - KG_C(100.0)*cos_theta_22 - w13;
+    const kg_real w16 = -w14*w3 + w15*w8;
+    const kg_real w17 = (w16*w16);
+    const kg_real w18 = w10*w14 - w15*w7;
+    const kg_real w19 = (w18*w18);
+    const kg_real w20 = w12 + w17 + w19;
+    const kg_real w21 = (KG_C(1.0)/KG_SQRT(w20));
+    const kg_real w22 = w18*w21;
+    const kg_real w23 = w16*w21;
+    const kg_real w24 = w11*w21;
+    const kg_real w25 = (KG_C(1.0)/w20);
+    const kg_real w26 = w17*w25 + w19*w25;
+    const kg_real w27 = KG_SQRT(w26);
+    const kg_real w28 = -w1;
+    const kg_real w29 = -KG_C(133.33333333333334)*sin_theta_11 - KG_C(133.33333333333334)*sin_theta_12 + w2;
+    const kg_real w30 = KG_C(133.33333333333334)*cos_theta_11 + KG_C(133.33333333333334)*cos_theta_12 + w0 + KG_C(55.425600000000003);
+    const kg_real w31 = (KG_C(1.0)/KG_SQRT((w28*w28) + (w29*w29) + (w30*w30)));
+    const kg_real w32 = w28*w31;
+    const kg_real w33 = w29*w31;
+    const kg_real w34 = -w22*w33 + w23*w32;
+    const kg_real w35 = w30*w31;
+    const kg_real w36 = -w34;
+    const kg_real w37 = -w22*w35 + w24*w32;
+    const kg_real w38 = (KG_C(0.5))*cos_theta_22;
+    const kg_real w39 = (KG_C(0.5))*w36;
+    const kg_real w40 = w16*w21*w30*w31 - w24*w33;
+    const kg_real w41 = (KG_C(0.5))*cos_theta_32;
+    const kg_real w42 = KG_C(0.8660254037844386)*cos_theta_32;
+    pose6[0] = KG_C(66.666666666666671)*cos_theta_11 + KG_C(66.666666666666671)*cos_theta_12 - w0;
+    pose6[1] = w1;
+    pose6[2] = -KG_C(66.666666666666671)*sin_theta_11 - KG_C(66.666666666666671)*sin_theta_12 - w2;
+    pose6[3] = KG_ATAN2(-w22, w23);
+    pose6[4] = KG_ATAN2(w24, w27);
+    pose6[5] = KG_ATAN2(w34, w35);
+    knee[0] = -cos_theta_11*sin_theta_12 + cos_theta_12*sin_theta_11;
+    knee[1] = -cos_theta_21*sin_theta_22 + cos_theta_22*sin_theta_21;
+    knee[2] = -cos_theta_31*sin_theta_32 + cos_theta_32*sin_theta_31;
+    s_above[0] = -w5;
+    s_above[1] = w9;
+    s_above[2] = w4;
+    cos_tilt[0] = w23;
+    link_c[0] = cos_theta_12*w35 - sin_theta_12*w33;
+    link_c[1] = cos_theta_12*w36 - sin_theta_12*w37;
+    link_c[2] = cos_theta_12*w24 - sin_theta_12*w23;
+    link_c[3] = KG_C(0.8660254037844386)*cos_theta_22*w28*w31 - sin_theta_22*w33 - w35*w38;
+    link_c[4] = -cos_theta_22*w39 + KG_C(0.8660254037844386)*cos_theta_22*w40 - sin_theta_22*w37;
+    link_c[5] = KG_C(0.8660254037844386)*cos_theta_22*w18*w21 - sin_theta_22*w23 - w24*w38;
+    link_c[6] = -sin_theta_32*w33 - w32*w42 - w35*w41;
+    link_c[7] = -cos_theta_32*w39 - KG_C(0.8660254037844386)*cos_theta_32*w40 - sin_theta_32*w37;
+    link_c[8] = -sin_theta_32*w23 - w22*w42 - w24*w41;
+    cos_sum[0] = w23/w27 + w27/KG_SQRT(w12*w25 + w26);
+}
+
+
+/* top_constraints of the joints' cos/sin: Newton's per-iteration kernel.
+ * Operations: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0. */
+static void paper_table1_k_top_constraints_trig(const kg_real cos1[3], const kg_real sin1[3], const kg_real cos2[3], const kg_real sin2[3], kg_real D[3], kg_real D_theta2[9], kg_real det[1])
+{
+    const kg_real cos_theta_11 = cos1[0];
+    const kg_real cos_theta_21 = cos1[1];
+    const kg_real cos_theta_31 = cos1[2];
+    const kg_real sin_theta_11 = sin1[0];
+    const kg_real sin_theta_21 = sin1[1];
+    const kg_real sin_theta_31 = sin1[2];
+    const kg_real cos_theta_12 = cos2[0];
+    const kg_real cos_theta_22 = cos2[1];
+    const kg_real cos_theta_32 = cos2[2];
+    const kg_real sin_theta_12 = sin2[0];
+    const kg_real sin_theta_22 = sin2[1];
+    const kg_real sin_theta_32 = sin2[2];
+    const kg_real w0 = KG_C(173.20508075688772)*cos_theta_21 + KG_C(173.20508075688772)*cos_theta_22;
+    const kg_real w1 = -w0 + KG_C(-47.999977619994787);
+    const kg_real w2 = KG_C(200.0)*sin_theta_21;
+    const kg_real w3 = KG_C(200.0)*sin_theta_22;
+    const kg_real w4 = KG_C(200.0)*sin_theta_11 + KG_C(200.0)*sin_theta_12;
+    const kg_real w5 = w2 + w3 - w4;
+    const kg_real w6 = KG_C(100.0)*cos_theta_21 + KG_C(100.0)*cos_theta_22;
+    const kg_real w7 = KG_C(200.0)*cos_theta_11 + KG_C(200.0)*cos_theta_12 + KG_C(83.138400000000004);
+    const kg_real w8 = w6 + w7;
+    const kg_real w9 = KG_C(173.20508075688772)*cos_theta_31 + KG_C(173.20508075688772)*cos_theta_32;
+    const kg_real w10 = w9 + KG_C(47.999977619994787);
+    const kg_real w11 = -KG_C(200.0)*sin_theta_31 - KG_C(200.0)*sin_theta_32;
+    const kg_real w12 = -w11 - w4;
+    const kg_real w13 = KG_C(100.0)*cos_theta_31 + KG_C(100.0)*cos_theta_32 + w7;
+    const kg_real w14 = KG_C(100.0)*cos_theta_31 + KG_C(100.0)*cos_theta_32 - w6;
+    const kg_real w15 = -w11 - w2 - w3;
+    const kg_real w16 = w0 + w9 + KG_C(95.999955239989575);
+    const kg_real w17 = KG_C(400.0)*w5;
+    const kg_real w18 = KG_C(400.0)*sin_theta_12;
+    const kg_real w19 = -cos_theta_12*w17 - w18*w8;
+    const kg_real w20 = KG_C(346.41016151377545)*sin_theta_22;
+    const kg_real w21 = cos_theta_22*w17 + w1*w20 - w3*w8;
+    const kg_real w22 = -KG_C(400.0)*cos_theta_12*w12 - w13*w18;
+    const kg_real w23 = KG_C(200.0)*sin_theta_32;
+    const kg_real w24 = KG_C(346.41016151377545)*sin_theta_32;
+    const kg_real w25 = KG_C(400.0)*cos_theta_32*w12 - w10*w24 - w13*w23;
+    const kg_real w26 = -KG_C(400.0)*cos_theta_22*w15 + KG_C(200.0)*sin_theta_22*w14 - w16*w20;
+    const kg_real w27 = KG_C(400.0)*cos_theta_32*w15 - w14*w23 - w16*w24;
+    D[0] = (w1*w1) + (w5*w5) + (w8*w8) + KG_C(-10800.0);
+    D[1] = (w10*w10) + (w12*w12) + (w13*w13) + KG_C(-10800.0);
+    D[2] = (w14*w14) + (w15*w15) + (w16*w16) + KG_C(-10800.0);
+    D_theta2[0] = w19;
+    D_theta2[1] = w21;
     D_theta2[2] = KG_C(0.0);
-    D_theta2[3] = w28;
+    D_theta2[3] = w22;
     D_theta2[4] = KG_C(0.0);
-    D_theta2[5] = w31;
+    D_theta2[5] = w25;
     D_theta2[6] = KG_C(0.0);
-    D_theta2[7] = w32;
-    D_theta2[8] = w33;
-    det[0] = -w25*w31*w32 - w27*w28*w33;
+    D_theta2[7] = w26;
+    D_theta2[8] = w27;
+    det[0] = -w19*w25*w26 - w21*w22*w27;
 }
 
 
@@ -1712,14 +1643,41 @@ static int paper_table1_solve3(const kg_real A[9], const kg_real b[3], kg_real x
     return 1;
 }
 
+/* (c, s) = cos/sin(x) becomes cos/sin(x - h): angle addition, with sin h and cos h as
+ * Taylor polynomials where |h| <= KG_SMALL_STEP (first omitted terms h^11/11! and
+ * h^10/10!, below 1e-19 at 0.05), libm of x - h beyond. Newton's steps after the first
+ * are small, so this replaces a sincos per angle and iteration by a few multiplications. */
+static void paper_table1_step_trig(kg_real *x, kg_real h, kg_real *c, kg_real *s)
+{
+    *x -= h;
+    if (KG_FABS(h) <= KG_SMALL_STEP) {
+        /* Horner in u = h^2 with the Taylor coefficients (-1)^k / (2k+1)!, (-1)^k / (2k)!:
+         * multiplications only (a division costs ten of them). */
+        const kg_real u = h * h;
+        const kg_real sh = h + h * u * (KG_C(-1.6666666666666666e-01) +
+                                        u * (KG_C(8.3333333333333332e-03) +
+                                             u * (KG_C(-1.9841269841269841e-04) +
+                                                  u * KG_C(2.7557319223985893e-06))));
+        const kg_real ch = KG_C(1.0) + u * (KG_C(-0.5) +
+                                            u * (KG_C(4.1666666666666664e-02) +
+                                                 u * (KG_C(-1.3888888888888889e-03) +
+                                                      u * KG_C(2.4801587301587302e-05))));
+        const kg_real cn = *c * ch + *s * sh;
+        *s = *s * ch - *c * sh;
+        *c = cn;
+    } else {
+        *c = KG_COS(*x);
+        *s = KG_SIN(*x);
+    }
+}
+
 /* ---------------------------------------------------------------- bottom module */
 
-/* ROBOT.md's bottom working mode, rules 1-3. */
-static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3])
+/* ROBOT.md's bottom working mode, rules 1-3, from bottom_mode_terms. */
+static int paper_table1_bottom_rules(const kg_real side[3], const kg_real det_a[1],
+                                const kg_real offset[3])
 {
-    kg_real side[3], det_a[1], offset[3];
     int i;
-    paper_table1_k_bottom_mode_terms(d, pose, side, det_a, offset);
     for (i = 0; i < 3; ++i) {
         if (!(side[i] * rod_sides[i] > KG_C(0.0))) {
             return 0;
@@ -1729,6 +1687,25 @@ static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3]
         }
     }
     return det_a[0] * HOME_DET_A_SIGN > KG_C(0.0);
+}
+
+static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3])
+{
+    kg_real side[3], det_a[1], offset[3];
+    paper_table1_k_bottom_mode_terms(d, pose, side, det_a, offset);
+    return paper_table1_bottom_rules(side, det_a, offset);
+}
+
+/* The same for a candidate (p_x, p_y, phi, cos phi, sin phi) of the FK. */
+static int paper_table1_candidate_in_mode(const kg_real d[3], const kg_real cand[5])
+{
+    kg_real side[3], det_a[1], offset[3], pose_cs[4];
+    pose_cs[0] = cand[0];
+    pose_cs[1] = cand[1];
+    pose_cs[2] = cand[3];
+    pose_cs[3] = cand[4];
+    paper_table1_k_bottom_mode_terms_trig(d, pose_cs, side, det_a, offset);
+    return paper_table1_bottom_rules(side, det_a, offset);
 }
 
 int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fail *fail)
@@ -1778,32 +1755,34 @@ static int paper_table1_check_sliders(const kg_real d[3], paper_table1_fail *fai
     return PAPER_TABLE1_OK;
 }
 
-/* Newton steps on the three loop closures from a candidate pose (NumPy: _polish_bottom).
- * pose_t = (p_x, p_y, t) when the candidate came from a root t: the first residual is
- * then taken with sin/cos(phi) rational in t (no trig); 0 for the phi = pi slot. */
-static void paper_table1_polish_bottom(const kg_real d[3], kg_real pose[3], const kg_real *pose_t)
+/* Newton steps on the three loop closures from a candidate (NumPy: _polish_bottom):
+ * cand = (p_x, p_y, phi, cos phi, sin phi), the trig carried along by step_trig so no
+ * residual needs sin or cos. F receives the residual before the last step, which the
+ * validity test reads (the last step only shrinks it: no evaluation after it). */
+static void paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], kg_real F[3])
 {
-    kg_real F[3], J[9], step[3];
+    kg_real J[9], step[3], pose_cs[4];
     int it;
     for (it = 0; it < KG_POLISH_STEPS; ++it) {
-        if (it == 0 && pose_t != 0) {
-            paper_table1_k_bottom_residual_t(d, pose_t, F, J);
-        } else {
-            paper_table1_k_bottom_residual(d, pose, F, J);
-        }
+        pose_cs[0] = cand[0];
+        pose_cs[1] = cand[1];
+        pose_cs[2] = cand[3];
+        pose_cs[3] = cand[4];
+        paper_table1_k_bottom_residual_trig(d, pose_cs, F, J);
         if (paper_table1_solve3(J, F, step)) {
-            pose[0] -= step[0];
-            pose[1] -= step[1];
-            pose[2] -= step[2];
+            cand[0] -= step[0];
+            cand[1] -= step[1];
+            paper_table1_step_trig(&cand[2], step[2], &cand[3], &cand[4]);
         }
     }
-    pose[2] = paper_table1_wrap(pose[2]);
+    cand[2] = paper_table1_wrap(cand[2]);
 }
 
 /* Candidate poses of sliders d: real roots t of the polynomial (and phi = pi when the
  * leading coefficient vanishes), p from t, Newton polish, residual test, dedupe.
- * Returns the status; cand[0..*n-1] are the distinct valid modes. */
-static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER_TABLE1_BOTTOM_MODES][3],
+ * Returns the status; cand[0..*n-1] are the distinct valid modes, each as
+ * (p_x, p_y, phi, cos phi, sin phi). */
+static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5],
                                      int *n, paper_table1_fail *fail)
 {
     kg_real coeffs[POLY_DEGREE + 1], content[1], roots[POLY_DEGREE];
@@ -1828,21 +1807,22 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
      * certify (status != OK) are still candidates: the residual test below decides. */
     (void)paper_table1_k_real_roots_cascade(coeffs, roots, &n_roots);
     for (k = 0; k <= n_roots; ++k) {
-        kg_real pose[3], F[3], J[9], pose_t[3];
+        kg_real pose[5], F[3];
         int ok = 1;
         if (k < n_roots) {
+            /* cos/sin(phi) rational in t = tan(phi/2); phi itself only for the output. */
+            const kg_real t = roots[k], w = KG_C(1.0) / (KG_C(1.0) + t * t);
             kg_real tt[1], num[2], den[1];
-            tt[0] = roots[k];
+            tt[0] = t;
             paper_table1_k_bottom_from_t(d, tt, num, den);
             if (den[0] == KG_C(0.0)) {
                 continue;
             }
             pose[0] = num[0] / den[0];
             pose[1] = num[1] / den[0];
-            pose[2] = KG_C(2.0) * KG_ATAN(roots[k]);
-            pose_t[0] = pose[0];
-            pose_t[1] = pose[1];
-            pose_t[2] = roots[k];
+            pose[2] = KG_C(2.0) * KG_ATAN(t);
+            pose[3] = (KG_C(1.0) - t * t) * w;
+            pose[4] = KG_C(2.0) * t * w;
         } else {
             /* A vanishing leading coefficient is a root at t = inf (phi = pi); p there
              * comes from Newton on the loop closures (NumPy: the last slot). */
@@ -1852,12 +1832,13 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
             pose[0] = KG_C(0.0);
             pose[1] = KG_C(0.0);
             pose[2] = KG_PI;
+            pose[3] = KG_C(-1.0);
+            pose[4] = KG_C(0.0);
         }
-        if (!paper_table1_finite(pose, 3)) {
+        if (!paper_table1_finite(pose, 5)) {
             continue;
         }
-        paper_table1_polish_bottom(d, pose, k < n_roots ? pose_t : 0);
-        paper_table1_k_bottom_residual(d, pose, F, J);
+        paper_table1_polish_bottom(d, pose, F);
         for (i = 0; i < 3; ++i) {
             if (!(KG_FABS(F[i]) <= KG_RESIDUAL_TOL)) {
                 ok = 0;
@@ -1871,7 +1852,7 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
             }
         }
         if (ok) {
-            paper_table1_copy(cand[count], pose, 3);
+            paper_table1_copy(cand[count], pose, 5);
             ++count;
         }
     }
@@ -1885,7 +1866,7 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail)
 {
-    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][3];
+    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5];
     int n = 0, i, status;
     status = paper_table1_bottom_candidates(d, cand, &n, fail);
     if (status != PAPER_TABLE1_OK) {
@@ -1910,7 +1891,7 @@ static kg_real paper_table1_bottom_distance(const kg_real a[3], const kg_real b[
 static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], int mode_only,
                                kg_real pose[3], paper_table1_fail *fail)
 {
-    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][3];
+    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5];
     kg_real best_score = KG_C(0.0);
     int n = 0, i, best = -1, status;
     status = paper_table1_bottom_candidates(d, cand, &n, fail);
@@ -1922,7 +1903,7 @@ static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], in
     }
     for (i = 0; i < n; ++i) {
         kg_real score;
-        if (mode_only && !paper_table1_bottom_in_mode(d, cand[i])) {
+        if (mode_only && !paper_table1_candidate_in_mode(d, cand[i])) {
             continue;
         }
         score = paper_table1_bottom_distance(cand[i], ref);
@@ -2029,27 +2010,43 @@ int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_f
     return status;
 }
 
-/* Newton on Eq. 25 (NumPy: _newton_top): stop one step after a step below the
- * tolerance (quadratic convergence: that step lands on the rounding floor). */
+/* What a Newton run leaves for the working-mode test: the joints' cos/sin at its last
+ * iterate (the kernels downstream take them instead of the angles) and the det of
+ * dD/dtheta_i2 (rule 4). */
+typedef struct paper_table1_solved {
+    kg_real cos1[3], sin1[3], cos2[3], sin2[3];
+    kg_real det;
+} paper_table1_solved;
+
+/* Newton on Eq. 25 (NumPy: _newton_top): converged once the step just taken predicts
+ * a next step below the tolerance, |s_k|^2 / |s_k-1| <= tol (|s_0| := tol), and the
+ * previous step was already below KG_NEWTON_NEAR (so the iteration is contracting near
+ * a root, where the ratio test holds: far from one a huge step would vouch for any). */
 static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], int *iterations,
-                              kg_real *det_last)
+                              paper_table1_solved *sv, int trig2_given)
 {
-    kg_real D[3], J[9], det[1], step[3], cos1[3], sin1[3];
-    int it, done = 0, i;
+    kg_real D[3], J[9], det[1], step[3];
+    kg_real *cos1 = sv->cos1, *sin1 = sv->sin1, *cos2 = sv->cos2, *sin2 = sv->sin2;
+    kg_real last = KG_NEWTON_STEP_TOL;
+    int it, i;
     for (i = 0; i < 3; ++i) { /* theta1 is fixed: its trig once, not per iteration */
         cos1[i] = KG_COS(theta1[i]);
         sin1[i] = KG_SIN(theta1[i]);
+        if (!trig2_given) { /* else sv holds cos/sin(theta2) already (estimate_seed) */
+            cos2[i] = KG_COS(theta2[i]);
+            sin2[i] = KG_SIN(theta2[i]);
+        }
     }
     for (it = 1; it <= PAPER_TABLE1_NEWTON_MAX_ITER; ++it) {
         kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
         *iterations = it;
-        paper_table1_k_top_constraints_trig(cos1, sin1, theta2, D, J, det);
-        *det_last = det[0];
+        paper_table1_k_top_constraints_trig(cos1, sin1, cos2, sin2, D, J, det);
+        sv->det = det[0];
         for (i = 0; i < 9; ++i) {
             jmax = KG_FABS(J[i]) > jmax ? KG_FABS(J[i]) : jmax;
         }
         if (KG_FABS(det[0]) <= KG_SINGULAR_TOL * jmax * jmax * jmax) {
-            return done ? PAPER_TABLE1_OK : PAPER_TABLE1_SINGULAR;
+            return PAPER_TABLE1_SINGULAR;
         }
         if (!paper_table1_solve3(J, D, step)) {
             /* A NaN/Inf system: NumPy iterates NaN to the cap; the iterate is lost. */
@@ -2057,44 +2054,65 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
             return PAPER_TABLE1_NO_CONVERGENCE;
         }
         for (i = 0; i < 3; ++i) {
-            theta2[i] -= step[i];
+            paper_table1_step_trig(&theta2[i], step[i], &cos2[i], &sin2[i]);
             smax = KG_FABS(step[i]) > smax ? KG_FABS(step[i]) : smax;
         }
-        if (done) {
+        if (last <= KG_NEWTON_NEAR && smax * smax <= KG_NEWTON_STEP_TOL * last) {
+            if (KG_FABS(det[0]) <= KG_DET_REUSE_TOL * jmax * jmax * jmax) {
+                /* det was taken one step (smax) back: near zero, its sign at the
+                 * solution (rule 4) needs a fresh evaluation. */
+                paper_table1_k_top_constraints_trig(cos1, sin1, cos2, sin2, D, J, det);
+                sv->det = det[0];
+            }
             return PAPER_TABLE1_OK;
         }
-        if (smax <= KG_NEWTON_STEP_TOL) {
-            done = 1;
-        }
+        last = smax;
     }
-    return PAPER_TABLE1_NO_CONVERGENCE; /* a small last step without its follow-up: NumPy says no */
+    return PAPER_TABLE1_NO_CONVERGENCE;
 }
 
 /* Passive angles seeding Newton when no previous state is given (NumPy: estimate_seed):
- * the pose to first order from home, pose ~ home + J_home dtheta_1, through the
- * closed-form IK; where that is out of reach, the level platform
- * cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2. */
-static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3])
+ * the pose to second order from home, pose_m ~ home_m + (J_mk + H_mkl dtheta_l / 2)
+ * dtheta_k, through the closed-form IK; where that is out of reach, the level platform
+ * cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2. cos2, sin2 receive
+ * cos/sin(seed) from the same terms, so Newton's first iteration needs no sincos. */
+static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3], kg_real cos2[3],
+                                  kg_real sin2[3])
 {
-    kg_real guess[3], k1[3], k2[3], elev[3];
-    int i, j, ok = 1;
+    kg_real delta[3], guess[3], k1[3], k2[3], rho[3], h[3];
+    int i, j, l, ok = 1;
+    for (i = 0; i < 3; ++i) {
+        delta[i] = theta1[i] - home_theta1[i];
+    }
     for (i = 0; i < 3; ++i) {
         kg_real s = KG_C(0.0);
         for (j = 0; j < 3; ++j) {
-            s += (theta1[j] - home_theta1[j]) * home_top_jacobian[3 * i + j];
+            kg_real row = home_top_jacobian[3 * i + j];
+            for (l = 0; l < 3; ++l) {
+                row += KG_C(0.5) * home_top_hessian[9 * i + 3 * j + l] * delta[l];
+            }
+            s += row * delta[j];
         }
         guess[i] = home_pose[3 + i] + s;
     }
-    paper_table1_k_top_ik_terms(guess, k1, k2, elev);
+    paper_table1_k_top_seed_terms(guess, k1, k2, rho, h);
     for (i = 0; i < 3; ++i) {
         ok = ok && KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0);
     }
     for (i = 0; i < 3; ++i) {
         if (ok) {
-            seed[i] = -KG_ACOS(paper_table1_clip1(k2[i])) - elev[i];
+            /* seed = -(acos(k) + e), e = atan2(h, rho): cos e = rho / n, sin e = h / n. */
+            const kg_real k = paper_table1_clip1(k2[i]), sk = KG_SQRT(KG_C(1.0) - k * k);
+            const kg_real n = KG_SQRT(rho[i] * rho[i] + h[i] * h[i]);
+            const kg_real ce = rho[i] / n, se = h[i] / n;
+            seed[i] = -KG_ACOS(k) - KG_ATAN2(h[i], rho[i]);
+            cos2[i] = k * ce - sk * se;
+            sin2[i] = -(sk * ce + k * se);
         } else {
-            const kg_real c2 = (R_C - R_B - L_1 * KG_COS(theta1[i])) / L_2;
-            seed[i] = -KG_ACOS(paper_table1_clip1(c2));
+            const kg_real c2 = paper_table1_clip1((R_C - R_B - L_1 * KG_COS(theta1[i])) / L_2);
+            seed[i] = -KG_ACOS(c2);
+            cos2[i] = c2;
+            sin2[i] = -KG_SQRT(KG_C(1.0) - c2 * c2);
         }
     }
 }
@@ -2106,27 +2124,27 @@ typedef struct paper_table1_top_terms {
     kg_real link_c[9];
 } paper_table1_top_terms;
 
-static int paper_table1_top_in_mode(const kg_real theta1[3], const kg_real theta2[3], kg_real pose6[6],
-                               paper_table1_top_terms *limits, const kg_real *newton_det)
+static int paper_table1_top_in_mode(const paper_table1_solved *sv, kg_real pose6[6],
+                               paper_table1_top_terms *limits)
 {
-    kg_real knee[3], s_above[3], D[3], J[9], det[1], cos_sum[1];
+    kg_real knee[3], s_above[3], det[1], cos_sum[1];
     int i, mode;
     /* One kernel for the pose and the mode/limit terms: R_bc comes from the joint
      * triangle, not from sin/cos of the recovered psi. */
-    paper_table1_k_top_fk_terms(theta1, theta2, pose6, knee, s_above, limits->cos_tilt, limits->link_c,
-                           cos_sum);
-#ifndef KG_USE_FLOAT
-    if (newton_det != 0) {
-        /* Rule 4 needs only the sign of det at the converged theta2. Newton's last
-         * Jacobian is one step (below 1e-12 rad) away; a zero crossing within it would
-         * need |det| <= ~1e-12 max|J|^3, which Newton's singular test rejects. */
-        det[0] = *newton_det;
-    } else
-#endif
+    paper_table1_k_top_fk_terms(sv->cos1, sv->sin1, sv->cos2, sv->sin2, pose6, knee, s_above,
+                           limits->cos_tilt, limits->link_c, cos_sum);
+#ifdef KG_USE_FLOAT
     {
-        (void)newton_det;
-        paper_table1_k_top_constraints(theta1, theta2, D, J, det);
+        /* Float rounding moves det by more than a step can: evaluate it at the solution. */
+        kg_real D[3], J[9];
+        paper_table1_k_top_constraints_trig(sv->cos1, sv->sin1, sv->cos2, sv->sin2, D, J, det);
     }
+#else
+    /* Rule 4 needs only the sign of det at the converged theta2. Newton's last Jacobian
+     * is one step back (below 1e-6 rad); where |det| is small enough for a zero
+     * crossing within it, _newton_top evaluated det again at the solution. */
+    det[0] = sv->det;
+#endif
     mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI && cos_sum[0] > KG_C(0.0) &&
            det[0] * HOME_DET_TOP_SIGN > KG_C(0.0);
     for (i = 0; i < 3; ++i) {
@@ -2156,8 +2174,8 @@ static void paper_table1_continuation(const kg_real theta1[3], kg_real theta2[3]
         for (i = 0; i < 3; ++i) {
             th1[i] = home_theta1[i] + s * (theta1[i] - home_theta1[i]);
         }
-        kg_real det_unused;
-        (void)paper_table1_newton_top(th1, theta2, &it, &det_unused);
+        paper_table1_solved unused;
+        (void)paper_table1_newton_top(th1, theta2, &it, &unused, 0);
         *iterations += it;
     }
 }
@@ -2186,19 +2204,19 @@ static int paper_table1_check_top_inputs(const kg_real theta1[3], const kg_real 
  * limits filled), -1 when not. */
 static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3], kg_real th2[3],
                               int *iterations, int *mode, kg_real pose6[6],
-                              paper_table1_top_terms *limits, kg_real *det_last)
+                              paper_table1_top_terms *limits, paper_table1_solved *sv)
 {
     int status, it = 0;
     *mode = -1;
     *iterations = 0;
     if (seed != 0) {
         paper_table1_copy(th2, seed, 3);
-        return paper_table1_newton_top(theta1, th2, iterations, det_last);
+        return paper_table1_newton_top(theta1, th2, iterations, sv, 0);
     }
-    paper_table1_estimate_seed(theta1, th2);
-    status = paper_table1_newton_top(theta1, th2, iterations, det_last);
+    paper_table1_estimate_seed(theta1, th2, sv->cos2, sv->sin2);
+    status = paper_table1_newton_top(theta1, th2, iterations, sv, 1);
     if (status == PAPER_TABLE1_OK) {
-        *mode = paper_table1_top_in_mode(theta1, th2, pose6, limits, det_last);
+        *mode = paper_table1_top_in_mode(sv, pose6, limits);
         if (*mode) {
             return status;
         }
@@ -2209,7 +2227,7 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
      * stage wandered; reported to the template's owner). */
     *mode = -1;
     paper_table1_continuation(theta1, th2, iterations);
-    status = paper_table1_newton_top(theta1, th2, &it, det_last);
+    status = paper_table1_newton_top(theta1, th2, &it, sv, 0);
     *iterations += it;
     return status;
 }
@@ -2217,8 +2235,9 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
 int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
                          int *iterations, paper_table1_fail *fail)
 {
-    kg_real th2[3], pose6[6], det_last = KG_C(0.0);
+    kg_real th2[3], pose6[6];
     paper_table1_top_terms limits;
+    paper_table1_solved sv;
     int status, iters = 0, mode;
     if (iterations != 0) {
         *iterations = 0;
@@ -2227,7 +2246,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    status = paper_table1_top_joints(theta1, seed, th2, &iters, &mode, pose6, &limits, &det_last);
+    status = paper_table1_top_joints(theta1, seed, th2, &iters, &mode, pose6, &limits, &sv);
     if (iterations != 0) {
         *iterations = iters;
     }
@@ -2241,8 +2260,9 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail)
 {
-    kg_real seed[3], theta2[3], out[6], prev_theta[6], det_last = KG_C(0.0);
+    kg_real seed[3], theta2[3], out[6], prev_theta[6];
     paper_table1_top_terms limits;
+    paper_table1_solved sv;
     int status, mode, iters;
     if (previous != 0) {
         /* The seed: passive angles of the previous pose, the estimate when its IK fails. */
@@ -2254,7 +2274,8 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
             for (i = 0; i < 3; ++i) {
                 th1[i] = isfinite(theta1[i]) ? theta1[i] : KG_C(0.0);
             }
-            paper_table1_estimate_seed(th1, seed);
+            kg_real unused_cos[3], unused_sin[3];
+            paper_table1_estimate_seed(th1, seed, unused_cos, unused_sin);
         }
     }
     status = paper_table1_check_top_inputs(theta1, previous != 0 ? seed : 0, fail);
@@ -2262,12 +2283,12 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
         return status;
     }
     status = paper_table1_top_joints(theta1, previous != 0 ? seed : 0, theta2, &iters, &mode, out,
-                                &limits, &det_last);
+                                &limits, &sv);
     if (status != PAPER_TABLE1_OK) {
         return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     if (mode < 0) {
-        mode = paper_table1_top_in_mode(theta1, theta2, out, &limits, &det_last);
+        mode = paper_table1_top_in_mode(&sv, out, &limits);
     }
     if (!mode || !paper_table1_finite(out, 6)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);

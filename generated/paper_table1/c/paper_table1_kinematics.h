@@ -94,9 +94,8 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
- *     around the kernels: the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves
+ *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     around the kernels: the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, 2 polynomial sin/cos updates of phi
  */
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail);
@@ -106,9 +105,8 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *     around the kernels: as bottom_fk_all, + 1 fmod per root (angle wrap)
  */
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
@@ -148,10 +146,10 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
  * seed, then the working-mode checks (ROBOT.md top rules 1-4), then the limits.
  * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
- *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
- *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
- *     around the kernels: 3 acos + 3 cos (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve
+ *     top_seed_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
+ *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
+ *     around the kernels: 3 acos + 3 atan2 + 6 sqrt (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad)
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -183,12 +181,11 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_t (1 per root): add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (per root): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *     top_ik_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
- *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
+ *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
+ *     top_seed_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
+ *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
  *     around the kernels: as bottom_fk and top_fk
  */
 int paper_table1_fk(const kg_real q[6], kg_real pose[6], paper_table1_fail *fail);
@@ -243,18 +240,20 @@ int paper_table1_real_size(void);
  *   bottom_poly: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_from_t: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_residual: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
- *   bottom_residual_t: add/sub 32, mul 22, div 1, sqrt 0, pow 6 (as mul), trig 0
+ *   bottom_residual_trig: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *   bottom_mode_terms: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_mode_terms_trig: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
  *   top_ik_terms: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *   top_seed_terms: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
  *   top_constraints: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
  *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
  *   top_mode_terms: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
  *   top_jacobian: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
  *   top_ik_solution: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
- *   top_fk_terms: add/sub 79, mul 97, div 10, sqrt 4, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
- *   top_constraints_trig: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 6 (sin 3, cos 3)
+ *   top_fk_terms: add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
+ *   top_constraints_trig: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
  *   robot_transform: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
  *   robot_twist_map: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
  */

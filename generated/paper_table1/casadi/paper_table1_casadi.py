@@ -231,43 +231,39 @@ def bottom_residual(d, pose):
     )
 
 
-def bottom_residual_t(d, pose_t):
-    """bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.
+def bottom_residual_trig(d, pose_cs):
+    """bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).
 
     d: (3, 1) slider displacements d_1..d_3 [mm]
-    pose_t: (3, 1) p_x, p_y [mm], t = tan(phi/2)
+    pose_cs: (4, 1) p_x, p_y [mm], cos(phi), sin(phi)
     Returns F (3, 1), F_pose (3, 3).
-    Operations: ADD 10, DIV 1, MUL 22, NEG 4, POW 6, SUB 18.
+    Operations: ADD 9, MUL 19, NEG 7, POW 5, SUB 17.
     """
     d_1 = d[0]
     d_2 = d[1]
     d_3 = d[2]
-    p_x = pose_t[0]
-    p_y = pose_t[1]
-    t = pose_t[2]
-    w0 = t**2
-    w1 = 1/(w0 + 1)
-    w2 = 1 - w0
-    w3 = w1*w2
-    w4 = 50.0*w3
-    w5 = p_x + w4 - 160.0
-    w6 = t*w1
-    w7 = 100.0*w6
-    w8 = -1.0*d_1 + p_y + w7
-    w9 = -p_y + w7
-    w10 = -1.0*d_2 - w9
-    w11 = p_x - w4 + 160.0
-    w12 = w11**2 - 40000.0
-    w13 = -1.0*d_3 - w9
-    w14 = 2*p_x
-    w15 = 100.0*w3
-    w16 = 200.0*w6
-    w17 = w14 - w15 + 320.0
-    w18 = -2*p_y + w16
-    w19 = w11*w16
+    p_x = pose_cs[0]
+    p_y = pose_cs[1]
+    cos_phi = pose_cs[2]
+    sin_phi = pose_cs[3]
+    w0 = 50.0*cos_phi
+    w1 = p_x + w0 - 160.0
+    w2 = 50.0*sin_phi
+    w3 = -1.0*d_1 + p_y + w2
+    w4 = -p_y + w2
+    w5 = -1.0*d_2 - w4
+    w6 = p_x - w0 + 160.0
+    w7 = w6**2 - 40000.0
+    w8 = -1.0*d_3 - w4
+    w9 = 2*p_x
+    w10 = 100.0*cos_phi
+    w11 = 100.0*sin_phi
+    w12 = -w10 + w9 + 320.0
+    w13 = -2*p_y + w11
+    w14 = -100.0*sin_phi*w6
     return (
-        _array((3,), [w5**2 + w8**2 - 62500.0, w10**2 + w12, w12 + w13**2]),
-        _array((3, 3,), [w14 + w15 - 320.0, -2.0*d_1 + 2*p_y + w16, 100.0*w1*w2*w8 - w16*w5, w17, -2.0*d_2 - w18, -w10*w15 + w19, w17, -2.0*d_3 - w18, -w13*w15 + w19]),
+        _array((3,), [w1**2 + w3**2 - 62500.0, w5**2 + w7, w7 + w8**2]),
+        _array((3, 3,), [w10 + w9 - 320.0, -2.0*d_1 + 2*p_y + w11, -w1*w11 + w10*w3, w12, -2.0*d_2 - w13, -w10*w5 - w14, w12, -2.0*d_3 - w13, -w10*w8 - w14]),
     )
 
 
@@ -309,6 +305,45 @@ def bottom_mode_terms(d, pose):
         _array((3,), [1.0*p_y + w2, -w3 - w4, -w4 - w5]),
         _array((1,), [w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7]),
         _array((3,), [w18 + w8, w19, w19]),
+    )
+
+
+def bottom_mode_terms_trig(d, pose_cs):
+    """bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.
+
+    d: (3, 1) slider displacements d_1..d_3 [mm]
+    pose_cs: (4, 1) p_x, p_y [mm], cos(phi), sin(phi)
+    Returns side (3, 1), det_a (1, 1), offset (3, 1).
+    Operations: ADD 7, MUL 27, NEG 7, SUB 16.
+    """
+    d_1 = d[0]
+    d_2 = d[1]
+    d_3 = d[2]
+    p_x = pose_cs[0]
+    p_y = pose_cs[1]
+    cos_phi = pose_cs[2]
+    sin_phi = pose_cs[3]
+    w0 = 50.0*sin_phi
+    w1 = -1.0*d_1 + w0
+    w2 = 1.0*d_2
+    w3 = -1.0*p_y + w0
+    w4 = 1.0*d_3
+    w5 = -p_y + w0
+    w6 = -w2 - w5
+    w7 = p_y + w1
+    w8 = 50.0*cos_phi
+    w9 = p_x + w8 - 160.0
+    w10 = -w0*w9 + w7*w8
+    w11 = p_x - w8 + 160.0
+    w12 = -50.0*sin_phi*w11
+    w13 = -w12 - w6*w8
+    w14 = -w4 - w5
+    w15 = -w12 - w14*w8
+    w16 = 1.0*p_x - w8
+    return (
+        _array((3,), [1.0*p_y + w1, -w2 - w3, -w3 - w4]),
+        _array((1,), [w10*w11*w14 - w10*w11*w6 + w11*w13*w7 - w11*w15*w7 - w13*w14*w9 + w15*w6*w9]),
+        _array((3,), [1.0*p_x + w8, w16, w16]),
     )
 
 
@@ -439,6 +474,56 @@ def top_ik_terms(pose):
         _array((3,), [w17, w28, w31]),
         _array((3,), [w17, w28, w31]),
         _array((3,), [casadi.atan2(w12, w16), casadi.atan2(w23, w27), casadi.atan2(w29, w30)]),
+    )
+
+
+def top_seed_terms(pose):
+    """top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
+
+    pose: (3, 1) top pose q_z [mm], psi_x, psi_y [rad]
+    Returns k1 (3, 1), k2 (3, 1), rho (3, 1), h (3, 1).
+    Operations: ADD 13, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
+    """
+    q_z = pose[0]
+    psi_x = pose[1]
+    psi_y = pose[2]
+    w0 = casadi.cos(psi_x)
+    w1 = casadi.cos(psi_y)
+    w2 = w0 + w1
+    w3 = casadi.sin(psi_x)
+    w4 = w3**2
+    w5 = casadi.sin(psi_y)
+    w6 = w5**2
+    w7 = w4*w6
+    w8 = 1/casadi.sqrt(w2**2 + w7)
+    w9 = 60.0*w8
+    w10 = w4*w5
+    w11 = w0*w2*w9
+    w12 = q_z - w10*w9 - w11*w5
+    w13 = 30.0*w8
+    w14 = w2*w8
+    w15 = 30.0*w0*w14
+    w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
+    w17 = 0.0025*casadi.sqrt(w12**2 + w16**2)
+    w18 = 51.961524227066319*w3
+    w19 = w14*w18
+    w20 = w0*w8
+    w21 = w18*w20*w6
+    w22 = q_z + w10*w13 + w15*w5
+    w23 = w19 - w21 + w22
+    w24 = w3*w5
+    w25 = 77.942286340599478*w24
+    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
+    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
+    w28 = 0.0025*casadi.sqrt(w23**2 + w27**2)
+    w29 = -w19 + w21 + w22
+    w30 = w11 + w26 + w7*w9 - 55.425600000000003
+    w31 = 0.0025*casadi.sqrt(w29**2 + w30**2)
+    return (
+        _array((3,), [w17, w28, w31]),
+        _array((3,), [w17, w28, w31]),
+        _array((3,), [w16, w27, w30]),
+        _array((3,), [w12, w23, w29]),
     )
 
 
@@ -911,93 +996,15 @@ def top_ik_solution(pose):
     )
 
 
-def top_fk_terms(theta1, theta2):
-    """top_pose_from_joints and top_mode_terms fused for solved joints, with the rotation taken from the joint triangle instead of sin/cos of psi.
-
-    theta1: (3, 1) active angles theta_11..theta_31 [rad]
-    theta2: (3, 1) passive angles theta_12..theta_32 [rad]
-    Returns pose6 (6, 1), knee (3, 1), s_above (3, 1), cos_tilt (1, 1), link_c (3, 3), cos_sum (1, 1).
-    Operations: ADD 25, ATAN2 3, COS 6, DIV 10, MUL 97, NEG 15, POW 10, SIN 6, SUB 39.
-    """
-    theta_11 = theta1[0]
-    theta_21 = theta1[1]
-    theta_31 = theta1[2]
-    theta_12 = theta2[0]
-    theta_22 = theta2[1]
-    theta_32 = theta2[2]
-    w0 = casadi.cos(theta_11)
-    w1 = casadi.cos(theta_12)
-    w2 = casadi.cos(theta_21)
-    w3 = casadi.cos(theta_22)
-    w4 = casadi.cos(theta_31)
-    w5 = casadi.cos(theta_32)
-    w6 = 33.333333333333333*w2 + 33.333333333333333*w3 + 33.333333333333333*w4 + 33.333333333333333*w5
-    w7 = 57.735026918962577*w2 + 57.735026918962577*w3 - 57.735026918962577*w4 - 57.735026918962577*w5
-    w8 = casadi.sin(theta_11)
-    w9 = casadi.sin(theta_12)
-    w10 = casadi.sin(theta_21)
-    w11 = casadi.sin(theta_22)
-    w12 = casadi.sin(theta_31)
-    w13 = casadi.sin(theta_32)
-    w14 = 66.666666666666667*w10 + 66.666666666666667*w11 + 66.666666666666667*w12 + 66.666666666666667*w13
-    w15 = 173.20508075688773*w2 + 173.20508075688773*w3 + 47.999977619994785
-    w16 = -200.0*w13
-    w17 = 200.0*w9
-    w18 = w17 + 200.0*w8
-    w19 = -200.0*w12 + w16 + w18
-    w20 = -173.20508075688773*w4 - 173.20508075688773*w5 - 47.999977619994785
-    w21 = -200.0*w11
-    w22 = -200.0*w10 + w18 + w21
-    w23 = w15*w19 - w20*w22
-    w24 = w23**2
-    w25 = 200.0*w0 + 200.0*w1 + 83.138400000000004
-    w26 = -w25 - 100.0*w4 - 100.0*w5
-    w27 = -100.0*w2 - w25 - 100.0*w3
-    w28 = -w15*w26 + w20*w27
-    w29 = w28**2
-    w30 = -w19*w27 + w22*w26
-    w31 = w30**2
-    w32 = w24 + w29 + w31
-    w33 = 1/casadi.sqrt(w32)
-    w34 = w30*w33
-    w35 = w28*w33
-    w36 = w23*w33
-    w37 = 1/w32
-    w38 = w29*w37 + w31*w37
-    w39 = casadi.sqrt(w38)
-    w40 = -w7
-    w41 = w14 - 133.33333333333333*w8 - 133.33333333333333*w9
-    w42 = 133.33333333333333*w0 + 133.33333333333333*w1 + w6 + 55.425600000000003
-    w43 = 1/casadi.sqrt(w40**2 + w41**2 + w42**2)
-    w44 = w40*w43
-    w45 = w41*w43
-    w46 = -w34*w45 + w35*w44
-    w47 = w42*w43
-    w48 = -w34*w47 + w36*w44
-    w49 = -w46
-    w50 = (1/2)*w3
-    w51 = (1/2)*w49
-    w52 = w28*w33*w42*w43 - w36*w45
-    w53 = (1/2)*w5
-    w54 = 0.86602540378443865*w5
-    return (
-        _array((6,), [66.666666666666667*w0 + 66.666666666666667*w1 - w6, w7, -w14 - 66.666666666666667*w8 - 66.666666666666667*w9, casadi.atan2(-w34, w35), casadi.atan2(w36, w39), casadi.atan2(w46, w47)]),
-        _array((3,), [-w0*w9 + w1*w8, w10*w3 - w11*w2, w12*w5 - w13*w4]),
-        _array((3,), [-w17, w21, w16]),
-        _array((1,), [w35]),
-        _array((3, 3,), [w1*w42*w43 - w45*w9, w1*w49 - w48*w9, w1*w36 - w35*w9, -w11*w45 + 0.86602540378443865*w3*w40*w43 - w47*w50, -w11*w48 - w3*w51 + 0.86602540378443865*w3*w52, -w11*w35 + 0.86602540378443865*w3*w30*w33 - w36*w50, -w13*w45 - w44*w54 - w47*w53, -w13*w48 - w5*w51 - 0.86602540378443865*w5*w52, -w13*w35 - w34*w54 - w36*w53]),
-        _array((1,), [w35/w39 + w39/casadi.sqrt(w24*w37 + w38)]),
-    )
-
-
-def top_constraints_trig(cos1, sin1, theta2):
-    """top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.
+def top_fk_terms(cos1, sin1, cos2, sin2):
+    """top_pose_from_joints and top_mode_terms fused for solved joints, of the joints' cos/sin (Newton's), the rotation from the joint triangle.
 
     cos1: (3, 1) cos(theta_i1)
     sin1: (3, 1) sin(theta_i1)
-    theta2: (3, 1) passive angles theta_12..theta_32 [rad]
-    Returns D (3, 1), D_theta2 (3, 3), det (1, 1).
-    Operations: ADD 21, COS 3, MUL 48, NEG 7, POW 9, SIN 3, SUB 20.
+    cos2: (3, 1) cos(theta_i2)
+    sin2: (3, 1) sin(theta_i2)
+    Returns pose6 (6, 1), knee (3, 1), s_above (3, 1), cos_tilt (1, 1), link_c (3, 3), cos_sum (1, 1).
+    Operations: ADD 25, ATAN2 3, DIV 10, MUL 96, NEG 15, POW 10, SUB 39.
     """
     cos_theta_11 = cos1[0]
     cos_theta_21 = cos1[1]
@@ -1005,47 +1012,119 @@ def top_constraints_trig(cos1, sin1, theta2):
     sin_theta_11 = sin1[0]
     sin_theta_21 = sin1[1]
     sin_theta_31 = sin1[2]
-    theta_12 = theta2[0]
-    theta_22 = theta2[1]
-    theta_32 = theta2[2]
-    w0 = casadi.cos(theta_22)
-    w1 = 173.20508075688773*cos_theta_21 + 173.20508075688773*w0
-    w2 = -w1 - 47.999977619994785
-    w3 = 200.0*sin_theta_21
-    w4 = casadi.sin(theta_22)
-    w5 = 200.0*w4
-    w6 = casadi.sin(theta_12)
-    w7 = 200.0*sin_theta_11 + 200.0*w6
-    w8 = w3 + w5 - w7
-    w9 = 100.0*cos_theta_21 + 100.0*w0
-    w10 = casadi.cos(theta_12)
-    w11 = 200.0*cos_theta_11 + 200.0*w10 + 83.138400000000004
-    w12 = w11 + w9
-    w13 = casadi.cos(theta_32)
-    w14 = 173.20508075688773*cos_theta_31 + 173.20508075688773*w13
-    w15 = w14 + 47.999977619994785
-    w16 = casadi.sin(theta_32)
-    w17 = -200.0*sin_theta_31 - 200.0*w16
-    w18 = -w17 - w7
-    w19 = 100.0*cos_theta_31 + w11 + 100.0*w13
-    w20 = 100.0*cos_theta_31 + 100.0*w13 - w9
-    w21 = -w17 - w3 - w5
-    w22 = w1 + w14 + 95.99995523998957
-    w23 = 400.0*w8
-    w24 = 400.0*w6
-    w25 = -w10*w23 - w12*w24
-    w26 = 346.41016151377546*w4
-    w27 = w0*w23 - w12*w5 + w2*w26
-    w28 = -400.0*w10*w18 - w19*w24
-    w29 = 200.0*w16
-    w30 = 346.41016151377546*w16
-    w31 = 400.0*w13*w18 - w15*w30 - w19*w29
-    w32 = -400.0*w0*w21 + 200.0*w20*w4 - w22*w26
-    w33 = 400.0*w13*w21 - w20*w29 - w22*w30
+    cos_theta_12 = cos2[0]
+    cos_theta_22 = cos2[1]
+    cos_theta_32 = cos2[2]
+    sin_theta_12 = sin2[0]
+    sin_theta_22 = sin2[1]
+    sin_theta_32 = sin2[2]
+    w0 = 33.333333333333333*cos_theta_21 + 33.333333333333333*cos_theta_22 + 33.333333333333333*cos_theta_31 + 33.333333333333333*cos_theta_32
+    w1 = 57.735026918962577*cos_theta_21 + 57.735026918962577*cos_theta_22 - 57.735026918962577*cos_theta_31 - 57.735026918962577*cos_theta_32
+    w2 = 66.666666666666667*sin_theta_21 + 66.666666666666667*sin_theta_22 + 66.666666666666667*sin_theta_31 + 66.666666666666667*sin_theta_32
+    w3 = 173.20508075688773*cos_theta_21 + 173.20508075688773*cos_theta_22 + 47.999977619994785
+    w4 = -200.0*sin_theta_32
+    w5 = 200.0*sin_theta_12
+    w6 = 200.0*sin_theta_11 + w5
+    w7 = -200.0*sin_theta_31 + w4 + w6
+    w8 = -173.20508075688773*cos_theta_31 - 173.20508075688773*cos_theta_32 - 47.999977619994785
+    w9 = -200.0*sin_theta_22
+    w10 = -200.0*sin_theta_21 + w6 + w9
+    w11 = -w10*w8 + w3*w7
+    w12 = w11**2
+    w13 = 200.0*cos_theta_11 + 200.0*cos_theta_12 + 83.138400000000004
+    w14 = -100.0*cos_theta_31 - 100.0*cos_theta_32 - w13
+    w15 = -100.0*cos_theta_21 - 100.0*cos_theta_22 - w13
+    w16 = -w14*w3 + w15*w8
+    w17 = w16**2
+    w18 = w10*w14 - w15*w7
+    w19 = w18**2
+    w20 = w12 + w17 + w19
+    w21 = 1/casadi.sqrt(w20)
+    w22 = w18*w21
+    w23 = w16*w21
+    w24 = w11*w21
+    w25 = 1/w20
+    w26 = w17*w25 + w19*w25
+    w27 = casadi.sqrt(w26)
+    w28 = -w1
+    w29 = -133.33333333333333*sin_theta_11 - 133.33333333333333*sin_theta_12 + w2
+    w30 = 133.33333333333333*cos_theta_11 + 133.33333333333333*cos_theta_12 + w0 + 55.425600000000003
+    w31 = 1/casadi.sqrt(w28**2 + w29**2 + w30**2)
+    w32 = w28*w31
+    w33 = w29*w31
+    w34 = -w22*w33 + w23*w32
+    w35 = w30*w31
+    w36 = -w34
+    w37 = -w22*w35 + w24*w32
+    w38 = (1/2)*cos_theta_22
+    w39 = (1/2)*w36
+    w40 = w16*w21*w30*w31 - w24*w33
+    w41 = (1/2)*cos_theta_32
+    w42 = 0.86602540378443865*cos_theta_32
     return (
-        _array((3,), [w12**2 + w2**2 + w8**2 - 10800.0, w15**2 + w18**2 + w19**2 - 10800.0, w20**2 + w21**2 + w22**2 - 10800.0]),
-        _array((3, 3,), [w25, w27, 0, w28, 0, w31, 0, w32, w33]),
-        _array((1,), [-w25*w31*w32 - w27*w28*w33]),
+        _array((6,), [66.666666666666667*cos_theta_11 + 66.666666666666667*cos_theta_12 - w0, w1, -66.666666666666667*sin_theta_11 - 66.666666666666667*sin_theta_12 - w2, casadi.atan2(-w22, w23), casadi.atan2(w24, w27), casadi.atan2(w34, w35)]),
+        _array((3,), [-cos_theta_11*sin_theta_12 + cos_theta_12*sin_theta_11, -cos_theta_21*sin_theta_22 + cos_theta_22*sin_theta_21, -cos_theta_31*sin_theta_32 + cos_theta_32*sin_theta_31]),
+        _array((3,), [-w5, w9, w4]),
+        _array((1,), [w23]),
+        _array((3, 3,), [cos_theta_12*w35 - sin_theta_12*w33, cos_theta_12*w36 - sin_theta_12*w37, cos_theta_12*w24 - sin_theta_12*w23, 0.86602540378443865*cos_theta_22*w28*w31 - sin_theta_22*w33 - w35*w38, -cos_theta_22*w39 + 0.86602540378443865*cos_theta_22*w40 - sin_theta_22*w37, 0.86602540378443865*cos_theta_22*w18*w21 - sin_theta_22*w23 - w24*w38, -sin_theta_32*w33 - w32*w42 - w35*w41, -cos_theta_32*w39 - 0.86602540378443865*cos_theta_32*w40 - sin_theta_32*w37, -sin_theta_32*w23 - w22*w42 - w24*w41]),
+        _array((1,), [w23/w27 + w27/casadi.sqrt(w12*w25 + w26)]),
+    )
+
+
+def top_constraints_trig(cos1, sin1, cos2, sin2):
+    """top_constraints of the joints' cos/sin: Newton's per-iteration kernel.
+
+    cos1: (3, 1) cos(theta_i1)
+    sin1: (3, 1) sin(theta_i1)
+    cos2: (3, 1) cos(theta_i2)
+    sin2: (3, 1) sin(theta_i2)
+    Returns D (3, 1), D_theta2 (3, 3), det (1, 1).
+    Operations: ADD 21, MUL 48, NEG 7, POW 9, SUB 20.
+    """
+    cos_theta_11 = cos1[0]
+    cos_theta_21 = cos1[1]
+    cos_theta_31 = cos1[2]
+    sin_theta_11 = sin1[0]
+    sin_theta_21 = sin1[1]
+    sin_theta_31 = sin1[2]
+    cos_theta_12 = cos2[0]
+    cos_theta_22 = cos2[1]
+    cos_theta_32 = cos2[2]
+    sin_theta_12 = sin2[0]
+    sin_theta_22 = sin2[1]
+    sin_theta_32 = sin2[2]
+    w0 = 173.20508075688773*cos_theta_21 + 173.20508075688773*cos_theta_22
+    w1 = -w0 - 47.999977619994785
+    w2 = 200.0*sin_theta_21
+    w3 = 200.0*sin_theta_22
+    w4 = 200.0*sin_theta_11 + 200.0*sin_theta_12
+    w5 = w2 + w3 - w4
+    w6 = 100.0*cos_theta_21 + 100.0*cos_theta_22
+    w7 = 200.0*cos_theta_11 + 200.0*cos_theta_12 + 83.138400000000004
+    w8 = w6 + w7
+    w9 = 173.20508075688773*cos_theta_31 + 173.20508075688773*cos_theta_32
+    w10 = w9 + 47.999977619994785
+    w11 = -200.0*sin_theta_31 - 200.0*sin_theta_32
+    w12 = -w11 - w4
+    w13 = 100.0*cos_theta_31 + 100.0*cos_theta_32 + w7
+    w14 = 100.0*cos_theta_31 + 100.0*cos_theta_32 - w6
+    w15 = -w11 - w2 - w3
+    w16 = w0 + w9 + 95.99995523998957
+    w17 = 400.0*w5
+    w18 = 400.0*sin_theta_12
+    w19 = -cos_theta_12*w17 - w18*w8
+    w20 = 346.41016151377546*sin_theta_22
+    w21 = cos_theta_22*w17 + w1*w20 - w3*w8
+    w22 = -400.0*cos_theta_12*w12 - w13*w18
+    w23 = 200.0*sin_theta_32
+    w24 = 346.41016151377546*sin_theta_32
+    w25 = 400.0*cos_theta_32*w12 - w10*w24 - w13*w23
+    w26 = -400.0*cos_theta_22*w15 + 200.0*sin_theta_22*w14 - w16*w20
+    w27 = 400.0*cos_theta_32*w15 - w14*w23 - w16*w24
+    return (
+        _array((3,), [w1**2 + w5**2 + w8**2 - 10800.0, w10**2 + w12**2 + w13**2 - 10800.0, w14**2 + w15**2 + w16**2 - 10800.0]),
+        _array((3, 3,), [w19, w21, 0, w22, 0, w25, 0, w26, w27]),
+        _array((1,), [-w19*w25*w26 - w21*w22*w27]),
     )
 
 
@@ -1332,11 +1411,11 @@ def kernel_functions():
     out["bottom_residual"] = _function("bottom_residual", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "d": _sym("d", 3),
-        "pose_t": _sym("pose_t", 3),
+        "pose_cs": _sym("pose_cs", 4),
     }
-    outs = bottom_residual_t(*ins.values())
+    outs = bottom_residual_trig(*ins.values())
     names = ["F", "F_pose", ]
-    out["bottom_residual_t"] = _function("bottom_residual_t", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_residual_trig"] = _function("bottom_residual_trig", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "d": _sym("d", 3),
         "pose": _sym("pose", 3),
@@ -1344,6 +1423,13 @@ def kernel_functions():
     outs = bottom_mode_terms(*ins.values())
     names = ["side", "det_a", "offset", ]
     out["bottom_mode_terms"] = _function("bottom_mode_terms", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "d": _sym("d", 3),
+        "pose_cs": _sym("pose_cs", 4),
+    }
+    outs = bottom_mode_terms_trig(*ins.values())
+    names = ["side", "det_a", "offset", ]
+    out["bottom_mode_terms_trig"] = _function("bottom_mode_terms_trig", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "d": _sym("d", 3),
         "pose": _sym("pose", 3),
@@ -1363,6 +1449,12 @@ def kernel_functions():
     outs = top_ik_terms(*ins.values())
     names = ["k1", "k2", "elev", ]
     out["top_ik_terms"] = _function("top_ik_terms", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "pose": _sym("pose", 3),
+    }
+    outs = top_seed_terms(*ins.values())
+    names = ["k1", "k2", "rho", "h", ]
+    out["top_seed_terms"] = _function("top_seed_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "theta1": _sym("theta1", 3),
         "theta2": _sym("theta2", 3),
@@ -1399,8 +1491,10 @@ def kernel_functions():
     names = ["k1", "k2", "theta", "knee", "s_above", "cos_tilt", "link_c", "det", ]
     out["top_ik_solution"] = _function("top_ik_solution", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "theta1": _sym("theta1", 3),
-        "theta2": _sym("theta2", 3),
+        "cos1": _sym("cos1", 3),
+        "sin1": _sym("sin1", 3),
+        "cos2": _sym("cos2", 3),
+        "sin2": _sym("sin2", 3),
     }
     outs = top_fk_terms(*ins.values())
     names = ["pose6", "knee", "s_above", "cos_tilt", "link_c", "cos_sum", ]
@@ -1408,7 +1502,8 @@ def kernel_functions():
     ins = {
         "cos1": _sym("cos1", 3),
         "sin1": _sym("sin1", 3),
-        "theta2": _sym("theta2", 3),
+        "cos2": _sym("cos2", 3),
+        "sin2": _sym("sin2", 3),
     }
     outs = top_constraints_trig(*ins.values())
     names = ["D", "D_theta2", "det", ]

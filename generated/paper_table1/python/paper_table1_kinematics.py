@@ -52,6 +52,7 @@ HOME_DET_A_SIGN = 1
 HOME_DET_TOP_SIGN = -1
 HOME_LINK_C = numpy.array([-0.7689743471182412, 0.0, 0.6392796363674309, 0.3844871735591206, -0.6659513194629499, 0.6392796363674309, 0.3844871735591206, 0.6659513194629499, 0.6392796363674309]).reshape(3, 3)
 HOME_TOP_JACOBIAN = numpy.array([-101.76449472469736, -101.76449472469736, -101.76449472469736, 0.0, -2.9376879211625133, 2.9376879211625133, 3.3921498241565784, -1.6960749120782892, -1.6960749120782892]).reshape(3, 3)
+HOME_TOP_HESSIAN = numpy.array([-487.623123754588, 207.616704899749, 207.616704899749, 207.616704899749, -487.62312373540334, 207.61670482869474, 207.616704899749, 207.61670482869474, -487.62312373540334, 0.0, 11.986756029102464, -11.986756029102464, 11.986756029102464, -14.076467100454513, 0.0, -11.986756029102464, 0.0, 14.076467100454513, 16.25410413452766, -6.920556820549927, -6.920556820549927, -6.920556820549927, -8.127052062167905, 13.841113636281486, -6.920556820549927, 13.841113636281486, -8.127052062167905]).reshape(3, 3, 3)
 R_B = 55.4256
 R_C = 60.0
 L_1 = 200.0
@@ -63,10 +64,11 @@ NEEDLE_LENGTH = 120.0
 # Solver settings: Newton on the top module, polishing of the bottom roots.
 NEWTON_MAX_ITER = 50
 CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another mode
-NEWTON_STEP_TOL = 1e-12  # rad; one more step follows (quadratic convergence)
+NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
+NEWTON_NEAR = 1e-2  # rad; the ratio test is trusted after a step this small
 POLISH_STEPS = 2
 ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
-RESIDUAL_TOL = 1e-6  # mm^2 of |c_i|^2 - rho_i^2 after polishing
+RESIDUAL_TOL = 1e-6  # mm^2 of |c_i|^2 - rho_i^2 before the last polish step
 SINGULAR_TOL = 1e-12  # relative determinant
 
 
@@ -246,46 +248,42 @@ def bottom_residual(d, pose):
     )
 
 
-def bottom_residual_t(d, pose_t):
-    """bottom_residual at phi = 2 atan(t), sin/cos rational in t: Newton's first step.
+def bottom_residual_trig(d, pose_cs):
+    """bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).
 
     d: (..., 3) slider displacements d_1..d_3 [mm]
-    pose_t: (..., 3) p_x, p_y [mm], t = tan(phi/2)
+    pose_cs: (..., 4) p_x, p_y [mm], cos(phi), sin(phi)
     Returns F (..., 3), F_pose (..., 3, 3).
-    Operations: ADD 10, DIV 1, MUL 22, NEG 4, POW 6, SUB 18.
+    Operations: ADD 9, MUL 19, NEG 7, POW 5, SUB 17.
     """
     d = numpy.asarray(d, dtype=float)
     d_1 = d[..., 0]
     d_2 = d[..., 1]
     d_3 = d[..., 2]
-    pose_t = numpy.asarray(pose_t, dtype=float)
-    p_x = pose_t[..., 0]
-    p_y = pose_t[..., 1]
-    t = pose_t[..., 2]
-    batch = numpy.broadcast_shapes(d.shape[:-1], pose_t.shape[:-1], )
-    w0 = t**2
-    w1 = (w0 + 1)**(-1.0)
-    w2 = 1 - w0
-    w3 = w1*w2
-    w4 = 50.0*w3
-    w5 = p_x + w4 - 160.0
-    w6 = t*w1
-    w7 = 100.0*w6
-    w8 = -1.0*d_1 + p_y + w7
-    w9 = -p_y + w7
-    w10 = -1.0*d_2 - w9
-    w11 = p_x - w4 + 160.0
-    w12 = w11**2 - 40000.0
-    w13 = -1.0*d_3 - w9
-    w14 = 2*p_x
-    w15 = 100.0*w3
-    w16 = 200.0*w6
-    w17 = w14 - w15 + 320.0
-    w18 = -2*p_y + w16
-    w19 = w11*w16
+    pose_cs = numpy.asarray(pose_cs, dtype=float)
+    p_x = pose_cs[..., 0]
+    p_y = pose_cs[..., 1]
+    cos_phi = pose_cs[..., 2]
+    sin_phi = pose_cs[..., 3]
+    batch = numpy.broadcast_shapes(d.shape[:-1], pose_cs.shape[:-1], )
+    w0 = 50.0*cos_phi
+    w1 = p_x + w0 - 160.0
+    w2 = 50.0*sin_phi
+    w3 = -1.0*d_1 + p_y + w2
+    w4 = -p_y + w2
+    w5 = -1.0*d_2 - w4
+    w6 = p_x - w0 + 160.0
+    w7 = w6**2 - 40000.0
+    w8 = -1.0*d_3 - w4
+    w9 = 2*p_x
+    w10 = 100.0*cos_phi
+    w11 = 100.0*sin_phi
+    w12 = -w10 + w9 + 320.0
+    w13 = -2*p_y + w11
+    w14 = -100.0*sin_phi*w6
     return (
-        _stack(batch, (3,), [w5**2 + w8**2 - 62500.0, w10**2 + w12, w12 + w13**2]),
-        _stack(batch, (3, 3,), [w14 + w15 - 320.0, -2.0*d_1 + 2*p_y + w16, 100.0*w1*w2*w8 - w16*w5, w17, -2.0*d_2 - w18, -w10*w15 + w19, w17, -2.0*d_3 - w18, -w13*w15 + w19]),
+        _stack(batch, (3,), [w1**2 + w3**2 - 62500.0, w5**2 + w7, w7 + w8**2]),
+        _stack(batch, (3, 3,), [w10 + w9 - 320.0, -2.0*d_1 + 2*p_y + w11, -w1*w11 + w10*w3, w12, -2.0*d_2 - w13, -w10*w5 - w14, w12, -2.0*d_3 - w13, -w10*w8 - w14]),
     )
 
 
@@ -330,6 +328,48 @@ def bottom_mode_terms(d, pose):
         _stack(batch, (3,), [1.0*p_y + w2, -w3 - w4, -w4 - w5]),
         _stack(batch, (1,), [w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7]),
         _stack(batch, (3,), [w18 + w8, w19, w19]),
+    )
+
+
+def bottom_mode_terms_trig(d, pose_cs):
+    """bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.
+
+    d: (..., 3) slider displacements d_1..d_3 [mm]
+    pose_cs: (..., 4) p_x, p_y [mm], cos(phi), sin(phi)
+    Returns side (..., 3), det_a (..., 1), offset (..., 3).
+    Operations: ADD 7, MUL 27, NEG 7, SUB 16.
+    """
+    d = numpy.asarray(d, dtype=float)
+    d_1 = d[..., 0]
+    d_2 = d[..., 1]
+    d_3 = d[..., 2]
+    pose_cs = numpy.asarray(pose_cs, dtype=float)
+    p_x = pose_cs[..., 0]
+    p_y = pose_cs[..., 1]
+    cos_phi = pose_cs[..., 2]
+    sin_phi = pose_cs[..., 3]
+    batch = numpy.broadcast_shapes(d.shape[:-1], pose_cs.shape[:-1], )
+    w0 = 50.0*sin_phi
+    w1 = -1.0*d_1 + w0
+    w2 = 1.0*d_2
+    w3 = -1.0*p_y + w0
+    w4 = 1.0*d_3
+    w5 = -p_y + w0
+    w6 = -w2 - w5
+    w7 = p_y + w1
+    w8 = 50.0*cos_phi
+    w9 = p_x + w8 - 160.0
+    w10 = -w0*w9 + w7*w8
+    w11 = p_x - w8 + 160.0
+    w12 = -50.0*sin_phi*w11
+    w13 = -w12 - w6*w8
+    w14 = -w4 - w5
+    w15 = -w12 - w14*w8
+    w16 = 1.0*p_x - w8
+    return (
+        _stack(batch, (3,), [1.0*p_y + w1, -w2 - w3, -w3 - w4]),
+        _stack(batch, (1,), [w10*w11*w14 - w10*w11*w6 + w11*w13*w7 - w11*w15*w7 - w13*w14*w9 + w15*w6*w9]),
+        _stack(batch, (3,), [1.0*p_x + w8, w16, w16]),
     )
 
 
@@ -467,6 +507,58 @@ def top_ik_terms(pose):
         _stack(batch, (3,), [w17, w28, w31]),
         _stack(batch, (3,), [w17, w28, w31]),
         _stack(batch, (3,), [numpy.arctan2(w12, w16), numpy.arctan2(w23, w27), numpy.arctan2(w29, w30)]),
+    )
+
+
+def top_seed_terms(pose):
+    """top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
+
+    pose: (..., 3) top pose q_z [mm], psi_x, psi_y [rad]
+    Returns k1 (..., 3), k2 (..., 3), rho (..., 3), h (..., 3).
+    Operations: ADD 13, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
+    """
+    pose = numpy.asarray(pose, dtype=float)
+    q_z = pose[..., 0]
+    psi_x = pose[..., 1]
+    psi_y = pose[..., 2]
+    batch = numpy.broadcast_shapes(pose.shape[:-1], )
+    w0 = numpy.cos(psi_x)
+    w1 = numpy.cos(psi_y)
+    w2 = w0 + w1
+    w3 = numpy.sin(psi_x)
+    w4 = w3**2
+    w5 = numpy.sin(psi_y)
+    w6 = w5**2
+    w7 = w4*w6
+    w8 = 1/numpy.sqrt(w2**2 + w7)
+    w9 = 60.0*w8
+    w10 = w4*w5
+    w11 = w0*w2*w9
+    w12 = q_z - w10*w9 - w11*w5
+    w13 = 30.0*w8
+    w14 = w2*w8
+    w15 = 30.0*w0*w14
+    w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
+    w17 = 0.0025*numpy.sqrt(w12**2 + w16**2)
+    w18 = 51.961524227066319*w3
+    w19 = w14*w18
+    w20 = w0*w8
+    w21 = w18*w20*w6
+    w22 = q_z + w10*w13 + w15*w5
+    w23 = w19 - w21 + w22
+    w24 = w3*w5
+    w25 = 77.942286340599478*w24
+    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
+    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
+    w28 = 0.0025*numpy.sqrt(w23**2 + w27**2)
+    w29 = -w19 + w21 + w22
+    w30 = w11 + w26 + w7*w9 - 55.425600000000003
+    w31 = 0.0025*numpy.sqrt(w29**2 + w30**2)
+    return (
+        _stack(batch, (3,), [w17, w28, w31]),
+        _stack(batch, (3,), [w17, w28, w31]),
+        _stack(batch, (3,), [w16, w27, w30]),
+        _stack(batch, (3,), [w12, w23, w29]),
     )
 
 
@@ -954,96 +1046,15 @@ def top_ik_solution(pose):
     )
 
 
-def top_fk_terms(theta1, theta2):
-    """top_pose_from_joints and top_mode_terms fused for solved joints, with the rotation taken from the joint triangle instead of sin/cos of psi.
-
-    theta1: (..., 3) active angles theta_11..theta_31 [rad]
-    theta2: (..., 3) passive angles theta_12..theta_32 [rad]
-    Returns pose6 (..., 6), knee (..., 3), s_above (..., 3), cos_tilt (..., 1), link_c (..., 3, 3), cos_sum (..., 1).
-    Operations: ADD 25, ATAN2 3, COS 6, DIV 10, MUL 97, NEG 15, POW 10, SIN 6, SUB 39.
-    """
-    theta1 = numpy.asarray(theta1, dtype=float)
-    theta_11 = theta1[..., 0]
-    theta_21 = theta1[..., 1]
-    theta_31 = theta1[..., 2]
-    theta2 = numpy.asarray(theta2, dtype=float)
-    theta_12 = theta2[..., 0]
-    theta_22 = theta2[..., 1]
-    theta_32 = theta2[..., 2]
-    batch = numpy.broadcast_shapes(theta1.shape[:-1], theta2.shape[:-1], )
-    w0 = numpy.cos(theta_11)
-    w1 = numpy.cos(theta_12)
-    w2 = numpy.cos(theta_21)
-    w3 = numpy.cos(theta_22)
-    w4 = numpy.cos(theta_31)
-    w5 = numpy.cos(theta_32)
-    w6 = 33.333333333333333*w2 + 33.333333333333333*w3 + 33.333333333333333*w4 + 33.333333333333333*w5
-    w7 = 57.735026918962577*w2 + 57.735026918962577*w3 - 57.735026918962577*w4 - 57.735026918962577*w5
-    w8 = numpy.sin(theta_11)
-    w9 = numpy.sin(theta_12)
-    w10 = numpy.sin(theta_21)
-    w11 = numpy.sin(theta_22)
-    w12 = numpy.sin(theta_31)
-    w13 = numpy.sin(theta_32)
-    w14 = 66.666666666666667*w10 + 66.666666666666667*w11 + 66.666666666666667*w12 + 66.666666666666667*w13
-    w15 = 173.20508075688773*w2 + 173.20508075688773*w3 + 47.999977619994785
-    w16 = -200.0*w13
-    w17 = 200.0*w9
-    w18 = w17 + 200.0*w8
-    w19 = -200.0*w12 + w16 + w18
-    w20 = -173.20508075688773*w4 - 173.20508075688773*w5 - 47.999977619994785
-    w21 = -200.0*w11
-    w22 = -200.0*w10 + w18 + w21
-    w23 = w15*w19 - w20*w22
-    w24 = w23**2
-    w25 = 200.0*w0 + 200.0*w1 + 83.138400000000004
-    w26 = -w25 - 100.0*w4 - 100.0*w5
-    w27 = -100.0*w2 - w25 - 100.0*w3
-    w28 = -w15*w26 + w20*w27
-    w29 = w28**2
-    w30 = -w19*w27 + w22*w26
-    w31 = w30**2
-    w32 = w24 + w29 + w31
-    w33 = 1/numpy.sqrt(w32)
-    w34 = w30*w33
-    w35 = w28*w33
-    w36 = w23*w33
-    w37 = w32**(-1.0)
-    w38 = w29*w37 + w31*w37
-    w39 = numpy.sqrt(w38)
-    w40 = -w7
-    w41 = w14 - 133.33333333333333*w8 - 133.33333333333333*w9
-    w42 = 133.33333333333333*w0 + 133.33333333333333*w1 + w6 + 55.425600000000003
-    w43 = 1/numpy.sqrt(w40**2 + w41**2 + w42**2)
-    w44 = w40*w43
-    w45 = w41*w43
-    w46 = -w34*w45 + w35*w44
-    w47 = w42*w43
-    w48 = -w34*w47 + w36*w44
-    w49 = -w46
-    w50 = (1/2)*w3
-    w51 = (1/2)*w49
-    w52 = w28*w33*w42*w43 - w36*w45
-    w53 = (1/2)*w5
-    w54 = 0.86602540378443865*w5
-    return (
-        _stack(batch, (6,), [66.666666666666667*w0 + 66.666666666666667*w1 - w6, w7, -w14 - 66.666666666666667*w8 - 66.666666666666667*w9, numpy.arctan2(-w34, w35), numpy.arctan2(w36, w39), numpy.arctan2(w46, w47)]),
-        _stack(batch, (3,), [-w0*w9 + w1*w8, w10*w3 - w11*w2, w12*w5 - w13*w4]),
-        _stack(batch, (3,), [-w17, w21, w16]),
-        _stack(batch, (1,), [w35]),
-        _stack(batch, (3, 3,), [w1*w42*w43 - w45*w9, w1*w49 - w48*w9, w1*w36 - w35*w9, -w11*w45 + 0.86602540378443865*w3*w40*w43 - w47*w50, -w11*w48 - w3*w51 + 0.86602540378443865*w3*w52, -w11*w35 + 0.86602540378443865*w3*w30*w33 - w36*w50, -w13*w45 - w44*w54 - w47*w53, -w13*w48 - w5*w51 - 0.86602540378443865*w5*w52, -w13*w35 - w34*w54 - w36*w53]),
-        _stack(batch, (1,), [w35/w39 + w39/numpy.sqrt(w24*w37 + w38)]),
-    )
-
-
-def top_constraints_trig(cos1, sin1, theta2):
-    """top_constraints with cos/sin(theta_i1) given: Newton's per-iteration kernel.
+def top_fk_terms(cos1, sin1, cos2, sin2):
+    """top_pose_from_joints and top_mode_terms fused for solved joints, of the joints' cos/sin (Newton's), the rotation from the joint triangle.
 
     cos1: (..., 3) cos(theta_i1)
     sin1: (..., 3) sin(theta_i1)
-    theta2: (..., 3) passive angles theta_12..theta_32 [rad]
-    Returns D (..., 3), D_theta2 (..., 3, 3), det (..., 1).
-    Operations: ADD 21, COS 3, MUL 48, NEG 7, POW 9, SIN 3, SUB 20.
+    cos2: (..., 3) cos(theta_i2)
+    sin2: (..., 3) sin(theta_i2)
+    Returns pose6 (..., 6), knee (..., 3), s_above (..., 3), cos_tilt (..., 1), link_c (..., 3, 3), cos_sum (..., 1).
+    Operations: ADD 25, ATAN2 3, DIV 10, MUL 96, NEG 15, POW 10, SUB 39.
     """
     cos1 = numpy.asarray(cos1, dtype=float)
     cos_theta_11 = cos1[..., 0]
@@ -1053,49 +1064,127 @@ def top_constraints_trig(cos1, sin1, theta2):
     sin_theta_11 = sin1[..., 0]
     sin_theta_21 = sin1[..., 1]
     sin_theta_31 = sin1[..., 2]
-    theta2 = numpy.asarray(theta2, dtype=float)
-    theta_12 = theta2[..., 0]
-    theta_22 = theta2[..., 1]
-    theta_32 = theta2[..., 2]
-    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], theta2.shape[:-1], )
-    w0 = numpy.cos(theta_22)
-    w1 = 173.20508075688773*cos_theta_21 + 173.20508075688773*w0
-    w2 = -w1 - 47.999977619994785
-    w3 = 200.0*sin_theta_21
-    w4 = numpy.sin(theta_22)
-    w5 = 200.0*w4
-    w6 = numpy.sin(theta_12)
-    w7 = 200.0*sin_theta_11 + 200.0*w6
-    w8 = w3 + w5 - w7
-    w9 = 100.0*cos_theta_21 + 100.0*w0
-    w10 = numpy.cos(theta_12)
-    w11 = 200.0*cos_theta_11 + 200.0*w10 + 83.138400000000004
-    w12 = w11 + w9
-    w13 = numpy.cos(theta_32)
-    w14 = 173.20508075688773*cos_theta_31 + 173.20508075688773*w13
-    w15 = w14 + 47.999977619994785
-    w16 = numpy.sin(theta_32)
-    w17 = -200.0*sin_theta_31 - 200.0*w16
-    w18 = -w17 - w7
-    w19 = 100.0*cos_theta_31 + w11 + 100.0*w13
-    w20 = 100.0*cos_theta_31 + 100.0*w13 - w9
-    w21 = -w17 - w3 - w5
-    w22 = w1 + w14 + 95.99995523998957
-    w23 = 400.0*w8
-    w24 = 400.0*w6
-    w25 = -w10*w23 - w12*w24
-    w26 = 346.41016151377546*w4
-    w27 = w0*w23 - w12*w5 + w2*w26
-    w28 = -400.0*w10*w18 - w19*w24
-    w29 = 200.0*w16
-    w30 = 346.41016151377546*w16
-    w31 = 400.0*w13*w18 - w15*w30 - w19*w29
-    w32 = -400.0*w0*w21 + 200.0*w20*w4 - w22*w26
-    w33 = 400.0*w13*w21 - w20*w29 - w22*w30
+    cos2 = numpy.asarray(cos2, dtype=float)
+    cos_theta_12 = cos2[..., 0]
+    cos_theta_22 = cos2[..., 1]
+    cos_theta_32 = cos2[..., 2]
+    sin2 = numpy.asarray(sin2, dtype=float)
+    sin_theta_12 = sin2[..., 0]
+    sin_theta_22 = sin2[..., 1]
+    sin_theta_32 = sin2[..., 2]
+    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], cos2.shape[:-1], sin2.shape[:-1], )
+    w0 = 33.333333333333333*cos_theta_21 + 33.333333333333333*cos_theta_22 + 33.333333333333333*cos_theta_31 + 33.333333333333333*cos_theta_32
+    w1 = 57.735026918962577*cos_theta_21 + 57.735026918962577*cos_theta_22 - 57.735026918962577*cos_theta_31 - 57.735026918962577*cos_theta_32
+    w2 = 66.666666666666667*sin_theta_21 + 66.666666666666667*sin_theta_22 + 66.666666666666667*sin_theta_31 + 66.666666666666667*sin_theta_32
+    w3 = 173.20508075688773*cos_theta_21 + 173.20508075688773*cos_theta_22 + 47.999977619994785
+    w4 = -200.0*sin_theta_32
+    w5 = 200.0*sin_theta_12
+    w6 = 200.0*sin_theta_11 + w5
+    w7 = -200.0*sin_theta_31 + w4 + w6
+    w8 = -173.20508075688773*cos_theta_31 - 173.20508075688773*cos_theta_32 - 47.999977619994785
+    w9 = -200.0*sin_theta_22
+    w10 = -200.0*sin_theta_21 + w6 + w9
+    w11 = -w10*w8 + w3*w7
+    w12 = w11**2
+    w13 = 200.0*cos_theta_11 + 200.0*cos_theta_12 + 83.138400000000004
+    w14 = -100.0*cos_theta_31 - 100.0*cos_theta_32 - w13
+    w15 = -100.0*cos_theta_21 - 100.0*cos_theta_22 - w13
+    w16 = -w14*w3 + w15*w8
+    w17 = w16**2
+    w18 = w10*w14 - w15*w7
+    w19 = w18**2
+    w20 = w12 + w17 + w19
+    w21 = 1/numpy.sqrt(w20)
+    w22 = w18*w21
+    w23 = w16*w21
+    w24 = w11*w21
+    w25 = w20**(-1.0)
+    w26 = w17*w25 + w19*w25
+    w27 = numpy.sqrt(w26)
+    w28 = -w1
+    w29 = -133.33333333333333*sin_theta_11 - 133.33333333333333*sin_theta_12 + w2
+    w30 = 133.33333333333333*cos_theta_11 + 133.33333333333333*cos_theta_12 + w0 + 55.425600000000003
+    w31 = 1/numpy.sqrt(w28**2 + w29**2 + w30**2)
+    w32 = w28*w31
+    w33 = w29*w31
+    w34 = -w22*w33 + w23*w32
+    w35 = w30*w31
+    w36 = -w34
+    w37 = -w22*w35 + w24*w32
+    w38 = (1/2)*cos_theta_22
+    w39 = (1/2)*w36
+    w40 = w16*w21*w30*w31 - w24*w33
+    w41 = (1/2)*cos_theta_32
+    w42 = 0.86602540378443865*cos_theta_32
     return (
-        _stack(batch, (3,), [w12**2 + w2**2 + w8**2 - 10800.0, w15**2 + w18**2 + w19**2 - 10800.0, w20**2 + w21**2 + w22**2 - 10800.0]),
-        _stack(batch, (3, 3,), [w25, w27, 0, w28, 0, w31, 0, w32, w33]),
-        _stack(batch, (1,), [-w25*w31*w32 - w27*w28*w33]),
+        _stack(batch, (6,), [66.666666666666667*cos_theta_11 + 66.666666666666667*cos_theta_12 - w0, w1, -66.666666666666667*sin_theta_11 - 66.666666666666667*sin_theta_12 - w2, numpy.arctan2(-w22, w23), numpy.arctan2(w24, w27), numpy.arctan2(w34, w35)]),
+        _stack(batch, (3,), [-cos_theta_11*sin_theta_12 + cos_theta_12*sin_theta_11, -cos_theta_21*sin_theta_22 + cos_theta_22*sin_theta_21, -cos_theta_31*sin_theta_32 + cos_theta_32*sin_theta_31]),
+        _stack(batch, (3,), [-w5, w9, w4]),
+        _stack(batch, (1,), [w23]),
+        _stack(batch, (3, 3,), [cos_theta_12*w35 - sin_theta_12*w33, cos_theta_12*w36 - sin_theta_12*w37, cos_theta_12*w24 - sin_theta_12*w23, 0.86602540378443865*cos_theta_22*w28*w31 - sin_theta_22*w33 - w35*w38, -cos_theta_22*w39 + 0.86602540378443865*cos_theta_22*w40 - sin_theta_22*w37, 0.86602540378443865*cos_theta_22*w18*w21 - sin_theta_22*w23 - w24*w38, -sin_theta_32*w33 - w32*w42 - w35*w41, -cos_theta_32*w39 - 0.86602540378443865*cos_theta_32*w40 - sin_theta_32*w37, -sin_theta_32*w23 - w22*w42 - w24*w41]),
+        _stack(batch, (1,), [w23/w27 + w27/numpy.sqrt(w12*w25 + w26)]),
+    )
+
+
+def top_constraints_trig(cos1, sin1, cos2, sin2):
+    """top_constraints of the joints' cos/sin: Newton's per-iteration kernel.
+
+    cos1: (..., 3) cos(theta_i1)
+    sin1: (..., 3) sin(theta_i1)
+    cos2: (..., 3) cos(theta_i2)
+    sin2: (..., 3) sin(theta_i2)
+    Returns D (..., 3), D_theta2 (..., 3, 3), det (..., 1).
+    Operations: ADD 21, MUL 48, NEG 7, POW 9, SUB 20.
+    """
+    cos1 = numpy.asarray(cos1, dtype=float)
+    cos_theta_11 = cos1[..., 0]
+    cos_theta_21 = cos1[..., 1]
+    cos_theta_31 = cos1[..., 2]
+    sin1 = numpy.asarray(sin1, dtype=float)
+    sin_theta_11 = sin1[..., 0]
+    sin_theta_21 = sin1[..., 1]
+    sin_theta_31 = sin1[..., 2]
+    cos2 = numpy.asarray(cos2, dtype=float)
+    cos_theta_12 = cos2[..., 0]
+    cos_theta_22 = cos2[..., 1]
+    cos_theta_32 = cos2[..., 2]
+    sin2 = numpy.asarray(sin2, dtype=float)
+    sin_theta_12 = sin2[..., 0]
+    sin_theta_22 = sin2[..., 1]
+    sin_theta_32 = sin2[..., 2]
+    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], cos2.shape[:-1], sin2.shape[:-1], )
+    w0 = 173.20508075688773*cos_theta_21 + 173.20508075688773*cos_theta_22
+    w1 = -w0 - 47.999977619994785
+    w2 = 200.0*sin_theta_21
+    w3 = 200.0*sin_theta_22
+    w4 = 200.0*sin_theta_11 + 200.0*sin_theta_12
+    w5 = w2 + w3 - w4
+    w6 = 100.0*cos_theta_21 + 100.0*cos_theta_22
+    w7 = 200.0*cos_theta_11 + 200.0*cos_theta_12 + 83.138400000000004
+    w8 = w6 + w7
+    w9 = 173.20508075688773*cos_theta_31 + 173.20508075688773*cos_theta_32
+    w10 = w9 + 47.999977619994785
+    w11 = -200.0*sin_theta_31 - 200.0*sin_theta_32
+    w12 = -w11 - w4
+    w13 = 100.0*cos_theta_31 + 100.0*cos_theta_32 + w7
+    w14 = 100.0*cos_theta_31 + 100.0*cos_theta_32 - w6
+    w15 = -w11 - w2 - w3
+    w16 = w0 + w9 + 95.99995523998957
+    w17 = 400.0*w5
+    w18 = 400.0*sin_theta_12
+    w19 = -cos_theta_12*w17 - w18*w8
+    w20 = 346.41016151377546*sin_theta_22
+    w21 = cos_theta_22*w17 + w1*w20 - w3*w8
+    w22 = -400.0*cos_theta_12*w12 - w13*w18
+    w23 = 200.0*sin_theta_32
+    w24 = 346.41016151377546*sin_theta_32
+    w25 = 400.0*cos_theta_32*w12 - w10*w24 - w13*w23
+    w26 = -400.0*cos_theta_22*w15 + 200.0*sin_theta_22*w14 - w16*w20
+    w27 = 400.0*cos_theta_32*w15 - w14*w23 - w16*w24
+    return (
+        _stack(batch, (3,), [w1**2 + w5**2 + w8**2 - 10800.0, w10**2 + w12**2 + w13**2 - 10800.0, w14**2 + w15**2 + w16**2 - 10800.0]),
+        _stack(batch, (3, 3,), [w19, w21, 0, w22, 0, w25, 0, w26, w27]),
+        _stack(batch, (1,), [-w19*w25*w26 - w21*w22*w27]),
     )
 
 
@@ -1342,13 +1431,17 @@ def _real_roots(coeffs):
 
 
 def _polish_bottom(d, pose):
-    """Newton steps on the three loop closures from each candidate pose."""
+    """Newton steps on the three loop closures from each candidate pose.
+
+    Returns (pose, F): F is the residual before the last step, which the validity test
+    reads (the last step only shrinks it, so it is not evaluated again).
+    """
     for _ in range(POLISH_STEPS):
         F, J = bottom_residual(d, pose)
         step = _solve3(J, F)
         pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
     pose[..., 2] = _wrap(pose[..., 2])
-    return pose
+    return pose, F
 
 
 def bottom_fk_all(d):
@@ -1381,8 +1474,7 @@ def _bottom_candidates(d):
         p = numpy.where(at_pi[:, None], 0.0, num / den)
     cand = numpy.column_stack([p, numpy.where(at_pi, math.pi, 2.0 * numpy.arctan(tt))])
     good = numpy.isfinite(cand).all(-1)
-    cand = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
-    F, _ = bottom_residual(dv, cand)
+    cand, F = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
     good &= (numpy.abs(F) <= RESIDUAL_TOL).all(-1)
     pose[valid] = cand
     valid[valid] = good
@@ -1501,13 +1593,19 @@ def _solve3(J, b):
 def _newton_top(theta1, theta2):
     """Eq. 25 on theta_i2 for (n, 3) rows; returns (theta2, converged, singular, iterations).
 
-    A row has converged once its step falls below NEWTON_STEP_TOL; it then takes one
-    more step (quadratic convergence brings it to rounding level) and leaves the
-    active set, so the cost follows the rows still iterating.
+    A row has converged once the step it just took predicts a next step below
+    NEWTON_STEP_TOL (ratio test: |s_k|^2 / |s_k-1|, an overestimate while convergence is
+    quadratic, right when it is linear) and its previous step was below NEWTON_NEAR
+    (contracting near a root; far from one a huge step would vouch for any next step).
+    It then leaves the active set, so the cost follows the rows still iterating. This
+    saves the one or two steps "one more step after a step below tol" spent on the
+    rounding floor.
     """
     theta2 = theta2.copy()
     n = theta2.shape[0]
-    small = numpy.zeros(n, dtype=bool)
+    # Each row's previous step (max norm); before the first, the tolerance itself: a
+    # first step converges only when it is below the tolerance.
+    last = numpy.full(n, NEWTON_STEP_TOL)
     finished = numpy.zeros(n, dtype=bool)
     singular = numpy.zeros(n, dtype=bool)
     active = numpy.arange(n)
@@ -1521,8 +1619,11 @@ def _newton_top(theta1, theta2):
         step = numpy.where(sing[:, None], 0.0, _solve3(J, D))
         theta2[active] -= step
         singular[active[sing]] = True
-        finished[active[small[active]]] = True
-        small[active[numpy.abs(step).max(-1) <= NEWTON_STEP_TOL]] = True
+        size = numpy.abs(step).max(-1)
+        prev = last[active]
+        converged = (prev <= NEWTON_NEAR) & (size * size <= NEWTON_STEP_TOL * prev) & ~sing
+        finished[active[converged]] = True
+        last[active] = size
         active = active[~(finished[active] | singular[active])]
     return theta2, finished, singular & ~finished, iters
 
@@ -1530,12 +1631,16 @@ def _newton_top(theta1, theta2):
 def estimate_seed(theta1):
     """Passive angles seeding Newton when no previous state is given.
 
-    The pose is estimated to first order from home, pose ~ home + J_home dtheta_1,
-    and its passive angles come from the closed-form IK; where that estimate is out of
+    The pose is estimated to second order from home,
+    pose_m ~ home_m + J_mk dtheta_k + H_mkl dtheta_k dtheta_l / 2 (median error 0.45 mm
+    over the test workspace against 3.8 mm to first order: about half a Newton iteration
+    less), and its passive angles come from the closed-form IK; where that estimate is out of
     reach, the level platform (q = (0, 0, q_z), no tilt) gives
     cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2 with the S joint above the knee.
     """
-    guess = HOME_POSE[3:] + (theta1 - HOME_ACTUATORS[3:]) @ HOME_TOP_JACOBIAN.T
+    delta = theta1 - HOME_ACTUATORS[3:]
+    second = numpy.einsum("mkl,...k,...l->...m", HOME_TOP_HESSIAN, delta, delta)
+    guess = HOME_POSE[3:] + delta @ HOME_TOP_JACOBIAN.T + 0.5 * second
     k1, k2, elev = top_ik_terms(guess)
     from_ik = -numpy.arccos(numpy.clip(k2, -1.0, 1.0)) - elev
     c2 = (R_C - R_B - L_1 * numpy.cos(theta1)) / L_2

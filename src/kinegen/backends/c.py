@@ -126,19 +126,17 @@ PUBLIC_COSTS = {
     "bottom_fk_all": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_t", "1 per root"),
-        ("bottom_residual", "2 per root, 6 in float"),
+        ("bottom_residual_trig", "2 per root, 6 in float"),
     ],
     "bottom_fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_t", "1 per root"),
-        ("bottom_residual", "2 per root, 6 in float"),
-        ("bottom_mode_terms", "per root"),
+        ("bottom_residual_trig", "2 per root, 6 in float"),
+        ("bottom_mode_terms_trig", "per root"),
     ],
     "top_ik": [("top_ik_solution", "1")],
     "top_fk": [
-        ("top_ik_terms", "1 (seed)"),
+        ("top_seed_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
         ("top_fk_terms", "1, 2 after a continuation"),
     ],
@@ -150,10 +148,9 @@ PUBLIC_COSTS = {
     "fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_t", "1 per root"),
-        ("bottom_residual", "2 per root, 6 in float"),
-        ("bottom_mode_terms", "per root"),
-        ("top_ik_terms", "1 (seed)"),
+        ("bottom_residual_trig", "2 per root, 6 in float"),
+        ("bottom_mode_terms_trig", "per root"),
+        ("top_seed_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
         ("top_fk_terms", "1, 2 after a continuation"),
     ],
@@ -162,19 +159,29 @@ PUBLIC_COSTS = {
 }
 
 
-# Kernels the C solvers no longer call (fused into top_ik_solution / top_fk_terms):
-# left out of the C file, where an unused static function would fail -Werror.
-UNUSED_KERNELS = ("top_pose_from_joints", "top_mode_terms")
+# Kernels the C solvers do not call (fused into top_ik_solution / top_fk_terms; the FK
+# takes the *_trig forms of bottom_residual and top_constraints, and top_seed_terms for
+# top_ik_terms): left out of the C file, where an unused static function would fail
+# -Werror.
+UNUSED_KERNELS = (
+    "top_pose_from_joints",
+    "top_mode_terms",
+    "bottom_residual",
+    "top_constraints",
+    "top_ik_terms",
+)
 
 
 # Math the solvers call around the kernels (libm calls and the 3x3 solves).
 SOLVER_COSTS = {
     "bottom_ik": "3 sqrt",
-    "bottom_fk_all": "the real-root cascade; per root 1 atan, 3 div, 2 adjugate 3x3 solves",
+    "bottom_fk_all": "the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, "
+    "2 polynomial sin/cos updates of phi",
     "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
     "top_ik": "none",
-    "top_fk": "3 acos + 3 cos (seed), 3 sin + 3 cos per Newton solve; "
-    "per iteration 1 adjugate 3x3 solve",
+    "top_fk": "3 acos + 3 atan2 + 6 sqrt (seed), 3 sin + 3 cos per Newton solve; "
+    "per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 "
+    "(libm beyond 0.05 rad)",
     "ik": "3 sqrt",
     "fk": "as bottom_fk and top_fk",
     "transform": "none",
