@@ -133,8 +133,9 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
 
 /* Passive angles theta_i2 (3) by Newton on the constraints D_i (Eq. 25), at most
  * PAPER_TABLE1_NEWTON_MAX_ITER iterations per run, 3x3 solves by explicit formulas.
- * seed (3) given: Newton from it. seed NULL: from a first-order estimate of the pose
- * (closed-form IK of home + J_home dtheta_1, else the level platform) and, when that
+ * seed (3) given: Newton from it. seed NULL: from a second-order estimate of the pose
+ * (closed-form IK of home + J_home dtheta_1 + H_home[dtheta_1, dtheta_1] / 2, else the
+ * level platform) and, when that
  * run ends outside the working mode, a continuation from home in 8 steps.
  * *iterations (may be NULL) receives the total Newton iterations, also on failure.
  * No working-mode check of the result. Fails: BAD_INPUT, JOINT_LIMIT (leg,
@@ -154,7 +155,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
 /* As top_fk, Newton seeded with the passive angles of the top pose `previous` (3)
- * (the first-order estimate if its IK fails; no continuation). */
+ * (the second-order estimate if its IK fails; no continuation). */
 int paper_table1_top_fk_nearest(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],
                           paper_table1_fail *fail);
 
