@@ -49,3 +49,33 @@ def test_second_geometry_round_trip(asym_robot, rng):
     q = r.ik(pose[:50])
     for qi, pi in zip(q, pose[:50], strict=True):
         assert np.abs(ref.bottom_residuals(g, qi[:3], pi[:3])).max() < 1e-9
+
+
+def test_long_batches_run_in_blocks_with_the_same_answers(robot, rng):
+    """Batches beyond BLOCK_ROWS are solved block by block (kinematics._in_blocks): the
+    answers, statuses and shapes must be those of separate calls on small slices, also
+    with a (..., 6) batch shape and a single previous pose broadcast over all rows."""
+    kin = robot.kin
+    n = 2 * kin.BLOCK_ROWS + 123  # three blocks, the last one short
+    pose = ref.sample_poses(robot, n, rng)
+    pose[::97, 3] = 1e4  # some unreachable rows, so statuses differ between rows
+    whole = kin.ik(pose)
+    parts = [kin.ik(pose[i : i + 5000]) for i in range(0, n, 5000)]
+    for field in ("value", "status", "leg", "limit"):
+        np.testing.assert_array_equal(
+            getattr(whole, field), np.concatenate([getattr(r, field) for r in parts])
+        )
+    ok = whole.status == 0
+    assert ok.sum() > kin.BLOCK_ROWS
+    m = ok.sum() // 2 * 2
+    q = whole.value[ok][:m].reshape(2, m // 2, 6)
+    fk = kin.fk(q)  # the working mode: every row must come back
+    assert fk.value.shape == q.shape and fk.status.shape == q.shape[:-1]
+    assert np.abs(fk.value.reshape(-1, 6) - pose[ok][:m]).max() <= 1e-9
+    # A single previous pose broadcast over the blocks: as separate calls on slices.
+    near = kin.fk(q, previous=robot.home)
+    flat = q.reshape(-1, 6)
+    parts = [kin.fk(flat[i : i + 5000], previous=robot.home) for i in range(0, m, 5000)]
+    for field in ("value", "status"):
+        expect = np.concatenate([getattr(r, field) for r in parts])
+        np.testing.assert_array_equal(getattr(near, field).reshape(expect.shape), expect)

@@ -9,6 +9,7 @@ status codes are ``STATUS`` below; a failed row has NaN values and a nonzero sta
 Units: mm and rad. Bottom polynomial degree in t = tan(phi/2): 4.
 """
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -62,6 +63,7 @@ METRIC_R_C = 60.0
 NEEDLE_LENGTH = 120.0
 
 # Solver settings: Newton on the top module, polishing of the bottom roots.
+BLOCK_ROWS = 16384  # rows per block of a long batch (see _in_blocks)
 NEWTON_MAX_ITER = 50
 CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another mode
 NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
@@ -1366,6 +1368,39 @@ def _flag_legs(status, leg, limit, bad, code, limit_code):
         _flag(status, leg, limit, bad[..., i], code, i + 1, limit_code)
 
 
+def _in_blocks(solver):
+    """Run ``solver(x, previous=None)`` over blocks of BLOCK_ROWS rows of a long batch.
+
+    Each block's temporaries stay in the CPU caches: on 1e5 rows IK ran 1.3-1.5x and FK
+    about 1.15x faster in blocks of 16384 than in one call. Rows are independent, so the
+    result is the same; ``previous`` is broadcast against ``x`` first.
+    """
+
+    @functools.wraps(solver)
+    def run(x, previous=None):
+        x = numpy.asarray(x, dtype=float)
+        if previous is not None:
+            previous = numpy.asarray(previous, dtype=float)
+            batch = numpy.broadcast_shapes(x.shape[:-1], previous.shape[:-1])
+            previous = numpy.broadcast_to(previous, batch + previous.shape[-1:])
+            x = numpy.broadcast_to(x, batch + x.shape[-1:])
+        batch = x.shape[:-1]
+        n = math.prod(batch)
+        if n <= BLOCK_ROWS:
+            return solver(x, previous)
+        x = x.reshape(n, x.shape[-1])
+        if previous is not None:
+            previous = previous.reshape(n, previous.shape[-1])
+        parts = []
+        for i in range(0, n, BLOCK_ROWS):
+            block = None if previous is None else previous[i : i + BLOCK_ROWS]
+            parts.append(solver(x[i : i + BLOCK_ROWS], block))
+        fields = [numpy.concatenate([getattr(r, f) for r in parts]) for f in Result._fields]
+        return Result(*(a.reshape(batch + a.shape[1:]) for a in fields))
+
+    return run
+
+
 def _finish(value, status, leg, limit):
     value = numpy.array(value, dtype=float, copy=True)
     value[status != OK] = numpy.nan
@@ -1537,12 +1572,11 @@ def _top_pose6(pose):
     return numpy.stack([q_x, q_y, pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
 
 
-def _check_top_limits(status, leg, limit, theta1, theta2, psi):
-    knee, s_above, cos_tilt, link_c = top_mode_terms(theta1, theta2, psi)
+def _flag_top_limits(status, leg, limit, cos_tilt, link_c):
+    """The tilt limit and the S-joint cones, from the kernels' cos_tilt and link_c."""
     _flag(status, leg, limit, cos_tilt[..., 0] < COS_TILT_LIMIT, JOINT_LIMIT, 0, LIMIT_TILT)
     cos_cone = (link_c * HOME_LINK_C).sum(-1)
     _flag_legs(status, leg, limit, cos_cone < COS_CONE_LIMIT, JOINT_LIMIT, LIMIT_CONE)
-    return knee, s_above
 
 
 def top_ik_full(pose):
@@ -1551,21 +1585,22 @@ def top_ik_full(pose):
     status, leg, limit = _new_status(pose.shape[:-1])
     _flag(status, leg, limit, ~numpy.isfinite(pose).all(-1), BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, HOME_POSE[3:])
-    k1, k2, elev = top_ik_terms(safe)
+    # One kernel for the closed form and every limit and mode term of its solution (as
+    # the C backend); rows with |k| > 1 get NaN there and are flagged first.
+    with numpy.errstate(invalid="ignore"):
+        k1, k2, theta, _, s_above, cos_tilt, link_c, det = top_ik_solution(safe)
     reach = (numpy.abs(k1) > 1.0) | (numpy.abs(k2) > 1.0)
     _flag_legs(status, leg, limit, reach, UNREACHABLE, LIMIT_LEG_REACH)
-    theta1 = numpy.arccos(numpy.clip(k1, -1.0, 1.0)) - elev
-    theta2 = -numpy.arccos(numpy.clip(k2, -1.0, 1.0)) - elev
+    theta1 = theta[..., :3]
     out = (theta1 < THETA_MIN) | (theta1 > THETA_MAX)
     _flag_legs(status, leg, limit, out, JOINT_LIMIT, LIMIT_ACTIVE_ANGLE)
-    psi = numpy.concatenate([safe[..., 1:], top_parasitic(safe)[0][..., 2:]], -1)
-    _, s_above = _check_top_limits(status, leg, limit, theta1, theta2, psi)
+    _flag_top_limits(status, leg, limit, cos_tilt, link_c)
     _flag(status, leg, limit, safe[..., 0] <= 0.0, UNREACHABLE)
     _flag_legs(status, leg, limit, s_above <= 0.0, UNREACHABLE, LIMIT_LEG_REACH)
     # ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode.
-    det = top_constraints(theta1, theta2)[2][..., 0]
-    _flag(status, leg, limit, det * HOME_DET_TOP_SIGN <= 0.0, WRONG_MODE)
-    return _finish(numpy.concatenate([theta1, theta2], -1), status, leg, limit)
+    _flag(status, leg, limit, det[..., 0] * HOME_DET_TOP_SIGN <= 0.0, WRONG_MODE)
+    _flag(status, leg, limit, ~numpy.isfinite(theta).all(-1), BAD_INPUT)  # overflow
+    return _finish(theta, status, leg, limit)
 
 
 def top_ik(pose):
@@ -1649,10 +1684,24 @@ def estimate_seed(theta1):
     return numpy.where(ok, from_ik, level)
 
 
+def _top_terms(theta1, theta2):
+    """(pose6, in the working mode, cos_tilt, link_c) of solved joints.
+
+    One fused kernel of the joints' cos/sin (top_fk_terms: the pose from the joint
+    triangle, ROBOT.md's rule 1-3 terms, the limit terms) and rule 4's det; the same test
+    as top_working_mode, at a third of its kernel evaluations.
+    """
+    trig = (numpy.cos(theta1), numpy.sin(theta1), numpy.cos(theta2), numpy.sin(theta2))
+    pose6, knee, s_above, cos_tilt, link_c, cos_sum = top_fk_terms(*trig)
+    det = top_constraints_trig(*trig)[2][..., 0]
+    mode = (knee > 0.0).all(-1) & (s_above > 0.0).all(-1) & (pose6[..., 2] > 0.0)
+    mode &= (numpy.abs(pose6[..., 5]) < math.pi / 2) & (cos_sum[..., 0] > 0.0)
+    return pose6, mode & (det * HOME_DET_TOP_SIGN > 0.0), cos_tilt, link_c
+
+
 def _top_solve(theta1, seed):
     theta2, converged, singular, _ = _newton_top(theta1, seed)
-    pose6 = top_pose_from_joints(theta1, theta2)[0]
-    mode = converged & ~singular & top_working_mode(theta1, theta2, pose6)
+    mode = converged & ~singular & _top_terms(theta1, theta2)[1]
     return theta2, converged, singular, mode
 
 
@@ -1728,9 +1777,9 @@ def top_fk6(theta1, previous=None):
         seed = numpy.where(prev.status[..., None] == OK, prev.value[..., 3:], guess)
     theta1, theta2, status, leg, limit = top_fk_joints(theta1, seed)
     _flag(status, leg, limit, bad_previous, BAD_INPUT)
-    pose6 = top_pose_from_joints(theta1, theta2)[0]
-    _flag(status, leg, limit, ~top_working_mode(theta1, theta2, pose6), WRONG_MODE)
-    _check_top_limits(status, leg, limit, theta1, theta2, pose6[..., 3:])
+    pose6, mode, cos_tilt, link_c = _top_terms(theta1, theta2)
+    _flag(status, leg, limit, ~mode, WRONG_MODE)
+    _flag_top_limits(status, leg, limit, cos_tilt, link_c)
     return _finish(pose6, status, leg, limit)
 
 
@@ -1749,17 +1798,22 @@ def _merge(rb, rt, value):
     return _finish(value, status, leg, limit)
 
 
+@_in_blocks
+def _ik_rows(pose, _previous=None):
+    rb, rt = bottom_ik(pose[..., :3]), top_ik(pose[..., 3:])
+    return _merge(rb, rt, numpy.concatenate([rb.value, rt.value], -1))
+
+
 def ik(pose):
     """Actuators (..., 6) = d_1, d_2, d_3, theta_11, theta_21, theta_31 of poses (..., 6).
 
     pose = p_x, p_y, phi, q_z, psi_x, psi_y. In a failed row ``leg`` is 1..3 for the
     bottom legs and 4..6 for the top legs 1..3.
     """
-    pose = numpy.asarray(pose, dtype=float)
-    rb, rt = bottom_ik(pose[..., :3]), top_ik(pose[..., 3:])
-    return _merge(rb, rt, numpy.concatenate([rb.value, rt.value], -1))
+    return _ik_rows(pose)
 
 
+@_in_blocks
 def fk(q, previous=None):
     """Poses (..., 6) of actuators (..., 6): the working mode, or nearest ``previous``."""
     q = numpy.asarray(q, dtype=float)
