@@ -183,23 +183,3 @@ def _content_in(poly, var, R):
     if content.is_ground:
         return R.one
     return content.monic()
-
-
-def platform_trig_symbols():
-    """cos(phi), sin(phi) as inputs: the FK carries them from a root t (rational in t)
-    along the Newton polish by angle addition, so its kernels need no sin or cos."""
-    return sp.symbols("cos_phi sin_phi", real=True)
-
-
-def of_platform_trig(exprs):
-    """exprs with cos(phi), sin(phi) replaced by platform_trig_symbols()."""
-    c, s = platform_trig_symbols()
-    out = [sp.sympify(e).xreplace({sp.cos(phi): c, sp.sin(phi): s}) for e in exprs]
-    assert not any(phi in e.free_symbols for e in out), "phi left after substitution"
-    return out
-
-
-def residual_of_trig():
-    """loop_closure and dF/dpose in (d, p_x, p_y, cos phi, sin phi)."""
-    fx, _ = constraint_jacobians()
-    return of_platform_trig(loop_closure()), sp.Matrix(3, 3, of_platform_trig(fx))

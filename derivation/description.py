@@ -13,7 +13,26 @@ from functools import lru_cache
 import sympy as sp
 
 from . import bottom, robot, top, velocity
-from .symbols import d, p_x, p_y, phi, psi_x, psi_y, psi_z, q_z, t, theta1, theta2
+from .symbols import (
+    cos1,
+    cos2,
+    cos_phi,
+    d,
+    of_trig,
+    p_x,
+    p_y,
+    phi,
+    psi_x,
+    psi_y,
+    psi_z,
+    q_z,
+    sin1,
+    sin2,
+    sin_phi,
+    t,
+    theta1,
+    theta2,
+)
 
 
 @dataclass
@@ -75,6 +94,13 @@ def _matrix_port(name, matrix, doc):
     return Port(name, tuple(m.shape), list(m), doc)
 
 
+def _of_trig(name, doc, inputs, outputs, trig):
+    """A kernel of ``outputs`` (ports in angles) over cos/sin inputs: every cos/sin of
+    the angles in ``trig`` = (angles, cos symbols, sin symbols) replaced."""
+    ported = [Port(p.name, p.shape, [of_trig(e, *trig) for e in p.items], p.doc) for p in outputs]
+    return Kernel(name, doc, _inputs(*inputs), ported)
+
+
 def _lower(kernel, values):
     """Substitute the geometry's numbers, then share common subexpressions."""
     subs = {sp.Symbol(k, **_assumptions(k)): sp.Float(v, 17) for k, v in values.items()}
@@ -108,6 +134,16 @@ POSE_T = ("pose", (q_z, psi_x, psi_y), "top pose q_z [mm], psi_x, psi_y [rad]")
 ACTIVE = ("theta1", tuple(theta1), "active angles theta_11..theta_31 [rad]")
 PASSIVE = ("theta2", tuple(theta2), "passive angles theta_12..theta_32 [rad]")
 POSE6 = ("pose", robot.POSE, "p_x, p_y [mm], phi [rad], q_z [mm], psi_x, psi_y [rad]")
+# The same quantities with cos/sin in place of the angles (the C solvers' kernels).
+POSE_B_TRIG = ("pose_cs", (p_x, p_y, cos_phi, sin_phi), "p_x, p_y [mm], cos(phi), sin(phi)")
+JOINTS_TRIG = (
+    ("cos1", tuple(cos1), "cos(theta_i1)"),
+    ("sin1", tuple(sin1), "sin(theta_i1)"),
+    ("cos2", tuple(cos2), "cos(theta_i2)"),
+    ("sin2", tuple(sin2), "sin(theta_i2)"),
+)
+PHI_TRIG = ([phi], [cos_phi], [sin_phi])
+THETA_TRIG = (theta1 + theta2, cos1 + cos2, sin1 + sin2)
 
 
 def _inputs(*ports):
@@ -130,60 +166,43 @@ def symbolic_kernels():
         )
     )
     fx, fd = bottom.constraint_jacobians()
-    ks.append(
-        Kernel(
-            "bottom_residual",
-            "Loop closure F_i = |c_i|^2 - rho_i^2 and dF/dpose, for Newton polishing.",
-            _inputs(SLIDERS, POSE_B),
-            [
-                _port("F", bottom.loop_closure(), "residuals [mm^2]"),
-                _matrix_port("F_pose", fx, "dF/d(p_x, p_y, phi)"),
-            ],
-        )
+    residual = Kernel(
+        "bottom_residual",
+        "Loop closure F_i = |c_i|^2 - rho_i^2 and dF/dpose, for Newton polishing.",
+        _inputs(SLIDERS, POSE_B),
+        [
+            _port("F", bottom.loop_closure(), "residuals [mm^2]"),
+            _matrix_port("F_pose", fx, "dF/d(p_x, p_y, phi)"),
+        ],
     )
-    cos_phi, sin_phi = bottom.platform_trig_symbols()
-    pose_cs = ("pose_cs", (p_x, p_y, cos_phi, sin_phi), "p_x, p_y [mm], cos(phi), sin(phi)")
-    f_cs, j_cs = bottom.residual_of_trig()
-    ks.append(
-        Kernel(
+    mode_terms = Kernel(
+        "bottom_mode_terms",
+        "ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.",
+        _inputs(SLIDERS, POSE_B),
+        [
+            _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
+            _port("det_a", [velocity.determinant(bottom.type2_matrix(), "a")], "det A"),
+            _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
+        ],
+    )
+    ks += [
+        residual,
+        _of_trig(
             "bottom_residual_trig",
             "bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).",
-            _inputs(SLIDERS, pose_cs),
-            [
-                _port("F", f_cs, "residuals [mm^2]"),
-                _matrix_port("F_pose", j_cs, "dF/d(p_x, p_y, phi)"),
-            ],
-        )
-    )
-    det_a = velocity.determinant(bottom.type2_matrix(), "a")
-    ks.append(
-        Kernel(
-            "bottom_mode_terms",
-            "ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.",
-            _inputs(SLIDERS, POSE_B),
-            [
-                _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
-                _port("det_a", [det_a], "det A"),
-                _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
-            ],
-        )
-    )
-    ks.append(
-        Kernel(
+            (SLIDERS, POSE_B_TRIG),
+            residual.outputs,
+            PHI_TRIG,
+        ),
+        mode_terms,
+        _of_trig(
             "bottom_mode_terms_trig",
             "bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.",
-            _inputs(SLIDERS, pose_cs),
-            [
-                _port("side", bottom.of_platform_trig(bottom.rod_sides()), "(B_i - s_i) . u [mm]"),
-                _port("det_a", bottom.of_platform_trig([det_a]), "det A"),
-                _port(
-                    "offset",
-                    bottom.of_platform_trig(bottom.rail_offsets()),
-                    "B_i across the rails [mm]",
-                ),
-            ],
-        )
-    )
+            (SLIDERS, POSE_B_TRIG),
+            mode_terms.outputs,
+            PHI_TRIG,
+        ),
+    ]
     jb, det_bx, det_bd = velocity.implicit_jacobian(fx, fd, "b")
     ks.append(
         Kernel(
@@ -207,45 +226,34 @@ def symbolic_kernels():
         )
     )
     legs = top.ik_leg_terms()
+    unit = [(rho / sp.sqrt(rho**2 + h**2), h / sp.sqrt(rho**2 + h**2)) for rho, h, _, _ in legs]
     ks.append(
         Kernel(
             "top_ik_terms",
-            "theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).",
+            "theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours); "
+            "cos/sin(elev) let the C FK seed take cos/sin(theta_i2) without trig.",
             _inputs(POSE_T),
             [
                 _port("k1", [leg[2] for leg in legs], "law-of-cosines argument, knee"),
                 _port("k2", [leg[3] for leg in legs], "law-of-cosines argument, S joint"),
                 _port("elev", [sp.atan2(leg[1], leg[0]) for leg in legs], "atan2(h, rho)"),
-            ],
-        )
-    )
-    ks.append(
-        Kernel(
-            "top_seed_terms",
-            "top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive "
-            "angles and, without trig, their cos/sin.",
-            _inputs(POSE_T),
-            [
-                _port("k1", [leg[2] for leg in legs], "law-of-cosines argument, knee"),
-                _port("k2", [leg[3] for leg in legs], "law-of-cosines argument, S joint"),
-                _port("rho", [leg[0] for leg in legs], "radial offset of O_i3 [mm]"),
-                _port("h", [leg[1] for leg in legs], "height of O_i3 [mm]"),
+                _port("cos_elev", [u[0] for u in unit], "rho / |(rho, h)|"),
+                _port("sin_elev", [u[1] for u in unit], "h / |(rho, h)|"),
             ],
         )
     )
     F, JF = top.distance_constraints()
-    ks.append(
-        Kernel(
-            "top_constraints",
-            "D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.",
-            _inputs(ACTIVE, PASSIVE),
-            [
-                _port("D", list(F), "squared S-joint distances - 3 r_c^2 [mm^2]"),
-                _matrix_port("D_theta2", JF, "dD/dtheta_i2"),
-                _port("det", [velocity.determinant(JF, "d")], "det dD/dtheta_i2"),
-            ],
-        )
+    constraints = Kernel(
+        "top_constraints",
+        "D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.",
+        _inputs(ACTIVE, PASSIVE),
+        [
+            _port("D", list(F), "squared S-joint distances - 3 r_c^2 [mm^2]"),
+            _matrix_port("D_theta2", JF, "dD/dtheta_i2"),
+            _port("det", [velocity.determinant(JF, "d")], "det dD/dtheta_i2"),
+        ],
     )
+    ks.append(constraints)
     qc, rot, psi = top.pose_from_joints()
     ks.append(
         Kernel(
@@ -287,42 +295,31 @@ def symbolic_kernels():
             ],
         )
     )
-    cos1, sin1, cos2, sin2 = top.joint_trig_symbols()
-    joint_trig = (
-        ("cos1", tuple(cos1), "cos(theta_i1)"),
-        ("sin1", tuple(sin1), "sin(theta_i1)"),
-        ("cos2", tuple(cos2), "cos(theta_i2)"),
-        ("sin2", tuple(sin2), "sin(theta_i2)"),
-    )
     pose6, knees, heights, tilt, links, cos_sum = top.fk_check_terms()
-    jt = top.of_joint_trig
     ks.append(
-        Kernel(
+        _of_trig(
             "top_fk_terms",
             "top_pose_from_joints and top_mode_terms fused for solved joints, of the "
             "joints' cos/sin (Newton's), the rotation from the joint triangle.",
-            _inputs(*joint_trig),
+            JOINTS_TRIG,
             [
-                _port("pose6", [jt(e) for e in pose6], "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z"),
-                _port("knee", [jt(e) for e in knees], "sin(theta_i1 - theta_i2), > 0: outward"),
-                _port("s_above", [jt(e) for e in heights], "O_i3 above O_i2 [mm]"),
-                _port("cos_tilt", [jt(tilt)], "z_c . z_b"),
-                _matrix_port("link_c", jt(links), "r_i2 / l_2 in {c}"),
-                _port("cos_sum", [jt(cos_sum)], "cos(psi_x) + cos(psi_y)"),
+                _port("pose6", pose6, "q_x, q_y, q_z [mm], psi_x, psi_y, psi_z"),
+                _port("knee", knees, "sin(theta_i1 - theta_i2), > 0: outward"),
+                _port("s_above", heights, "O_i3 above O_i2 [mm]"),
+                _port("cos_tilt", [tilt], "z_c . z_b"),
+                _matrix_port("link_c", links, "r_i2 / l_2 in {c}"),
+                _port("cos_sum", [cos_sum], "cos(psi_x) + cos(psi_y)"),
             ],
+            THETA_TRIG,
         )
     )
-    F1, JF1, det1 = top.distance_constraints_trig()
     ks.append(
-        Kernel(
+        _of_trig(
             "top_constraints_trig",
             "top_constraints of the joints' cos/sin: Newton's per-iteration kernel.",
-            _inputs(*joint_trig),
-            [
-                _port("D", list(F1), "squared S-joint distances - 3 r_c^2 [mm^2]"),
-                _matrix_port("D_theta2", JF1, "dD/dtheta_i2"),
-                _port("det", [det1], "det dD/dtheta_i2"),
-            ],
+            JOINTS_TRIG,
+            constraints.outputs,
+            THETA_TRIG,
         )
     )
     gx, gt = top.constraint_jacobians()
@@ -405,7 +402,6 @@ def describe(geometry):
         "bottom_jacobian",
         "top_parasitic",
         "top_ik_terms",
-        "top_seed_terms",
         "top_constraints",
         "top_pose_from_joints",
         "top_mode_terms",

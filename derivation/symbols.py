@@ -28,6 +28,14 @@ theta2 = list(sp.symbols("theta_12 theta_22 theta_32", real=True))
 q_x, q_y, q_z = sp.symbols("q_x q_y q_z", real=True)
 psi_x, psi_y, psi_z = sp.symbols("psi_x psi_y psi_z", real=True)
 
+# cos/sin of the angles as inputs of the kernels the C solvers iterate with: the trig
+# is carried along each Newton step by angle addition, so those kernels need none.
+cos_phi, sin_phi = sp.symbols("cos_phi sin_phi", real=True)
+cos1 = list(sp.symbols("cos_theta_11 cos_theta_21 cos_theta_31", real=True))
+sin1 = list(sp.symbols("sin_theta_11 sin_theta_21 sin_theta_31", real=True))
+cos2 = list(sp.symbols("cos_theta_12 cos_theta_22 cos_theta_32", real=True))
+sin2 = list(sp.symbols("sin_theta_12 sin_theta_22 sin_theta_32", real=True))
+
 # Leg directions of the top module: alpha_i = 0, 2pi/3, 4pi/3 (paper, after Eq. 12).
 alpha = [sp.Integer(0), 2 * sp.pi / 3, 4 * sp.pi / 3]
 
@@ -46,3 +54,12 @@ def rot2(angle):
 def cross2(v, w):
     """Planar cross product v x w (a scalar)."""
     return v[0] * w[1] - v[1] * w[0]
+
+
+def of_trig(expr, angles, cos_syms, sin_syms):
+    """expr with cos/sin of each angle replaced by the matching symbols; none may be left."""
+    sub = {sp.cos(x): c for x, c in zip(angles, cos_syms, strict=True)}
+    sub |= {sp.sin(x): s for x, s in zip(angles, sin_syms, strict=True)}
+    out = sp.sympify(expr).xreplace(sub)
+    assert not set(angles) & out.free_symbols, f"{set(angles) & out.free_symbols} left"
+    return out

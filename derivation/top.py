@@ -240,38 +240,3 @@ def fk_check_terms():
         (rot.T * links.T).T,
         sp.cos(psi[0]) + sp.cos(psi[1]),
     )
-
-
-def joint_trig_symbols():
-    """cos/sin(theta_i1) and cos/sin(theta_i2) as inputs of Newton's kernel.
-
-    theta_i1 is constant over a Newton solve in theta_i2, so its trig is taken once; the
-    trig of theta_i2 is carried along the iteration by the angle-addition formulas (each
-    step is small), so no kernel call needs sin or cos. Returns (cos1, sin1, cos2, sin2).
-    """
-    names = ("cos_theta_{}1", "sin_theta_{}1", "cos_theta_{}2", "sin_theta_{}2")
-    return tuple(list(sp.symbols([n.format(i) for i in (1, 2, 3)], real=True)) for n in names)
-
-
-def of_joint_trig(expr):
-    """expr (a SymPy expression or Matrix) with the joints' cos/sin as the symbols of
-    joint_trig_symbols(); no theta may be left."""
-    cos1, sin1, cos2, sin2 = joint_trig_symbols()
-    sub = {}
-    for angles, cos_s, sin_s in ((theta1, cos1, sin1), (theta2, cos2, sin2)):
-        sub |= {sp.cos(angles[i]): cos_s[i] for i in range(3)}
-        sub |= {sp.sin(angles[i]): sin_s[i] for i in range(3)}
-    out = sp.sympify(expr).xreplace(sub)
-    assert not (set(theta1) | set(theta2)) & out.free_symbols, "a joint angle is left"
-    return out
-
-
-def distance_constraints_trig():
-    """distance_constraints of the joints' cos/sin (see joint_trig_symbols).
-
-    Returns (F, J, det J).
-    """
-    from .velocity import determinant
-
-    F, J = distance_constraints()
-    return of_joint_trig(F), of_joint_trig(J), of_joint_trig(determinant(J, "d"))

@@ -412,9 +412,9 @@ static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasiti
 }
 
 
-/* top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
- * Operations: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2). */
-static void paper_table1_k_top_seed_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real rho[3], kg_real h[3])
+/* theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours); cos/sin(elev) let the C FK seed take cos/sin(theta_i2) without trig.
+ * Operations: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3). */
+static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real elev[3], kg_real cos_elev[3], kg_real sin_elev[3])
 {
     const kg_real q_z = pose[0];
     const kg_real psi_x = pose[1];
@@ -436,33 +436,42 @@ static void paper_table1_k_top_seed_terms(const kg_real pose[3], kg_real k1[3], 
     const kg_real w14 = w2*w8;
     const kg_real w15 = KG_C(30.0)*w0*w14;
     const kg_real w16 = KG_C(90.0)*w1*w2*w8 - w13*w7 - w15 + KG_C(-55.425600000000003);
-    const kg_real w17 = KG_C(0.0025000000000000001)*KG_SQRT((w12*w12) + (w16*w16));
-    const kg_real w18 = KG_C(51.96152422706632)*w3;
-    const kg_real w19 = w14*w18;
-    const kg_real w20 = w0*w8;
-    const kg_real w21 = w18*w20*w6;
-    const kg_real w22 = q_z + w10*w13 + w15*w5;
-    const kg_real w23 = w19 - w21 + w22;
-    const kg_real w24 = w3*w5;
-    const kg_real w25 = KG_C(77.94228634059948)*w24;
-    const kg_real w26 = KG_C(25.98076211353316)*w1*w24*w8 + w14*w25 - w20*w25;
-    const kg_real w27 = KG_C(60.0)*w0*w2*w8 - w26 + KG_C(60.0)*w4*w6*w8 + KG_C(-55.425600000000003);
-    const kg_real w28 = KG_C(0.0025000000000000001)*KG_SQRT((w23*w23) + (w27*w27));
-    const kg_real w29 = -w19 + w21 + w22;
-    const kg_real w30 = w11 + w26 + w7*w9 + KG_C(-55.425600000000003);
-    const kg_real w31 = KG_C(0.0025000000000000001)*KG_SQRT((w29*w29) + (w30*w30));
-    k1[0] = w17;
-    k1[1] = w28;
-    k1[2] = w31;
-    k2[0] = w17;
-    k2[1] = w28;
-    k2[2] = w31;
-    rho[0] = w16;
-    rho[1] = w27;
-    rho[2] = w30;
-    h[0] = w12;
-    h[1] = w23;
-    h[2] = w29;
+    const kg_real w17 = KG_SQRT((w12*w12) + (w16*w16));
+    const kg_real w18 = KG_C(0.0025000000000000001)*w17;
+    const kg_real w19 = KG_C(51.96152422706632)*w3;
+    const kg_real w20 = w14*w19;
+    const kg_real w21 = w0*w8;
+    const kg_real w22 = w19*w21*w6;
+    const kg_real w23 = q_z + w10*w13 + w15*w5;
+    const kg_real w24 = w20 - w22 + w23;
+    const kg_real w25 = w3*w5;
+    const kg_real w26 = KG_C(77.94228634059948)*w25;
+    const kg_real w27 = KG_C(25.98076211353316)*w1*w25*w8 + w14*w26 - w21*w26;
+    const kg_real w28 = KG_C(60.0)*w0*w2*w8 - w27 + KG_C(60.0)*w4*w6*w8 + KG_C(-55.425600000000003);
+    const kg_real w29 = KG_SQRT((w24*w24) + (w28*w28));
+    const kg_real w30 = KG_C(0.0025000000000000001)*w29;
+    const kg_real w31 = -w20 + w22 + w23;
+    const kg_real w32 = w11 + w27 + w7*w9 + KG_C(-55.425600000000003);
+    const kg_real w33 = KG_SQRT((w31*w31) + (w32*w32));
+    const kg_real w34 = KG_C(0.0025000000000000001)*w33;
+    const kg_real w35 = (KG_C(1.0)/w17);
+    const kg_real w36 = (KG_C(1.0)/w29);
+    const kg_real w37 = (KG_C(1.0)/w33);
+    k1[0] = w18;
+    k1[1] = w30;
+    k1[2] = w34;
+    k2[0] = w18;
+    k2[1] = w30;
+    k2[2] = w34;
+    elev[0] = KG_ATAN2(w12, w16);
+    elev[1] = KG_ATAN2(w24, w28);
+    elev[2] = KG_ATAN2(w31, w32);
+    cos_elev[0] = w16*w35;
+    cos_elev[1] = w28*w36;
+    cos_elev[2] = w32*w37;
+    sin_elev[0] = w12*w35;
+    sin_elev[1] = w24*w36;
+    sin_elev[2] = w31*w37;
 }
 
 
@@ -2079,7 +2088,7 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
 static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3], kg_real cos2[3],
                                   kg_real sin2[3])
 {
-    kg_real delta[3], guess[3], k1[3], k2[3], rho[3], h[3];
+    kg_real delta[3], guess[3], k1[3], k2[3], elev[3], ce[3], se[3];
     int i, j, l, ok = 1;
     for (i = 0; i < 3; ++i) {
         delta[i] = theta1[i] - home_theta1[i];
@@ -2095,19 +2104,17 @@ static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3],
         }
         guess[i] = home_pose[3 + i] + s;
     }
-    paper_table1_k_top_seed_terms(guess, k1, k2, rho, h);
+    paper_table1_k_top_ik_terms(guess, k1, k2, elev, ce, se);
     for (i = 0; i < 3; ++i) {
         ok = ok && KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0);
     }
     for (i = 0; i < 3; ++i) {
         if (ok) {
-            /* seed = -(acos(k) + e), e = atan2(h, rho): cos e = rho / n, sin e = h / n. */
+            /* seed = -(acos(k) + elev); its cos/sin by the angle sum, no trig. */
             const kg_real k = paper_table1_clip1(k2[i]), sk = KG_SQRT(KG_C(1.0) - k * k);
-            const kg_real n = KG_SQRT(rho[i] * rho[i] + h[i] * h[i]);
-            const kg_real ce = rho[i] / n, se = h[i] / n;
-            seed[i] = -KG_ACOS(k) - KG_ATAN2(h[i], rho[i]);
-            cos2[i] = k * ce - sk * se;
-            sin2[i] = -(sk * ce + k * se);
+            seed[i] = -KG_ACOS(k) - elev[i];
+            cos2[i] = k * ce[i] - sk * se[i];
+            sin2[i] = -(sk * ce[i] + k * se[i]);
         } else {
             const kg_real c2 = paper_table1_clip1((R_C - R_B - L_1 * KG_COS(theta1[i])) / L_2);
             seed[i] = -KG_ACOS(c2);

@@ -147,10 +147,10 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
  * seed, then the working-mode checks (ROBOT.md top rules 1-4), then the limits.
  * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
- *     top_seed_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
  *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
- *     around the kernels: 3 acos + 3 atan2 + 6 sqrt (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad)
+ *     around the kernels: 3 acos + 3 sqrt (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad)
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
@@ -184,7 +184,7 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
- *     top_seed_terms (1 (seed)): add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
+ *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
  *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
  *     around the kernels: as bottom_fk and top_fk
@@ -246,8 +246,7 @@ int paper_table1_real_size(void);
  *   bottom_mode_terms_trig: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
- *   top_ik_terms: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *   top_seed_terms: add/sub 25, mul 39, div 4, sqrt 4, pow 9 (as mul), trig 4 (sin 2, cos 2)
+ *   top_ik_terms: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *   top_constraints: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
  *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
  *   top_mode_terms: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)

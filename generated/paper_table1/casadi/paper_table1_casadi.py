@@ -429,11 +429,11 @@ def top_parasitic(pose):
 
 
 def top_ik_terms(pose):
-    """theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).
+    """theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours); cos/sin(elev) let the C FK seed take cos/sin(theta_i2) without trig.
 
     pose: (3, 1) top pose q_z [mm], psi_x, psi_y [rad]
-    Returns k1 (3, 1), k2 (3, 1), elev (3, 1).
-    Operations: ADD 13, ATAN2 3, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
+    Returns k1 (3, 1), k2 (3, 1), elev (3, 1), cos_elev (3, 1), sin_elev (3, 1).
+    Operations: ADD 13, ATAN2 3, COS 2, DIV 7, MUL 45, NEG 1, POW 13, SIN 2, SUB 11.
     """
     q_z = pose[0]
     psi_x = pose[1]
@@ -455,75 +455,33 @@ def top_ik_terms(pose):
     w14 = w2*w8
     w15 = 30.0*w0*w14
     w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
-    w17 = 0.0025*casadi.sqrt(w12**2 + w16**2)
-    w18 = 51.961524227066319*w3
-    w19 = w14*w18
-    w20 = w0*w8
-    w21 = w18*w20*w6
-    w22 = q_z + w10*w13 + w15*w5
-    w23 = w19 - w21 + w22
-    w24 = w3*w5
-    w25 = 77.942286340599478*w24
-    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
-    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
-    w28 = 0.0025*casadi.sqrt(w23**2 + w27**2)
-    w29 = -w19 + w21 + w22
-    w30 = w11 + w26 + w7*w9 - 55.425600000000003
-    w31 = 0.0025*casadi.sqrt(w29**2 + w30**2)
+    w17 = casadi.sqrt(w12**2 + w16**2)
+    w18 = 0.0025*w17
+    w19 = 51.961524227066319*w3
+    w20 = w14*w19
+    w21 = w0*w8
+    w22 = w19*w21*w6
+    w23 = q_z + w10*w13 + w15*w5
+    w24 = w20 - w22 + w23
+    w25 = w3*w5
+    w26 = 77.942286340599478*w25
+    w27 = 25.980762113533159*w1*w25*w8 + w14*w26 - w21*w26
+    w28 = 60.0*w0*w2*w8 - w27 + 60.0*w4*w6*w8 - 55.425600000000003
+    w29 = casadi.sqrt(w24**2 + w28**2)
+    w30 = 0.0025*w29
+    w31 = -w20 + w22 + w23
+    w32 = w11 + w27 + w7*w9 - 55.425600000000003
+    w33 = casadi.sqrt(w31**2 + w32**2)
+    w34 = 0.0025*w33
+    w35 = 1/w17
+    w36 = 1/w29
+    w37 = 1/w33
     return (
-        _array((3,), [w17, w28, w31]),
-        _array((3,), [w17, w28, w31]),
-        _array((3,), [casadi.atan2(w12, w16), casadi.atan2(w23, w27), casadi.atan2(w29, w30)]),
-    )
-
-
-def top_seed_terms(pose):
-    """top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
-
-    pose: (3, 1) top pose q_z [mm], psi_x, psi_y [rad]
-    Returns k1 (3, 1), k2 (3, 1), rho (3, 1), h (3, 1).
-    Operations: ADD 13, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
-    """
-    q_z = pose[0]
-    psi_x = pose[1]
-    psi_y = pose[2]
-    w0 = casadi.cos(psi_x)
-    w1 = casadi.cos(psi_y)
-    w2 = w0 + w1
-    w3 = casadi.sin(psi_x)
-    w4 = w3**2
-    w5 = casadi.sin(psi_y)
-    w6 = w5**2
-    w7 = w4*w6
-    w8 = 1/casadi.sqrt(w2**2 + w7)
-    w9 = 60.0*w8
-    w10 = w4*w5
-    w11 = w0*w2*w9
-    w12 = q_z - w10*w9 - w11*w5
-    w13 = 30.0*w8
-    w14 = w2*w8
-    w15 = 30.0*w0*w14
-    w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
-    w17 = 0.0025*casadi.sqrt(w12**2 + w16**2)
-    w18 = 51.961524227066319*w3
-    w19 = w14*w18
-    w20 = w0*w8
-    w21 = w18*w20*w6
-    w22 = q_z + w10*w13 + w15*w5
-    w23 = w19 - w21 + w22
-    w24 = w3*w5
-    w25 = 77.942286340599478*w24
-    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
-    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
-    w28 = 0.0025*casadi.sqrt(w23**2 + w27**2)
-    w29 = -w19 + w21 + w22
-    w30 = w11 + w26 + w7*w9 - 55.425600000000003
-    w31 = 0.0025*casadi.sqrt(w29**2 + w30**2)
-    return (
-        _array((3,), [w17, w28, w31]),
-        _array((3,), [w17, w28, w31]),
-        _array((3,), [w16, w27, w30]),
-        _array((3,), [w12, w23, w29]),
+        _array((3,), [w18, w30, w34]),
+        _array((3,), [w18, w30, w34]),
+        _array((3,), [casadi.atan2(w12, w16), casadi.atan2(w24, w28), casadi.atan2(w31, w32)]),
+        _array((3,), [w16*w35, w28*w36, w32*w37]),
+        _array((3,), [w12*w35, w24*w36, w31*w37]),
     )
 
 
@@ -1292,7 +1250,7 @@ def bottom_ik_expr(pose):
 
 def top_ik_expr(pose):
     """Active and passive angles of a top pose (Eq. 20, closed form) and k1, k2."""
-    k1, k2, elev = top_ik_terms(pose)
+    k1, k2, elev, _, _ = top_ik_terms(pose)
     return casadi.acos(k1) - elev, -casadi.acos(k2) - elev, k1, k2
 
 
@@ -1447,14 +1405,8 @@ def kernel_functions():
         "pose": _sym("pose", 3),
     }
     outs = top_ik_terms(*ins.values())
-    names = ["k1", "k2", "elev", ]
+    names = ["k1", "k2", "elev", "cos_elev", "sin_elev", ]
     out["top_ik_terms"] = _function("top_ik_terms", ins, dict(zip(names, outs, strict=True)))
-    ins = {
-        "pose": _sym("pose", 3),
-    }
-    outs = top_seed_terms(*ins.values())
-    names = ["k1", "k2", "rho", "h", ]
-    out["top_seed_terms"] = _function("top_seed_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "theta1": _sym("theta1", 3),
         "theta2": _sym("theta2", 3),

@@ -462,11 +462,11 @@ def top_parasitic(pose):
 
 
 def top_ik_terms(pose):
-    """theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours).
+    """theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours); cos/sin(elev) let the C FK seed take cos/sin(theta_i2) without trig.
 
     pose: (..., 3) top pose q_z [mm], psi_x, psi_y [rad]
-    Returns k1 (..., 3), k2 (..., 3), elev (..., 3).
-    Operations: ADD 13, ATAN2 3, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
+    Returns k1 (..., 3), k2 (..., 3), elev (..., 3), cos_elev (..., 3), sin_elev (..., 3).
+    Operations: ADD 13, ATAN2 3, COS 2, DIV 7, MUL 45, NEG 1, POW 13, SIN 2, SUB 11.
     """
     pose = numpy.asarray(pose, dtype=float)
     q_z = pose[..., 0]
@@ -490,77 +490,33 @@ def top_ik_terms(pose):
     w14 = w2*w8
     w15 = 30.0*w0*w14
     w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
-    w17 = 0.0025*numpy.sqrt(w12**2 + w16**2)
-    w18 = 51.961524227066319*w3
-    w19 = w14*w18
-    w20 = w0*w8
-    w21 = w18*w20*w6
-    w22 = q_z + w10*w13 + w15*w5
-    w23 = w19 - w21 + w22
-    w24 = w3*w5
-    w25 = 77.942286340599478*w24
-    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
-    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
-    w28 = 0.0025*numpy.sqrt(w23**2 + w27**2)
-    w29 = -w19 + w21 + w22
-    w30 = w11 + w26 + w7*w9 - 55.425600000000003
-    w31 = 0.0025*numpy.sqrt(w29**2 + w30**2)
+    w17 = numpy.sqrt(w12**2 + w16**2)
+    w18 = 0.0025*w17
+    w19 = 51.961524227066319*w3
+    w20 = w14*w19
+    w21 = w0*w8
+    w22 = w19*w21*w6
+    w23 = q_z + w10*w13 + w15*w5
+    w24 = w20 - w22 + w23
+    w25 = w3*w5
+    w26 = 77.942286340599478*w25
+    w27 = 25.980762113533159*w1*w25*w8 + w14*w26 - w21*w26
+    w28 = 60.0*w0*w2*w8 - w27 + 60.0*w4*w6*w8 - 55.425600000000003
+    w29 = numpy.sqrt(w24**2 + w28**2)
+    w30 = 0.0025*w29
+    w31 = -w20 + w22 + w23
+    w32 = w11 + w27 + w7*w9 - 55.425600000000003
+    w33 = numpy.sqrt(w31**2 + w32**2)
+    w34 = 0.0025*w33
+    w35 = w17**(-1.0)
+    w36 = w29**(-1.0)
+    w37 = w33**(-1.0)
     return (
-        _stack(batch, (3,), [w17, w28, w31]),
-        _stack(batch, (3,), [w17, w28, w31]),
-        _stack(batch, (3,), [numpy.arctan2(w12, w16), numpy.arctan2(w23, w27), numpy.arctan2(w29, w30)]),
-    )
-
-
-def top_seed_terms(pose):
-    """top_ik_terms with (rho, h) for elev = atan2(h, rho): the FK seed's passive angles and, without trig, their cos/sin.
-
-    pose: (..., 3) top pose q_z [mm], psi_x, psi_y [rad]
-    Returns k1 (..., 3), k2 (..., 3), rho (..., 3), h (..., 3).
-    Operations: ADD 13, COS 2, DIV 4, MUL 39, NEG 1, POW 13, SIN 2, SUB 11.
-    """
-    pose = numpy.asarray(pose, dtype=float)
-    q_z = pose[..., 0]
-    psi_x = pose[..., 1]
-    psi_y = pose[..., 2]
-    batch = numpy.broadcast_shapes(pose.shape[:-1], )
-    w0 = numpy.cos(psi_x)
-    w1 = numpy.cos(psi_y)
-    w2 = w0 + w1
-    w3 = numpy.sin(psi_x)
-    w4 = w3**2
-    w5 = numpy.sin(psi_y)
-    w6 = w5**2
-    w7 = w4*w6
-    w8 = 1/numpy.sqrt(w2**2 + w7)
-    w9 = 60.0*w8
-    w10 = w4*w5
-    w11 = w0*w2*w9
-    w12 = q_z - w10*w9 - w11*w5
-    w13 = 30.0*w8
-    w14 = w2*w8
-    w15 = 30.0*w0*w14
-    w16 = 90.0*w1*w2*w8 - w13*w7 - w15 - 55.425600000000003
-    w17 = 0.0025*numpy.sqrt(w12**2 + w16**2)
-    w18 = 51.961524227066319*w3
-    w19 = w14*w18
-    w20 = w0*w8
-    w21 = w18*w20*w6
-    w22 = q_z + w10*w13 + w15*w5
-    w23 = w19 - w21 + w22
-    w24 = w3*w5
-    w25 = 77.942286340599478*w24
-    w26 = 25.980762113533159*w1*w24*w8 + w14*w25 - w20*w25
-    w27 = 60.0*w0*w2*w8 - w26 + 60.0*w4*w6*w8 - 55.425600000000003
-    w28 = 0.0025*numpy.sqrt(w23**2 + w27**2)
-    w29 = -w19 + w21 + w22
-    w30 = w11 + w26 + w7*w9 - 55.425600000000003
-    w31 = 0.0025*numpy.sqrt(w29**2 + w30**2)
-    return (
-        _stack(batch, (3,), [w17, w28, w31]),
-        _stack(batch, (3,), [w17, w28, w31]),
-        _stack(batch, (3,), [w16, w27, w30]),
-        _stack(batch, (3,), [w12, w23, w29]),
+        _stack(batch, (3,), [w18, w30, w34]),
+        _stack(batch, (3,), [w18, w30, w34]),
+        _stack(batch, (3,), [numpy.arctan2(w12, w16), numpy.arctan2(w24, w28), numpy.arctan2(w31, w32)]),
+        _stack(batch, (3,), [w16*w35, w28*w36, w32*w37]),
+        _stack(batch, (3,), [w12*w35, w24*w36, w31*w37]),
     )
 
 
@@ -1676,7 +1632,7 @@ def estimate_seed(theta1):
     delta = theta1 - HOME_ACTUATORS[3:]
     second = numpy.einsum("mkl,...k,...l->...m", HOME_TOP_HESSIAN, delta, delta)
     guess = HOME_POSE[3:] + delta @ HOME_TOP_JACOBIAN.T + 0.5 * second
-    k1, k2, elev = top_ik_terms(guess)
+    k1, k2, elev, _, _ = top_ik_terms(guess)
     from_ik = -numpy.arccos(numpy.clip(k2, -1.0, 1.0)) - elev
     c2 = (R_C - R_B - L_1 * numpy.cos(theta1)) / L_2
     level = -numpy.arccos(numpy.clip(c2, -1.0, 1.0))

@@ -136,7 +136,7 @@ PUBLIC_COSTS = {
     ],
     "top_ik": [("top_ik_solution", "1")],
     "top_fk": [
-        ("top_seed_terms", "1 (seed)"),
+        ("top_ik_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
         ("top_fk_terms", "1, 2 after a continuation"),
     ],
@@ -150,7 +150,7 @@ PUBLIC_COSTS = {
         ("bottom_from_t", "per root"),
         ("bottom_residual_trig", "2 per root, 6 in float"),
         ("bottom_mode_terms_trig", "per root"),
-        ("top_seed_terms", "1 (seed)"),
+        ("top_ik_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
         ("top_fk_terms", "1, 2 after a continuation"),
     ],
@@ -160,15 +160,13 @@ PUBLIC_COSTS = {
 
 
 # Kernels the C solvers do not call (fused into top_ik_solution / top_fk_terms; the FK
-# takes the *_trig forms of bottom_residual and top_constraints, and top_seed_terms for
-# top_ik_terms): left out of the C file, where an unused static function would fail
-# -Werror.
+# takes the *_trig forms of bottom_residual and top_constraints): left out of the C
+# file, where an unused static function would fail -Werror.
 UNUSED_KERNELS = (
     "top_pose_from_joints",
     "top_mode_terms",
     "bottom_residual",
     "top_constraints",
-    "top_ik_terms",
 )
 
 
@@ -179,7 +177,7 @@ SOLVER_COSTS = {
     "2 polynomial sin/cos updates of phi",
     "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
     "top_ik": "none",
-    "top_fk": "3 acos + 3 atan2 + 6 sqrt (seed), 3 sin + 3 cos per Newton solve; "
+    "top_fk": "3 acos + 3 sqrt (seed), 3 sin + 3 cos per Newton solve; "
     "per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 "
     "(libm beyond 0.05 rad)",
     "ik": "3 sqrt",
