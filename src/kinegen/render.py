@@ -13,7 +13,7 @@ from pathlib import Path
 
 import jinja2
 
-from . import __version__, paths
+from . import __version__, escape, paths
 from .backends import BACKENDS
 
 MANIFEST = "MANIFEST.json"
@@ -25,7 +25,7 @@ def inputs_hash(geometry):
     h.update(__version__.encode())
     here = Path(__file__).parent
     sources = [paths.TEMPLATES, paths.DERIVATION, here / "backends"]
-    sources += [here / f for f in ("render.py", "status.py", "geometry.py")]
+    sources += [here / f for f in ("render.py", "escape.py", "status.py", "geometry.py")]
     for root in sources:
         files = sorted(root.rglob("*")) if root.is_dir() else [root]
         for f in files:
@@ -37,13 +37,15 @@ def inputs_hash(geometry):
 
 def environment(backend):
     paths.require_repo()
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(paths.TEMPLATES / backend),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
     )
+    env.filters.update(escape.FILTERS)  # text from outside enters only through these
+    return env
 
 
 def render_backend(desc, backend, geometry_label):
