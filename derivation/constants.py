@@ -73,6 +73,36 @@ def solver_constants(geometry, desc):
         "l_1": g.top.lower_link,
         "l_2": g.top.upper_link,
         "needle_length": g.needle_length,
+        **bottom_certificate_constants(g),
+    }
+
+
+def bottom_certificate_constants(g):
+    """Constants of the bottom FK's a-posteriori (Kantorovich) test, per geometry.
+
+    F_i = |v_i|^2 - rho_i^2 with v_i = p + R(phi) b_i - s_i, in the variables
+    x = (p_x, p_y, B phi) (all mm; B = metric_b, the mean |b_i|). Its Hessian is
+    [[2, 0, 2(R'b)_x / B], [0, 2, 2(R'b)_y / B], [., ., 2(|b|^2 - v.R b) / B^2]]; with
+    |R'b| = |b| and |v| <= 2 rho inside the small balls the test admits (the step cap),
+    the sum of its entries' magnitudes bounds the Lipschitz constant of row i of J in
+    the infinity norm: gamma_i = 4 + 8 |b_i| / B + 2 (|b_i|^2 + 2 rho_i |b_i|) / B^2
+    [1/mm]. The residual's rounding error is below eps times ``bottom_noise``
+    (4 rho (rho + S) from |v|^2 - rho^2 and from v's components, doubled), with S a
+    length bounding |p|, |s_i| and |b_i|.
+    """
+    bs = [math.hypot(*b) for b in g.bottom.platform_joints]
+    rods = list(g.bottom.rod_lengths)
+    big_b = float(np.mean(bs))
+    gamma = max(
+        4 + 8 * b / big_b + 2 * (b * b + 2 * r * b) / big_b**2
+        for b, r in zip(bs, rods, strict=True)
+    )
+    reach = max(max(abs(x) for x in s) for s in g.bottom.stroke)
+    scale = reach + max(math.hypot(*a) for a in g.bottom.slider_reference) + max(rods) + max(bs)
+    return {
+        "bottom_gamma": float(gamma),
+        "bottom_noise": float(2 * max(rods) * (max(rods) + scale)),
+        "bottom_step_cap": 0.01 * min(rods),
     }
 
 

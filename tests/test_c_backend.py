@@ -36,9 +36,11 @@ FLOAT_TOL = {
     "bottom_fk": 2e-3,
     "fk": 2e-3,
 }
-# Float misses a few bottom modes near a merge of two roots (a near-double root is a
-# complex pair in float): tolerated on at most this fraction of the rows.
-FLOAT_MODE_LOSS = 2e-3
+# Float refuses (SINGULAR) the bottom FK where its a-posteriori test cannot certify
+# the answer, near the type-II singularity: 0.5 % of these rows (51 of 10,000, all with
+# ||J^-1|| > 0.3 mm/mm^2; test_c_float_certified.py checks those refusals and that
+# every float answer there is a true solution). Tolerated on at most this fraction.
+FLOAT_MODE_LOSS = 1e-2
 
 pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
 

@@ -87,32 +87,37 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
 /* Every real assembly mode of the bottom module for sliders d (3): poses[0..n-1]
  * (p_x, p_y, phi), ascending in phi (a mode at phi = pi last); *n_modes >= 1.
  * Real roots of the degree-4 polynomial by the derivative cascade (near-double
- * roots included), each polished by
- * Newton on the loop closures and kept if the residual is small, duplicates once.
- * Fails: BAD_INPUT, JOINT_LIMIT (leg, STROKE), SINGULAR (elimination degenerates),
- * UNREACHABLE (no real mode).
+ * roots included), each polished by Newton on the loop closures and certified
+ * a posteriori (a Kantorovich test in the scalar type's precision: a true solution
+ * within the bound, no other nearby), duplicates once.
+ * Fails: BAD_INPUT, JOINT_LIMIT (leg, STROKE), SINGULAR (elimination degenerates, or
+ * a real mode this precision cannot certify: near the type-II singularity, mostly in
+ * float), UNREACHABLE (no real mode).
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
- *     around the kernels: the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, 2 polynomial sin/cos updates of phi
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     around the kernels: the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, 2 polynomial sin/cos updates of phi, 1 adjugate inverse norm (the certificate)
  */
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail);
 
 /* The bottom pose in the working mode (ROBOT.md rules 1-3; the candidate nearest
- * home if several qualify). Fails: as bottom_fk_all, and WRONG_MODE.
+ * home if several qualify). Fails: as bottom_fk_all (SINGULAR only where an
+ * uncertified mode would qualify), and WRONG_MODE.
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *     around the kernels: as bottom_fk_all, + 1 fmod per root (angle wrap)
  */
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
 
 /* The real assembly mode nearest `previous` (3) by |dp|^2 + (|b| dphi)^2, angles
- * wrapped. Fails: as bottom_fk_all, and BAD_INPUT for a non-finite previous. */
+ * wrapped, among the roots and a Newton run from `previous` itself. Fails: as
+ * bottom_fk (SINGULAR where an uncertified mode would be the nearest), and BAD_INPUT
+ * for a non-finite previous. */
 int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3], kg_real pose[3],
                              paper_table1_fail *fail);
 
@@ -182,7 +187,7 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0

@@ -126,12 +126,12 @@ PUBLIC_COSTS = {
     "bottom_fk_all": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float"),
+        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
     ],
     "bottom_fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float"),
+        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
         ("bottom_mode_terms_trig", "per root"),
     ],
     "top_ik": [("top_ik_solution", "1")],
@@ -148,7 +148,7 @@ PUBLIC_COSTS = {
     "fk": [
         ("bottom_poly", "1"),
         ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float"),
+        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
         ("bottom_mode_terms_trig", "per root"),
         ("top_ik_terms", "1 (seed)"),
         ("top_constraints_trig", "per Newton iteration"),
@@ -174,7 +174,7 @@ UNUSED_KERNELS = (
 SOLVER_COSTS = {
     "bottom_ik": "3 sqrt",
     "bottom_fk_all": "the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, "
-    "2 polynomial sin/cos updates of phi",
+    "2 polynomial sin/cos updates of phi, 1 adjugate inverse norm (the certificate)",
     "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
     "top_ik": "none",
     "top_fk": "3 acos + 3 sqrt (seed), 3 sin + 3 cos per Newton solve; "
