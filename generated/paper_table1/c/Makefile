@@ -7,6 +7,12 @@
 #   make CC=clang        any C99 compiler
 #   make cortex-m4       float object for Cortex-M4F (arm-none-eabi-gcc) with .su stack
 #                        usage files and the .text size of every function
+#   make target-test     the self-test of target/ on a Cortex-M4F (float) under
+#                        qemu-system-arm -M mps2-an386 -icount shift=0: instruction
+#                        counts of ik, fk, fk_nearest and a round-trip check; needs
+#                        arm-none-eabi-gcc, newlib (rdimon) and qemu-system-arm
+#   make target-test TARGET=m7   the same on a Cortex-M7 with double FPU (mps2-an500, double)
+#   make target-elf      only build the test program (TARGET_BUILD=dir puts it elsewhere)
 #   make clean
 NAME := paper_table1_kinematics
 REAL ?= double
@@ -28,7 +34,25 @@ ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -Os -ffu
 	-fstack-usage -std=c99 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion \
 	-Wdouble-promotion -DKG_USE_FLOAT
 
-.PHONY: all lib example cortex-m4 clean
+# Target test (target/): bare-metal program over newlib semihosting, run under qemu.
+TARGET ?= m4
+ifeq ($(TARGET),m7)
+TARGET_CPU := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+TARGET_MACHINE := mps2-an500
+TARGET_REAL :=
+else
+TARGET_CPU := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+TARGET_MACHINE := mps2-an386
+TARGET_REAL := -DKG_USE_FLOAT -Wdouble-promotion
+endif
+TARGET_OPT ?= -O2
+TARGET_BUILD ?= build/target-$(TARGET)
+TARGET_ELF := $(TARGET_BUILD)/paper_table1_target.elf
+QEMU ?= qemu-system-arm
+QEMU_FLAGS := -M $(TARGET_MACHINE) -nographic -monitor none -serial none -icount shift=0 \
+	-semihosting-config enable=on,target=native
+
+.PHONY: all lib example cortex-m4 target-elf target-test clean
 
 all: lib example
 
@@ -56,6 +80,17 @@ cortex-m4: build/cortex-m4/$(NAME).o
 build/cortex-m4/$(NAME).o: $(NAME).c $(NAME).h
 	mkdir -p build/cortex-m4
 	$(ARM_CC) $(ARM_FLAGS) -c $(NAME).c -o $@
+
+target-elf: $(TARGET_ELF)
+
+$(TARGET_ELF): $(NAME).c $(NAME).h target/paper_table1_target.c target/startup.c target/link.ld
+	mkdir -p $(TARGET_BUILD)
+	$(ARM_CC) $(TARGET_CPU) $(TARGET_OPT) -std=c99 -Wall -Wextra -Werror $(TARGET_REAL) -I. \
+		--specs=rdimon.specs -T target/link.ld $(NAME).c target/paper_table1_target.c \
+		target/startup.c -lm -o $@
+
+target-test: $(TARGET_ELF)
+	$(QEMU) $(QEMU_FLAGS) -kernel $(TARGET_ELF)
 
 clean:
 	rm -rf build
