@@ -165,7 +165,7 @@ static int kg_rows(const char *in_path, const char *out_path)
     while (fread(&row, sizeof row, 1, in) == 1) {
         kg_real values[80];
         int32_t head[4];
-        paper_table1_fail f = {-1, -1};
+        paper_table1_fail f = {0, 0}; /* as the host shim (cbuild) */
         int i, k;
         if (row.fn < 0 || row.fn >= F_COUNT) {
             printf("kinegen target: row %ld: unknown function %ld\n", n, (long)row.fn);
