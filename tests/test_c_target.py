@@ -153,7 +153,7 @@ def test_target_matches_host(rows, which, tmp_path):
         reason = ill | at_edge | search
         tv, hv = t.values[both], h.values[both]
         diff = np.abs(tv - hv)
-        diff[np.isnan(tv) & np.isnan(hv)] = 0.0  # unused slots (bottom_fk_all)
+        diff[(np.isnan(tv) & np.isnan(hv)) | (tv == hv)] = 0.0  # unused slots, equal infs
         diff[np.isnan(diff)] = np.inf
         scale = np.maximum(1.0, np.nan_to_num(np.abs(hv)).max(-1, initial=0.0))
         err = diff.max(-1, initial=0.0) / scale
