@@ -1,5 +1,11 @@
-"""generated/ is exactly what the pipeline renders: regenerate and compare byte for byte."""
+"""generated/ is exactly what the pipeline renders: regenerate and compare byte for byte.
 
+The bytes depend on SymPy (cse order, printers), CasADi (.casadi serialisation) and
+Jinja2: MANIFEST.json records the versions that made the committed files, and a
+failure names the one this environment differs in (constraints.txt pins them).
+"""
+
+import json
 from pathlib import Path
 
 from kinegen import render
@@ -12,13 +18,41 @@ def _tree(root):
     return {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*") if p.is_file()}
 
 
+def _version_note(committed_manifest):
+    """'' or which generator version differs from the one that made the committed files."""
+    made = json.loads(committed_manifest).get("generator_versions", {})
+    now = render.generator_versions()
+    diffs = [
+        f"{pkg} {made.get(pkg)} made the committed files, this environment has {ver}"
+        for pkg, ver in now.items()
+        if made.get(pkg) != ver
+    ]
+    if not diffs:
+        return ""
+    return (
+        "; ".join(diffs) + ": install the pinned versions "
+        "(`python3 -m pip install -c constraints.txt -e .[test]`) or, to move the pin, "
+        "regenerate and update constraints.txt"
+    )
+
+
 def test_committed_default_is_what_the_pipeline_renders(tmp_path):
     g = default_geometry()
     render.generate(g, tmp_path, force=True)
     fresh, committed = _tree(tmp_path / g.name), _tree(GENERATED / g.name)
-    assert sorted(fresh) == sorted(committed), "files differ: run `kinegen generate --force`"
+    note = _version_note(committed[render.MANIFEST])
+    hint = note or "run `kinegen generate --force` from the repository's root"
+    assert sorted(fresh) == sorted(committed), f"files differ: {hint}"
     for name, data in fresh.items():
-        assert committed[name] == data, f"{name} differs: run `kinegen generate --force`"
+        assert committed[name] == data, f"{name} differs: {hint}"
+
+
+def test_a_version_difference_is_named():
+    committed = (GENERATED / "paper_table1" / render.MANIFEST).read_bytes()
+    assert _version_note(committed) == ""  # the pinned versions made the committed files
+    manifest = json.loads(committed)
+    manifest["generator_versions"]["sympy"] = "0.0.1"
+    assert "sympy 0.0.1 made the committed files" in _version_note(json.dumps(manifest))
 
 
 def test_every_generated_file_has_a_provenance_header(tmp_path):

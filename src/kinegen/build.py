@@ -7,12 +7,13 @@ Exit status 0 only if every check is within its bound.
 """
 
 import importlib
+import json
 import time
 
 import numpy as np
 
+from . import progress, render
 from . import reference as ref
-from . import render
 from .backends import BACKENDS
 from .robot import Robot, load_numpy_module
 
@@ -54,16 +55,48 @@ def _scipy_checks(robot, rng, count=5):
     return {"bottom modes vs scipy [max dist]": worst_bottom, "top FK vs scipy.root": worst_top}
 
 
-def _print_section(title, rows):
-    print(f"\n{title}")
-    for key, value in rows.items():
-        text = f"{value:.3g}" if isinstance(value, float) else str(value)
-        print(f"  {key:<42} {text}")
+class _Report:
+    """Sections of the build report: printed as they end (text), or kept for --json."""
+
+    def __init__(self, as_json):
+        self.as_json = as_json
+        self.sections = {}
+
+    def section(self, title, rows, key=None):
+        self.sections[key or title] = {k: _plain(v) for k, v in rows.items()}
+        if self.as_json:
+            return
+        progress.done()
+        print(f"\n{title}")
+        for k, value in rows.items():
+            text = f"{value:.3g}" if isinstance(value, float) else str(value)
+            print(f"  {k:<42} {text}", flush=True)
+
+    def line(self, text):
+        if not self.as_json:
+            print(text, flush=True)
 
 
-def build(geometry, out_root=None, n=10000, seed=0):
+def _plain(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, dict | list | tuple | str | int | float | bool) or v is None:
+        return v
+    return str(v)
+
+
+def build(geometry, out_root=None, n=10000, seed=0, as_json=False):
+    """``kinegen build``: generate, check every backend, print the report.
+
+    Returns 0 if every check is within its bound, else 1. With ``as_json`` the report
+    is one JSON object on stdout (geometry, sections, "passed") instead of text.
+    """
+    from . import paths
+
     t_start = time.perf_counter()
     rng = np.random.default_rng(seed)
+    out = _Report(as_json)
+    asked, out_root = out_root, paths.default_out_root() if out_root is None else out_root
     report = render.generate(geometry, out_root)
     folder = report["folder"]
     gen = {"folder": folder, "files": len(report["files"])}
@@ -71,37 +104,60 @@ def build(geometry, out_root=None, n=10000, seed=0):
         gen["status"] = "up to date (inputs hash unchanged)"
     else:
         gen["derive + render [s]"] = report["total_seconds"]
-        gen.update(report["description"].info)
-    _print_section(f"kinegen build: {geometry.name} ({geometry.source})", gen)
+        gen.update(report["info"])
+    out.section(f"kinegen build: {geometry.name} ({geometry.source})", gen, "generate")
     for f in report["files"]:
-        print(f"    {f}")
+        out.line(f"    {f}")
+    progress.say("loading the NumPy module")
     robot = Robot(geometry, load_numpy_module(geometry, out_root))
-    print(f"  bottom polynomial degree in t = tan(phi/2): {robot.kin.POLY_DEGREE}")
+    progress.done()
+    out.line(f"  bottom polynomial degree in t = tan(phi/2): {robot.kin.POLY_DEGREE}")
     ok = True
+    progress.say(f"IK -> FK round trip over {n} poses")
     trip = _round_trip(robot, n, rng)
     ok &= trip["max error p_x, p_y, q_z [mm]"] <= ROUND_TRIP_BOUND
     ok &= trip["max error phi, psi_x, psi_y [rad]"] <= ROUND_TRIP_BOUND
-    _print_section("IK -> FK round trip (NumPy)", trip)
+    out.section("IK -> FK round trip (NumPy)", trip, "round_trip")
+    progress.say("bottom modes and top FK against scipy")
     sci = _scipy_checks(robot, rng)
     ok &= max(sci.values()) <= SCIPY_BOUND
-    _print_section("Independent numeric solves", sci)
+    out.section("Independent numeric solves", sci, "scipy")
     for name, backend in BACKENDS.items():
         if hasattr(backend, "check"):
+            progress.say(f"the {name} backend against NumPy")
             rows = backend.check(folder, robot.kin, rng, n)
             ok &= not rows.get("failed", False)
-            _print_section(f"{name} backend vs NumPy", rows)
-    ok &= _simulation(robot, out_root)
-    print(f"\n{'PASS' if ok else 'FAIL'} in {time.perf_counter() - t_start:.1f} s")
+            out.section(f"{name} backend vs NumPy", rows, f"{name}_vs_numpy")
+    ok &= _simulation(robot, asked, out)
+    seconds = time.perf_counter() - t_start
+    if as_json:
+        doc = {
+            "geometry": {
+                "name": geometry.name,
+                "source": geometry.source,
+                "sha256": geometry.sha256,
+            },
+            "passed": bool(ok),
+            "seconds": round(seconds, 2),
+            "sections": out.sections,
+        }
+        print(json.dumps(doc, indent=2, default=str))
+    else:
+        print(f"\n{'PASS' if ok else 'FAIL'} in {seconds:.1f} s")
     return 0 if ok else 1
 
 
-def _simulation(robot, out_root):
+def _simulation(robot, out_root, out):
     try:
         simulate = importlib.import_module("kinegen.simulate")
     except ModuleNotFoundError:
         return True
-    out = "out/simulate" if out_root is None else f"{out_root}/simulate"
-    result = simulate.report(robot, out)
-    print(f"\nSimulation (the paper's Figs. 6-7), pictures in {out}")
-    print(result.get("text", ""))
+    name = robot.geometry.name
+    folder = f"out/simulate/{name}" if out_root is None else f"{out_root}/simulate/{name}"
+    progress.say("the paper's simulation experiments")
+    result = simulate.report(robot, folder)
+    progress.done()
+    out.sections["simulation"] = {"folder": folder, "failed": bool(result.get("failed", False))}
+    out.line(f"\nSimulation (the paper's Figs. 6-7), pictures in {folder}")
+    out.line(result.get("text", ""))
     return not result.get("failed", False)

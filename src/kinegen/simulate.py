@@ -306,6 +306,8 @@ def report(robot, out_dir, rate=tr.RATE, encoder=None, plots=True, singular=True
         summary["images"] = drawing.simulation_figures(robot, runs, sing, out)
     summary["failed"] = _failed(results)
     summary["seconds"] = round(time.perf_counter() - t0, 2)
+    g = robot.geometry
+    summary["geometry"] = {"name": g.name, "source": g.source, "sha256": g.sha256}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_jsonable))
     (out / "errors.md").write_text(markdown_table(summary["table"]))
     summary["text"] = format_summary(summary)  # what `kinegen build` prints
@@ -370,7 +372,7 @@ def _jsonable(x):
 # ---------------------------------------------------------------- command line
 def add_arguments(parser):
     parser.add_argument(
-        "--out", default="out/simulate", help="output folder (default: out/simulate)"
+        "--out", default=None, help="output folder (default: out/simulate/<geometry name>)"
     )
     parser.add_argument(
         "--rate", type=float, default=tr.RATE, help="sample rate in Hz (default 1000)"

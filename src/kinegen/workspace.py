@@ -226,6 +226,8 @@ def report(robot, out_dir, step_mm=2.0, step_deg=0.25, plots=True, **_):
             ),
         ]
     summary["seconds"] = round(time.perf_counter() - t0, 2)
+    g = robot.geometry
+    summary["geometry"] = {"name": g.name, "source": g.source, "sha256": g.sha256}
     (out / "workspace.json").write_text(json.dumps(summary, indent=2))
     return summary
 
@@ -277,7 +279,7 @@ def _span(e):
 
 def add_arguments(parser):
     parser.add_argument(
-        "--out", default="out/workspace", help="output folder (default: out/workspace)"
+        "--out", default=None, help="output folder (default: out/workspace/<geometry name>)"
     )
     parser.add_argument("--step-mm", type=float, default=2.0, help="bottom grid step, mm")
     parser.add_argument("--step-deg", type=float, default=0.25, help="top grid step, deg")
