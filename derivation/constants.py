@@ -88,7 +88,8 @@ def bottom_certificate_constants(g):
     the infinity norm: gamma_i = 4 + 8 |b_i| / B + 2 (|b_i|^2 + 2 rho_i |b_i|) / B^2
     [1/mm]. The residual's rounding error is below eps times ``bottom_noise``
     (4 rho (rho + S) from |v|^2 - rho^2 and from v's components, doubled), with S a
-    length bounding |p|, |s_i| and |b_i|.
+    length bounding |p|, |s_i| and |b_i|. ``bottom_radius_cap`` bounds the radius of
+    the balls where gamma holds.
     """
     bs = [math.hypot(*b) for b in g.bottom.platform_joints]
     rods = list(g.bottom.rod_lengths)
@@ -103,6 +104,8 @@ def bottom_certificate_constants(g):
         "bottom_gamma": float(gamma),
         "bottom_noise": float(2 * max(rods) * (max(rods) + scale)),
         "bottom_step_cap": 0.01 * min(rods),
+        # |v_i| <= 2 rho_i holds within r of a solution when (sqrt 2 + |b_i| / B) r <= rho_i
+        "bottom_radius_cap": min(r / (2 + b / big_b) for b, r in zip(bs, rods, strict=True)),
     }
 
 

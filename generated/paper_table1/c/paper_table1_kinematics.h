@@ -115,7 +115,8 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
 
 /* The real assembly mode nearest `previous` (3) by |dp|^2 + (|b| dphi)^2, angles
- * wrapped, among the roots and a Newton run from `previous` itself. Fails: as
+ * wrapped, among the roots and a Newton run from `previous` itself (that run alone
+ * answers where its certificate proves no other mode can be nearer). Fails: as
  * bottom_fk (SINGULAR where an uncertified mode would be the nearest), and BAD_INPUT
  * for a non-finite previous. */
 int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3], kg_real pose[3],
