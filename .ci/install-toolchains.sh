@@ -25,6 +25,7 @@ need arm-none-eabi-gcc gcc-arm-none-eabi
 need /usr/lib/arm-none-eabi/newlib/libc.a libnewlib-arm-none-eabi
 need /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a libclang-rt-14-dev
 need valgrind valgrind
+need cmake cmake
 need qemu-system-arm qemu-system-arm  # tests/test_c_target.py (Cortex-M under qemu)
 
 if [ "${#pkgs[@]}" -eq 0 ]; then

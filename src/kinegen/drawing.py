@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 import numpy as np  # noqa: E402
 
-# The top module's legs sit at these angles about z_b (ROBOT.md).
+# The top module's legs sit at these angles about z_b (docs/conventions.md).
 LEG_ANGLES = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
 FLOOR = 1e-16  # errors below this are drawn on it (log axes cannot show 0)
 DPI = 110

@@ -1,4 +1,4 @@
-"""An independent numeric model of the robot, written from ROBOT.md with NumPy only.
+"""An independent numeric model of the robot, written from docs/conventions.md with NumPy only.
 
 Tests and `kinegen build` compare the derived, generated code with this: it shares no code
 with derivation/ or the templates, so a sign error in either shows up here.

@@ -21,6 +21,7 @@ from . import progress as _progress
 from .backends import BACKENDS
 
 MANIFEST = "MANIFEST.json"
+_INFO = "\0derivation"  # key of the copied manifest's derivation facts (never a path)
 
 
 def _hashed_sources():
@@ -174,28 +175,38 @@ def _geometry_path(geometry):
 
 
 def _from_shipped(geometry, digest, backends, folder):
-    """{rel: text} of ``backends`` from kinegen's own committed output (paths.GENERATED)
-    when it is this geometry's, current (same inputs hash) and intact; else {}."""
-    shipped = paths.GENERATED / geometry.name
+    """{rel: text} of ``backends`` copied from a current output of this geometry (same
+    inputs hash and geometry bytes, every file intact): kinegen's own committed output
+    (paths.GENERATED) or ./generated of the working directory; else {}."""
+    for root in (paths.GENERATED, paths.default_out_root()):
+        found = _current_files(root / geometry.name, geometry, digest, backends, folder)
+        if found:
+            return found
+    return {}
+
+
+def _current_files(source, geometry, digest, backends, folder):
     try:
-        if not shipped.is_dir() or shipped.resolve() == folder.resolve():
+        if not source.is_dir() or source.resolve() == folder.resolve():
             return {}
-        old = read_manifest(shipped)
-    except (OSError, OutputError):
+        old = read_manifest(source)
+        if (
+            old is None
+            or old.get("inputs_sha256") != digest
+            or old.get("geometry_sha256") != geometry.sha256
+            or not all(b in old.get("backends", []) for b in backends)
+            or _bad_files(source, old)
+        ):
+            return {}
+        found = {
+            rel: (source / rel).read_text(encoding="utf-8")
+            for rel in old["files"]
+            if rel.split("/")[0] in backends
+        }
+        found[_INFO] = old.get("derivation", {})
+        return found
+    except (OSError, OutputError, UnicodeDecodeError):
         return {}
-    if (
-        old is None
-        or old.get("inputs_sha256") != digest
-        or old.get("geometry_sha256") != geometry.sha256
-        or not all(b in old.get("backends", []) for b in backends)
-        or _bad_files(shipped, old)
-    ):
-        return {}
-    return {
-        rel: (shipped / rel).read_text(encoding="utf-8")
-        for rel in old["files"]
-        if rel.split("/")[0] in backends
-    }
 
 
 def _write_tree(root, files):
@@ -294,8 +305,8 @@ def generate(
     files = _from_shipped(geometry, digest, backends, folder) if not force and not describe else {}
     if files:  # the installed package's committed output is current: copy, do not derive
         desc = None
-        derivation_info = read_manifest(paths.GENERATED / geometry.name)["derivation"]
-        reason += " (copied from the installed package's current output)"
+        derivation_info = files.pop(_INFO)
+        reason += " (copied from a current output of this geometry)"
     else:
         say(f"{geometry.name}: deriving (SymPy, several seconds)")
         desc = (describe or _describe)(geometry)

@@ -190,7 +190,7 @@ def singular_experiment(robot, encoder, rate=tr.RATE, phi=SINGULAR_PHI, stop=0.0
 
 
 def _scale_bottom(robot):
-    """Rows of the bottom J_pose in mm: the angle row times |b| (ROBOT.md's metric)."""
+    """Rows of the bottom J_pose in mm: the angle row times |b| (docs/conventions.md's metric)."""
     return np.diag([1.0, 1.0, robot.kin.METRIC_B])
 
 

@@ -2,13 +2,13 @@
 
 Reachable means: the whole robot's IK (``robot.ik(..., check=False)``) returns OK, so
 every limit of the geometry holds (strokes, rail reach, active angles, tilt, S-joint
-cones) and the pose is in the working mode of ROBOT.md. Bottom poses whose rods
+cones) and the pose is in the working mode of docs/conventions.md. Bottom poses whose rods
 reach their rails but only in another assembly mode (IK status WRONG_MODE: past
 det A = 0, or the common joint beyond rail 2) are drawn hatched and not counted.
 
 Conditioning: the condition number of the module's 3x3 block of J_pose, with the
 angle rows multiplied by the module's length (|b| for the bottom, r_c for the top,
-ROBOT.md's metrics) so that mm and rad mix in a dimensionally fair way. It is 1 for
+docs/conventions.md's metrics) so that mm and rad mix in a dimensionally fair way. It is 1 for
 an isotropic mechanism and infinite at a type-II singularity (det -> 0).
 
 ``kinegen workspace`` writes bottom_workspace.png, top_workspace.png and

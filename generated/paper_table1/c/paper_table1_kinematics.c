@@ -87,7 +87,7 @@
 #define KG_ERR_NO_CONVERGENCE PAPER_TABLE1_NO_CONVERGENCE
 #define KG_RR_LEAD_TOL KG_LEAD_TOL
 
-/* Geometry constants: limits and the working mode of the home pose (ROBOT.md). */
+/* Geometry constants: limits and the working mode of the home pose (docs/conventions.md). */
 static const kg_real rod_sides[3] = { KG_C(1.0), KG_C(-1.0), KG_C(1.0) };
 static const kg_real stroke_min[3] = { KG_C(-400.0), KG_C(-400.0), KG_C(-400.0) };
 static const kg_real stroke_max[3] = { KG_C(400.0), KG_C(400.0), KG_C(400.0) };
@@ -1700,7 +1700,7 @@ static void paper_table1_step_trig(kg_real *x, kg_real h, kg_real *c, kg_real *s
 
 /* ---------------------------------------------------------------- bottom module */
 
-/* ROBOT.md's bottom working mode, rules 1-3, from bottom_mode_terms. */
+/* docs/conventions.md's bottom working mode, rules 1-3, from bottom_mode_terms. */
 static int paper_table1_bottom_rules(const kg_real side[3], const kg_real det_a[1],
                                 const kg_real offset[3])
 {
@@ -2138,7 +2138,7 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
             return paper_table1_fail_with(fail, PAPER_TABLE1_UNREACHABLE, i + 1, PAPER_TABLE1_LIMIT_LEG_REACH);
         }
     }
-    /* ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode. */
+    /* docs/conventions.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode. */
     if (det[0] * HOME_DET_TOP_SIGN <= KG_C(0.0)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
@@ -2264,7 +2264,7 @@ static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3],
     }
 }
 
-/* ROBOT.md's top rules 1-4 for solved joint angles; pose6 receives their pose and
+/* docs/conventions.md's top rules 1-4 for solved joint angles; pose6 receives their pose and
  * limits the tilt and S-joint-cone terms (cos_tilt, link_c) the limit check needs. */
 typedef struct paper_table1_top_terms {
     kg_real cos_tilt[1];

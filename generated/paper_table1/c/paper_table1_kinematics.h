@@ -76,7 +76,7 @@ typedef struct paper_table1_fail {
 
 /* Slider displacements d (3) [mm] of a bottom pose (p_x, p_y, phi).
  * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
- * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: ROBOT.md rules 2-3).
+ * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: docs/conventions.md rules 2-3).
  * Operations:
  *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
  *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
@@ -102,7 +102,7 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail);
 
-/* The bottom pose in the working mode (ROBOT.md rules 1-3; the candidate nearest
+/* The bottom pose in the working mode (docs/conventions.md rules 1-3; the candidate nearest
  * home if several qualify). Fails: as bottom_fk_all (SINGULAR only where an
  * uncertified mode would qualify), and WRONG_MODE.
  * Operations:
@@ -127,7 +127,7 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
 /* Active angles theta_i1 (3) [rad] of a top pose (q_z, psi_x, psi_y): closed form.
  * Fails: BAD_INPUT, UNREACHABLE (leg, LEG_REACH), JOINT_LIMIT (leg, ACTIVE_ANGLE;
  * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
- * WRONG_MODE (det dD/dtheta_i2 has left its home sign: ROBOT.md top rule 4).
+ * WRONG_MODE (det dD/dtheta_i2 has left its home sign: docs/conventions.md top rule 4).
  * Operations:
  *     top_ik_solution (1): add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *     around the kernels: none
@@ -150,7 +150,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
                          int *iterations, paper_table1_fail *fail);
 
 /* Top pose (q_z, psi_x, psi_y) of active angles theta1 (3): top_fk_joints with no
- * seed, then the working-mode checks (ROBOT.md top rules 1-4), then the limits.
+ * seed, then the working-mode checks (docs/conventions.md top rules 1-4), then the limits.
  * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
  * Operations:
  *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)

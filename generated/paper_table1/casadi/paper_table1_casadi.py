@@ -43,7 +43,7 @@ LIMIT_RAIL_REACH = 5  # rod cannot reach its rail
 LIMIT_LEG_REACH = 6  # top leg cannot reach its spherical joint
 LIMIT_NAMES = ("nothing", "slider stroke d_i", "active angle theta_i1", "S-joint cone", "platform tilt", "rod cannot reach its rail", "top leg cannot reach its spherical joint", )
 
-# Geometry constants: limits and the working mode of the home pose (ROBOT.md).
+# Geometry constants: limits and the working mode of the home pose (docs/conventions.md).
 ROD_SIDES = [1, -1, 1]
 STROKE_MIN = [-400.0, -400.0, -400.0]
 STROKE_MAX = [400.0, 400.0, 400.0]

@@ -18,6 +18,7 @@ TEMPLATES = {
     "kinematics.c.j2": "{name}_kinematics.c",
     "example.c.j2": "{name}_example.c",
     "Makefile.j2": "Makefile",
+    "CMakeLists.txt.j2": "CMakeLists.txt",
     "target/harness.c.j2": "target/{name}_target.c",
     "target/startup.c.j2": "target/startup.c",
     "target/link.ld.j2": "target/link.ld",
