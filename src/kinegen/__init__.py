@@ -3,7 +3,7 @@
 __version__ = "0.1.0"
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> object:
     # Robot pulls in NumPy and the generated module: import it only when asked for.
     if name in {"Robot", "KinematicsError"}:
         from . import robot

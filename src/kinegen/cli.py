@@ -29,13 +29,16 @@ import os
 import re
 import sys
 from collections.abc import Sequence
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
 from . import __version__
 from . import progress as _progress
 from .geometry import Geometry, GeometryError, default_geometry, load_geometry
+
+if TYPE_CHECKING:
+    from .robot import KinematicsError, Robot
 
 EXIT_OK = 0
 EXIT_KINEMATICS = 1
@@ -68,7 +71,7 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # argparse's usage errors exit EXIT_USAGE, not 2
+    def error(self, message: str) -> NoReturn:  # argparse's usage errors exit EXIT_USAGE, not 2
         self.print_usage(sys.stderr)
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
@@ -112,7 +115,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------- ik and fk
-def _robot(args: argparse.Namespace):
+def _robot(args: argparse.Namespace) -> Robot:
     from .robot import Robot
 
     geometry = _geometry(args)
@@ -153,7 +156,12 @@ def _warn_degrees(values: np.ndarray, names: Sequence[str], where: str) -> None:
             )
 
 
-def _limit_detail(robot, err, pose=None, q=None) -> str:
+def _limit_detail(
+    robot: Robot,
+    err: KinematicsError,
+    pose: np.ndarray | None = None,
+    q: np.ndarray | None = None,
+) -> str:
     """': theta_31 = 25.3 deg, allowed [-100, 20] deg' for a JOINT_LIMIT error, or ''."""
     from .status import CODE, LIMIT
 
@@ -164,13 +172,20 @@ def _limit_detail(robot, err, pose=None, q=None) -> str:
         if err.limit == LIMIT["STROKE"] and 0 <= i < 3:
             if q is not None:
                 d = q[i]
-            else:  # the unclamped IK value (the checked one is NaN)
+            elif pose is not None:  # the unclamped IK value (the checked one is NaN)
                 proj, disc = kin.bottom_ik_terms(pose[:3])
                 d = (proj - kin.ROD_SIDES * np.sqrt(np.maximum(disc, 0.0)))[i]
+            else:
+                return ""
             lo, hi = kin.STROKE_MIN[i], kin.STROKE_MAX[i]
             return f": {ACTUATOR_NAMES[i]} = {d:.6g} mm, allowed [{lo:g}, {hi:g}] mm"
         if err.limit == LIMIT["ACTIVE_ANGLE"] and 3 <= i < 6:
-            theta = q[i] if q is not None else kin.top_ik_solution(pose[3:])[2][i - 3]
+            if q is not None:
+                theta = q[i]
+            elif pose is not None:
+                theta = kin.top_ik_solution(pose[3:])[2][i - 3]
+            else:
+                return ""
             lo, hi = math.degrees(kin.THETA_MIN), math.degrees(kin.THETA_MAX)
             return (
                 f": {ACTUATOR_NAMES[i]} = {math.degrees(theta):.6g} deg ({theta:.6g} rad), "
@@ -242,7 +257,7 @@ def _read_rows(source: str, n: int, what: str) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
-def _write_rows(out: IO[str], fmt: str, columns: Sequence[str], rows: list[dict[str, Any]]):
+def _write_rows(out: IO[str], fmt: str, columns: Sequence[str], rows: list[dict[str, Any]]) -> None:
     if fmt == "jsonl":
         for row in rows:
             out.write(json.dumps(row) + "\n")
@@ -258,7 +273,7 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def _status_cells(result, i: int) -> dict[str, Any]:
+def _status_cells(result: Any, i: int) -> dict[str, Any]:
     from .status import STATUS, describe_status
 
     s, leg, lim = (int(np.ravel(a)[i]) for a in (result.status, result.leg, result.limit))
@@ -377,7 +392,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"kinegen {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def add(name, func, help_):
+    def add(name: str, func: Any, help_: str) -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=help_, description=help_)
         s.add_argument("--geometry", help="geometry TOML file (default: the paper's Table I)")
         s.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")

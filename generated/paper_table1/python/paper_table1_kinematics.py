@@ -82,6 +82,9 @@ SINGULAR_TOL = 1e-12  # relative determinant
 
 
 class Result(NamedTuple):
+    """A solver's answer: value (NaN on failed rows), and per row the status (OK = 0),
+    the leg to blame and the LIMIT_* code (docs/conventions.md, "Limits")."""
+
     value: numpy.ndarray
     status: numpy.ndarray
     leg: numpy.ndarray  # 1..3 where a leg is to blame, else 0
