@@ -140,7 +140,8 @@ def test_singular(c, kin):
 
 
 def test_no_convergence(c, kin):
-    """Newton from the home seed on active angles no platform can follow: 50 iterations.
+    """Newton from the home seed on active angles no platform can follow: the seeded
+    cap (NEWTON_SEEDED_MAX_ITER, 10) of iterations, in C and NumPy.
 
     (Newton there keeps |D| near 1e4 mm^2 after 60 plain iterations. The angles used
     before, (-0.41, -1.18, -1.66), reach a root of D at wild passive angles after 48
@@ -148,7 +149,7 @@ def test_no_convergence(c, kin):
     """
     theta1 = np.array([0.307763712361494, -0.8185022905861755, -0.9618648600552286])
     *_, iters, status, _, _ = c.call("top_fk_joints", theta1, kin.HOME_THETA2)
-    assert status == CODE["NO_CONVERGENCE"] and iters[0] == 50
+    assert status == CODE["NO_CONVERGENCE"] and iters[0] == kin.NEWTON_SEEDED_MAX_ITER == 10
     assert kin.top_fk_joints(theta1[None], kin.HOME_THETA2[None])[2][0] == CODE["NO_CONVERGENCE"]
 
 

@@ -1693,8 +1693,18 @@ static void paper_table1_step_trig(kg_real *x, kg_real h, kg_real *c, kg_real *s
         *s = *s * ch - *c * sh;
         *c = cn;
     } else {
-        *c = KG_COS(*x);
-        *s = KG_SIN(*x);
+        /* A wild step (near a singularity, from a poor or hostile seed) can throw x to
+         * 1e6 rad and more, where libm's sin/cos switch to their exact argument reduction
+         * (newlib sinf: some 4,000 instructions beyond 2^7 pi/2, against ~100). No
+         * converging run goes beyond 64 rad; there the trig is taken of x wrapped into
+         * [-pi, pi) (fmod, exact: a loop over the exponent difference), and beyond 2^20
+         * rad, where that loop grows to a thousand steps and the angle carries no
+         * information for Newton, of 0. This bounds an iteration's cost; the iterate
+         * itself is kept, so the run ends as it would (almost always NO_CONVERGENCE). */
+        const kg_real ax = KG_FABS(*x);
+        const kg_real r = ax > KG_C(64.0) ? (ax <= KG_C(1048576.0) ? paper_table1_wrap(*x) : KG_C(0.0)) : *x;
+        *c = KG_COS(r);
+        *s = KG_SIN(r);
     }
 }
 
@@ -2172,7 +2182,7 @@ typedef struct paper_table1_solved {
  * previous step was already below KG_NEWTON_NEAR (so the iteration is contracting near
  * a root, where the ratio test holds: far from one a huge step would vouch for any). */
 static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], int *iterations,
-                              paper_table1_solved *sv, int trig2_given)
+                              paper_table1_solved *sv, int trig2_given, int max_iter)
 {
     kg_real D[3], J[9], det[1], step[3];
     kg_real *cos1 = sv->cos1, *sin1 = sv->sin1, *cos2 = sv->cos2, *sin2 = sv->sin2;
@@ -2186,7 +2196,7 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
             sin2[i] = KG_SIN(theta2[i]);
         }
     }
-    for (it = 1; it <= PAPER_TABLE1_NEWTON_MAX_ITER; ++it) {
+    for (it = 1; it <= max_iter; ++it) {
         kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
         *iterations = it;
         paper_table1_k_top_constraints_trig(cos1, sin1, cos2, sin2, D, J, det);
@@ -2322,7 +2332,7 @@ static void paper_table1_continuation(const kg_real theta1[3], kg_real theta2[3]
             th1[i] = home_theta1[i] + s * (theta1[i] - home_theta1[i]);
         }
         paper_table1_solved unused;
-        (void)paper_table1_newton_top(th1, theta2, &it, &unused, 0);
+        (void)paper_table1_newton_top(th1, theta2, &it, &unused, 0, PAPER_TABLE1_NEWTON_MAX_ITER);
         *iterations += it;
     }
 }
@@ -2358,10 +2368,10 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
     *iterations = 0;
     if (seed != 0) {
         paper_table1_copy(th2, seed, 3);
-        return paper_table1_newton_top(theta1, th2, iterations, sv, 0);
+        return paper_table1_newton_top(theta1, th2, iterations, sv, 0, PAPER_TABLE1_NEWTON_SEEDED_MAX_ITER);
     }
     paper_table1_estimate_seed(theta1, th2, sv->cos2, sv->sin2);
-    status = paper_table1_newton_top(theta1, th2, iterations, sv, 1);
+    status = paper_table1_newton_top(theta1, th2, iterations, sv, 1, PAPER_TABLE1_NEWTON_MAX_ITER);
     if (status == PAPER_TABLE1_OK) {
         *mode = paper_table1_top_in_mode(sv, pose6, limits);
         if (*mode) {
@@ -2374,7 +2384,7 @@ static int paper_table1_top_joints(const kg_real theta1[3], const kg_real seed[3
      * stage wandered; reported to the template's owner). */
     *mode = -1;
     paper_table1_continuation(theta1, th2, iterations);
-    status = paper_table1_newton_top(theta1, th2, &it, sv, 0);
+    status = paper_table1_newton_top(theta1, th2, &it, sv, 0, PAPER_TABLE1_NEWTON_MAX_ITER);
     *iterations += it;
     return status;
 }

@@ -71,6 +71,11 @@ typedef struct paper_table1_fail {
  * t = tan(phi/2), plus one slot for a root at phi = pi. */
 #define PAPER_TABLE1_BOTTOM_MODES 5
 #define PAPER_TABLE1_NEWTON_MAX_ITER 50
+/* Newton from a given seed (top_fk_joints with seed, top_fk_nearest, top_fk6, fk_nearest):
+ * a seed that needs more is not near a regular solution (in the target test's workspace
+ * only rows within ~2e-3 of home's top type-II determinant did); NO_CONVERGENCE then.
+ * This cap bounds the tracking FK's worst case (see "Worst case" below). */
+#define PAPER_TABLE1_NEWTON_SEEDED_MAX_ITER 10
 
 /* ---------------------------------------------------------------- bottom module */
 
@@ -139,7 +144,7 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
 
 /* Passive angles theta_i2 (3) by Newton on the constraints D_i (Eq. 25), at most
  * PAPER_TABLE1_NEWTON_MAX_ITER iterations per run, 3x3 solves by explicit formulas.
- * seed (3) given: Newton from it. seed NULL: from a second-order estimate of the pose
+ * seed (3) given: Newton from it, at most PAPER_TABLE1_NEWTON_SEEDED_MAX_ITER iterations. seed NULL: from a second-order estimate of the pose
  * (closed-form IK of home + J_home dtheta_1 + H_home[dtheta_1, dtheta_1] / 2, else the
  * level platform) and, when that
  * run ends outside the working mode, a continuation from home in 8 steps.
