@@ -12,10 +12,17 @@ instructions per function, over the workspace rows and over all rows, with
 worst/mean; asserts nothing.
 
 Run: python benchmarks/bench_target.py [--n 5000] [--random 1000] [--targets m4 m7]
+     [--write]   also store the counts (workspace mean and worst, worst of all rows)
+                 in src/kinegen/backends/target_counts.py for this geometry; then
+                 `kinegen generate --force` states them in the C header, and
+                 tests/test_c_target.py checks its own sample against them.
 """
 
 import argparse
+import pprint
+import subprocess
 import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -46,7 +53,11 @@ def main():
     ap.add_argument("--n", type=int, default=5000, help="uniform workspace poses")
     ap.add_argument("--random", type=int, default=1000, help="random actuator rows")
     ap.add_argument("--targets", nargs="+", default=["m4", "m7"], choices=sorted(target.TARGETS))
+    ap.add_argument("--write", action="store_true", help="store the counts for the header")
     args = ap.parse_args()
+    if args.write and sorted(args.targets) != ["m4", "m7"]:
+        ap.error("--write needs both targets")
+    measured = {}
     kin = Robot.default().kin
     data, n_ws = rows(kin, args.n, args.random)
     calls = target.calls(kin, data)
@@ -56,6 +67,14 @@ def main():
             info = target.TARGETS[which]
             elf = target.build(FOLDER, tmp, which)
             out = target.run(elf, which, calls, kin.POLY_DEGREE + 1)
+            measured[which] = {
+                name: (
+                    round(float(r.instructions[:n_ws].mean())),
+                    int(r.instructions[:n_ws].max()),
+                    int(r.instructions.max()),
+                )
+                for name, r in out.items()
+            }
             print(
                 f"\n{info['cpu']} ({info['machine']}, {info['real']}, -O2): instructions per call"
             )
@@ -76,6 +95,25 @@ def main():
                     worst = int(out[name].instructions.max())
                     verdict = "met" if worst <= goal else "NOT met"
                     print(f"goal {name} <= {goal:,} worst: {worst:,} ({verdict})")
+    if args.write:
+        write_counts(Robot.default().geometry.sha256, n_ws, len(data["pose"]) - n_ws, measured)
+
+
+def write_counts(sha256, n_ws, n_adv, measured):
+    """Store the counts for one geometry in kinegen/backends/target_counts.py."""
+    from kinegen.backends import target_counts
+
+    path = Path(target_counts.__file__)
+    counts = dict(target_counts.COUNTS)
+    counts[sha256] = {
+        "sample": f"{n_ws} workspace rows (mean, worst) and {n_adv} adversarial ones (all)",
+        **measured,
+    }
+    text = path.read_text()
+    head = text[: text.index("COUNTS = ")]
+    path.write_text(head + "COUNTS = " + pprint.pformat(counts, width=88, sort_dicts=False) + "\n")
+    subprocess.run(["ruff", "format", "-q", str(path)], check=False)
+    print(f"wrote {path}; run `kinegen generate --force` to state them in the header")
 
 
 if __name__ == "__main__":

@@ -34,6 +34,8 @@ FOLDER = paths.GENERATED / "paper_table1" / "c"
 N_WORKSPACE = 1200
 N_RANDOM = 300
 SINGULAR_NEAR = 3e-3
+MEAN_SLACK = 0.25  # the header's counts against this sample (see _against_header)
+WORST_SLACK = 1.10
 ULPS = 64  # the perturbation of an ill-posed row, in eps: about the float FK's own error
 # Normwise bound of target vs host where both solve and the row is well posed. Float:
 # twice test_c_backend's float-vs-NumPy bounds; double: 1e-9 (libm ulps amplified by the
@@ -188,8 +190,31 @@ def test_target_matches_host(rows, which, tmp_path):
                     f"{name}: OK answers that do not close the loops on rows {rows_bad[:8]} "
                     f"(bottom {bottom.max():.2e} mm, top {top.max():.2e})"
                 )
+    problems += _against_header(which, out, from_ik)
     print("\n".join(lines))
     assert not problems, "\n".join(problems)
+
+
+def _against_header(which, out, from_ik):
+    """The instruction counts the header states (benchmarks/bench_target.py --write) must
+    still hold: this smaller sample's worst within WORST_SLACK of the stated worst (not
+    for the searches, whose tail a new sample can always extend) and its workspace mean
+    within MEAN_SLACK of the stated mean."""
+    from kinegen.backends.target_counts import COUNTS
+
+    stated = COUNTS.get(Robot.default().geometry.sha256)
+    redo = "re-measure: python benchmarks/bench_target.py --write; kinegen generate --force"
+    if stated is None:
+        return [f"no instruction counts stated for the default geometry ({redo})"]
+    problems = []
+    for name, r in out.items():
+        mean, _, worst = stated[which][name]
+        got_mean, got_worst = float(r.instructions[from_ik].mean()), int(r.instructions.max())
+        if abs(got_mean - mean) > MEAN_SLACK * mean:
+            problems.append(f"{which} {name}: mean {got_mean:.0f}, header says {mean} ({redo})")
+        if name not in NO_PREVIOUS and got_worst > WORST_SLACK * worst:
+            problems.append(f"{which} {name}: worst {got_worst}, header says {worst} ({redo})")
+    return problems
 
 
 def test_make_target_test(tools, tmp_path):

@@ -246,6 +246,43 @@ const char *paper_table1_limit_name(int limit);
 /* sizeof(kg_real) this library was built with (4: float, 8: double). */
 int paper_table1_real_size(void);
 
+/* Cost on the target: instructions per call of every public function, counted in the
+ * target test (target/, `make target-test`) under qemu-system-arm -icount (exact to about
+ * +-4 instructions; instructions, not cycles: a VDIV or VSQRT counts one, a libm call all
+ * of its own), -O2, newlib's libm. Cortex-M4F (mps2-an386): float build; Cortex-M7 with
+ * double FPU (mps2-an500): double build.
+ * Measured for this geometry by benchmarks/bench_target.py over
+ * 8749 workspace rows (mean, worst) and 1186 adversarial ones (all):
+ *                          Cortex-M4F float            Cortex-M7 double
+ *   function              mean   worst  +hostile      mean   worst  +hostile
+ *   bottom_ik               332      424    4,364       362      444    2,052
+ *   bottom_fk_all         6,887   12,612   12,612     5,129    9,284    9,284
+ *   bottom_fk             7,176   13,100   13,100     5,435    9,796    9,796
+ *   bottom_fk_nearest     9,378   15,308   15,308     6,842   10,868   44,988
+ *   top_ik                1,399    1,444    5,452     1,527    1,564    3,228
+ *   top_ik_full           1,386    1,428    5,436     1,508    1,548    3,212
+ *   top_fk_joints         9,807  194,404  417,252    10,811  150,060  464,204
+ *   top_fk               10,007  195,180  417,260    11,007  150,724  464,212
+ *   top_fk_nearest        4,910   16,420   16,788     5,469   15,584   17,860
+ *   top_fk6               4,897   16,412   16,780     5,450   15,572   17,848
+ *   parasitic               301      324    4,268       356      380    2,044
+ *   ik                    1,724    1,876    5,740     1,917    2,036    3,568
+ *   fk                   17,021  202,304  414,512    16,434  156,892  411,852
+ *   fk_nearest           14,114   25,500   27,424    12,290   22,080   48,808
+ *   transform               570      676    4,544       634      732    2,336
+ *   needle_tip              431      536    4,404       466      564    2,172
+ *   jacobian              5,217    5,660   17,144     5,396    5,808   10,516
+ *   singularity           1,488    1,832    9,440     1,577    1,896    4,992
+ * What bounds the worst case: every loop has a fixed cap. The top Newton stops after
+ * 50 iterations per run (NEWTON_MAX_ITER above), after 10 from a seed (fk_nearest,
+ * top_fk_nearest, top_fk6: NEWTON_SEEDED_MAX_ITER); the continuation of fk and top_fk
+ * without previous is 8 runs plus a last one (up to 500 iterations: the tail of those
+ * two, a search); the bottom FK's root finder and polish run bounded step counts;
+ * Newton's sin/cos of a wild iterate (beyond 64 rad) are taken of the wrapped angle.
+ * "+hostile": the worst with the adversarial rows; an input angle beyond about 200 rad
+ * costs libm's exact argument reduction (some 4,000 instructions per sin/cos, M4F).
+ */
+
 /* Operation counts of every derived kernel (straight-line code; integer powers as
  * products, half-integer ones as sqrt):
  *   bottom_ik_terms: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)

@@ -240,6 +240,7 @@ def context(desc):
         modes=c["poly_degree"] + 1,
         costs=_costs(ops),
         unused_kernels=UNUSED_KERNELS,
+        target_counts=_target_counts(desc),
         lit={
             k: ([c_real(x) for x in v] if isinstance(v, list) else c_real(v))
             for k, v in c.items()
@@ -247,6 +248,20 @@ def context(desc):
         },
     )
     return ctx
+
+
+def _target_counts(desc):
+    """Measured instructions per call on the targets for this exact geometry (written by
+    benchmarks/bench_target.py --write into target_counts.py), or None."""
+    from .target_counts import COUNTS
+
+    entry = COUNTS.get(desc.geometry_sha256)
+    if entry is None:
+        return None
+    rows = []
+    for name, m4 in entry["m4"].items():
+        rows.append({"name": name, "cells": [f"{v:,}" for v in (*m4, *entry["m7"][name])]})
+    return {"rows": rows, "sample": entry["sample"]}
 
 
 def check(folder, kin, rng, n):
