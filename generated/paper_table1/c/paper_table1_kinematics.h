@@ -273,11 +273,11 @@ int paper_table1_real_size(void);
  *   needle_tip              431      536    4,404       466      564    2,172
  *   jacobian              5,217    5,660   17,144     5,396    5,808   10,516
  *   singularity           1,488    1,832    9,440     1,577    1,896    4,992
- * What bounds the worst case: every loop has a fixed cap. The top Newton stops after
- * 50 iterations per run (NEWTON_MAX_ITER above), after 10 from a seed (fk_nearest,
- * top_fk_nearest, top_fk6: NEWTON_SEEDED_MAX_ITER); the continuation of fk and top_fk
- * without previous is 8 runs plus a last one (up to 500 iterations: the tail of those
- * two, a search); the bottom FK's root finder and polish run bounded step counts;
+ * What bounds the worst case: every loop has a fixed cap. Top Newton iterations per
+ * call: at most 10 from a seed (fk_nearest, top_fk_nearest, top_fk6, top_fk_joints with
+ * seed: NEWTON_SEEDED_MAX_ITER); at most 500 without one (fk, top_fk, top_fk_joints:
+ * 50 from the estimate, 8 x 50 along the continuation, 50 from its end; the tail of
+ * those, a search); the bottom FK's root finder and polish run bounded step counts;
  * Newton's sin/cos of a wild iterate (beyond 64 rad) are taken of the wrapped angle.
  * "+hostile": the worst with the adversarial rows; an input angle beyond about 200 rad
  * costs libm's exact argument reduction (some 4,000 instructions per sin/cos, M4F).
