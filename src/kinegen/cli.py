@@ -52,6 +52,8 @@ EXTERNAL = {
     "plan": ("kinegen.planning", "plan a needle approach and insertion with CasADi"),
     "simulate": ("kinegen.simulate", "the paper's trajectory-tracking experiments"),
     "workspace": ("kinegen.workspace", "draw the reachable workspace"),
+    "calibrate": ("kinegen.calibration", "kinematic calibration from tracker measurements"),
+    "tolerance": ("kinegen.tolerance", "needle-tip error budget from parameter tolerances"),
 }
 
 POSE_NAMES = ("p_x", "p_y", "phi", "q_z", "psi_x", "psi_y")

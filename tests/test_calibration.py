@@ -1,0 +1,295 @@
+"""kinegen calibrate and kinegen tolerance (docs/calibration.md).
+
+The synthetic robot's measurements come from the independent model in reference.py
+(tests/calib_synth.py), never from the calibration model under test.
+"""
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from kinegen.calibration import (
+    CalibrationError,
+    Model,
+    read_measurements,
+    run_calibration,
+    suggest_poses,
+    write_measurements,
+)
+from kinegen.calibration.fit import pose_jacobians
+from kinegen.cli import main
+from kinegen.geometry import load_geometry
+from kinegen.reference import sample_poses
+from kinegen.tolerance import ToleranceError, read_tolerances, study
+
+sys.path.insert(0, str(Path(__file__).parent))
+import calib_synth as cs  # noqa: E402
+
+NOISE = 0.02
+BOX = (np.array([-90.0, -90.0, -0.3, 200.0, -0.3, -0.3]), np.array([90, 90, 0.3, 320, 0.3, 0.3]))
+
+
+@pytest.fixture(scope="module")
+def model(robot):
+    return Model(robot.geometry)
+
+
+@pytest.fixture(scope="module")
+def synthetic(robot):
+    """A perturbed robot (0.2 mm / 0.2 deg per parameter) and 70 poses it assembles in."""
+    rng = np.random.default_rng(7)
+    g_true, zeros, thz = cs.perturb(robot.geometry, rng)
+    q = robot.ik(sample_poses(robot, 75, rng, box=BOX))
+    tips, axes, ok = cs.measure(robot, g_true, zeros, thz, q)
+    return {
+        "g": g_true,
+        "zeros": zeros,
+        "thz": thz,
+        "q": q[ok][:70],
+        "tips": tips[:70],
+        "axes": axes[:70],
+        "rng": rng,
+    }
+
+
+def _true_error(robot, cal_file, data, q, tips_true, to_frame=None):
+    """Tip error (N,) of the calibrated file (plus reported offsets) against the truth,
+    both through the independent model; to_frame maps {s} tips into the tracker frame."""
+    g_cal = load_geometry(cal_file)
+    offs = np.radians(data["theta_zero_offsets_deg"])
+    pred, _, ok = cs.measure(robot, g_cal, np.zeros(3), offs, q)
+    assert ok.all()
+    if to_frame is not None:
+        pred = to_frame(pred)
+    return np.linalg.norm(pred - tips_true, axis=1)
+
+
+def test_identification_jacobian_against_independent_finite_differences(robot, model):
+    """d tip / d parameter of the SymPy model vs central differences of reference.py."""
+    rng = np.random.default_rng(3)
+    q = robot.ik(sample_poses(robot, 4, rng, box=BOX))
+    x = model.start(robot, q)
+    jac = model.jacobian(x, q, np.zeros(model.n))[:, :3]
+    g = robot.geometry
+    h = 1e-4
+
+    def shifted(name, s):
+        b, t = g.bottom, g.top
+        z, o = np.zeros(3), np.zeros(3)
+        if name == "rail_angle":
+            gam = math.atan2(*b.rail_direction[::-1]) + s
+            return (
+                dataclasses.replace(
+                    g, bottom=dataclasses.replace(b, rail_direction=(math.cos(gam), math.sin(gam)))
+                ),
+                z,
+                o,
+            )
+        if name[0] in "ab" and name[1].isdigit():
+            key = "slider_reference" if name[0] == "a" else "platform_joints"
+            pts = [list(p) for p in getattr(b, key)]
+            pts[int(name[1]) - 1]["xy".index(name[3])] += s
+            return (
+                dataclasses.replace(
+                    g, bottom=dataclasses.replace(b, **{key: tuple(map(tuple, pts))})
+                ),
+                z,
+                o,
+            )
+        if name.startswith("rho_"):
+            rho = list(b.rod_lengths)
+            rho[int(name[-1]) - 1] += s
+            return (
+                dataclasses.replace(g, bottom=dataclasses.replace(b, rod_lengths=tuple(rho))),
+                z,
+                o,
+            )
+        if name.startswith("slider_zero_"):
+            z[int(name[-1]) - 1] = s
+            return g, z, o
+        if name.startswith("theta_zero_"):
+            o[int(name[-1]) - 1] = s
+            return g, z, o
+        if name == "needle_length":
+            return dataclasses.replace(g, needle_length=g.needle_length + s), z, o
+        key = {
+            "r_b": "base_radius",
+            "r_c": "platform_radius",
+            "l_1": "lower_link",
+            "l_2": "upper_link",
+        }[name]
+        return (
+            dataclasses.replace(g, top=dataclasses.replace(t, **{key: getattr(t, key) + s})),
+            z,
+            o,
+        )
+
+    for j, name in enumerate(model.names):
+        tp = cs.measure(robot, *shifted(name, h), q)[0]
+        tm = cs.measure(robot, *shifted(name, -h), q)[0]
+        fd = (tp - tm) / (2 * h)
+        scale = max(np.abs(fd).max(), 1.0)
+        assert np.abs(jac[:, :, j] - fd).max() < 1e-5 * scale, name
+
+
+def test_round_trip_calibrated_file_reaches_noise_level(robot, synthetic, tmp_path):
+    """Perturbed robot + 0.02 mm noise -> calibrate nominal -> calibrated file (loaded,
+    regenerated for the final check) predicts the truth on held-out poses to noise level."""
+    s = synthetic
+    rng = np.random.default_rng(11)
+    noisy = s["tips"] + rng.normal(0, NOISE, s["tips"].shape)
+    write_measurements(tmp_path / "m.csv", s["q"], noisy)
+    out = tmp_path / "cal.toml"
+    data = run_calibration(
+        robot.geometry,
+        tmp_path / "m.csv",
+        out,
+        report=tmp_path / "rep",
+        holdout=0.2,
+        robot=robot,
+        check=True,
+        regen_root=tmp_path / "gen",
+    )
+    assert data["regenerated_check_mm"] < 1e-6
+    cal = data["calibration"]
+    hold = cal.holdout_rows
+    before = np.linalg.norm(cal.per_pose_before[hold])
+    err = _true_error(robot, out, data, s["q"][hold], s["tips"][hold])
+    rms = float(np.sqrt(np.mean(err**2)))
+    assert before / math.sqrt(hold.size) > 1.0  # the perturbation matters: > 1 mm RMS
+    assert rms < NOISE, rms  # 3D tip error against the truth below the per-axis noise
+    assert load_geometry(out).name == "paper_table1_calibrated"
+    # the encoder zeros of the active joints are identified (true values known)
+    assert np.abs(np.radians(data["theta_zero_offsets_deg"]) - s["thz"]).max() < math.radians(0.02)
+    # the slider zeros cannot be told from a_i along the rail: reported as held
+    assert any("slider_zero_1" in t for t in (h["text"] for h in cal.held))
+    for f in ("report.txt", "report.json", "residuals.png"):
+        assert (tmp_path / "rep" / f).stat().st_size > 0
+
+
+def test_round_trip_in_a_rotated_shifted_tracker_frame(robot, synthetic, tmp_path):
+    """Measurements in a tracker frame: the transform is identified with the geometry."""
+    s = synthetic
+    rot = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()  # tracker -> {s}
+    shift = np.array([100.0, -50.0, 30.0])
+
+    def to_tracker(tip_s):
+        return (tip_s - shift) @ rot
+
+    rng = np.random.default_rng(12)
+    meas = to_tracker(s["tips"]) + rng.normal(0, NOISE, s["tips"].shape)
+    write_measurements(tmp_path / "m.csv", s["q"], meas)
+    out = tmp_path / "cal.toml"
+    data = run_calibration(
+        robot.geometry,
+        tmp_path / "m.csv",
+        out,
+        tracker=True,
+        holdout=0.2,
+        robot=robot,
+        check=False,
+    )
+    cal = data["calibration"]
+    hold = cal.holdout_rows
+    r_id = np.array(data["tracker_to_s"]["rotation"])
+    t_id = np.array(data["tracker_to_s"]["translation_mm"])
+    err = _true_error(
+        robot,
+        out,
+        data,
+        s["q"][hold],
+        to_tracker(s["tips"][hold]),
+        to_frame=lambda tip: (tip - t_id) @ r_id,
+    )
+    assert float(np.sqrt(np.mean(err**2))) < NOISE
+    # the identified transform is the true one up to the gauge (a few tenths of a mm)
+    assert np.abs(r_id - rot).max() < 1e-2 and np.abs(t_id - shift).max() < 2.0
+    # the gauge: a rigid motion of {s} within z_s = 0 cannot be told from the tracker's;
+    # its shift along the rails is one of the slider zeros' combinations, so 3 + 2
+    assert cal.start["parameters"] - cal.start["rank"] == 5
+
+
+def test_unseen_parameters_are_reported_and_held(robot, synthetic, tmp_path):
+    """A designed case: the top never moves, so the top's own parameters only shift one
+    fixed point of {b}; they are reported and held at nominal, not fitted to noise."""
+    s = synthetic
+    rng = np.random.default_rng(13)
+    poses = sample_poses(robot, 40, rng, box=BOX)
+    poses[:, 3:] = robot.home[3:]
+    q = robot.ik(poses)
+    tips, _, ok = cs.measure(robot, s["g"], s["zeros"], s["thz"], q, rng, NOISE)
+    write_measurements(tmp_path / "m.csv", q[ok], tips)
+    data = run_calibration(
+        robot.geometry,
+        tmp_path / "m.csv",
+        tmp_path / "c.toml",
+        holdout=0.0,
+        robot=robot,
+        check=False,
+    )
+    cal = data["calibration"]
+    held = " ".join(h["text"] for h in cal.held)
+    for name in ("r_c", "l_1", "l_2", "theta_zero_1", "theta_zero_2", "theta_zero_3"):
+        assert name in held, name
+    assert len(cal.held) >= 8  # 3 slider zeros + at least 5 top combinations
+    # held directions are exactly at nominal, and the fit still reaches the noise
+    z = cal.theta / cal.problem.scales
+    assert np.abs(cal.start["null_basis"].T @ z).max() < 1e-9
+    assert cal.errors["fit_after"]["rms_mm"] < 2 * NOISE * math.sqrt(3)
+    # what is fitted is determined by the data: every fitted parameter's standard
+    # uncertainty is below one scaled unit (1 mm, 0.57 deg), none a noise-driven blow-up
+    assert (cal.std / cal.problem.scales).max() < 1.0
+    text = (tmp_path / "c.toml").read_text()
+    assert "await the per-leg key top.active_angle_zero_deg" in text
+
+
+def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, tmp_path):
+    rng = np.random.default_rng(5)
+    poses, q, rep = suggest_poses(model, robot, 12, rng, candidates=400)
+    r = robot.ik(poses, check=False)
+    assert (r.status == 0).all()  # every limit holds (the generated IK checks them all)
+    assert np.allclose(r.value, q)
+    assert rep["suggested"]["O1"] > rep["random"]["O1"]
+    assert rep["suggested"]["rank"] == rep["structurally_identifiable"] == model.n - 3
+    # the design's O1 is that of the returned poses (recomputed independently of it)
+    blocks, _ = pose_jacobians(model, robot, q)
+    s = np.linalg.svd(blocks.reshape(-1, model.n), compute_uv=False)[: model.n - 3]
+    o1 = np.exp(np.mean(np.log(s))) / math.sqrt(3 * len(q))
+    assert o1 == pytest.approx(rep["suggested"]["O1"], rel=1e-9)
+    write_measurements(tmp_path / "p.csv", q, None, None, poses)
+    with pytest.raises(CalibrationError, match="missing column"):
+        read_measurements(tmp_path / "p.csv")  # a plan has no measured tips yet
+
+
+def test_tolerance_linearised_against_monte_carlo(robot, model, tmp_path):
+    """The linear figure (Jacobian) against the exact kinematics on the same draws."""
+    f = tmp_path / "t.toml"
+    f.write_text('distribution = "uniform"\nlength_mm = 0.05\nangle_deg = 0.05\n')
+    tol, dist = read_tolerances(f, model.parameters)
+    res = study(robot, tol, dist, n_poses=150, n_linear=400, n_mc=40, seed=2, model=model)
+    mc = res["monte_carlo"]
+    assert mc["p95_mm"] == pytest.approx(mc["linear_paired_p95_mm"], rel=0.05)
+    assert mc["p50_mm"] == pytest.approx(res["linear"]["p50_mm"], rel=0.1)
+    assert abs(sum(d["share"] for d in res["dominant"]) - 1) < 1e-12
+
+
+def test_bad_inputs_name_the_problem(tmp_path, capsys):
+    m = tmp_path / "m.csv"
+    m.write_text("d_1,d_2,d_3,theta_11,theta_21,theta_31,x,y,z\n1,2,3,0,0,0,1,2,oops\n")
+    assert main(["calibrate", "--measurements", str(m), "--out", str(tmp_path / "c.toml")]) == 1
+    assert "row 1, column z: not a number" in capsys.readouterr().err
+    m.write_text("d_1,d_2,d_3,theta_11,theta_21,theta_31,x,y,z,ax,ay,az\n1,2,3,0,0,0,1,2,3,0,0,2\n")
+    with pytest.raises(CalibrationError, match="row 1: the axis"):
+        read_measurements(m)
+    t = tmp_path / "t.toml"
+    t.write_text("length_mm = 0.05\nangle_deg = 0.05\n[parameters]\nrho_9 = 1\n")
+    with pytest.raises(ToleranceError, match="parameters.rho_9: unknown parameter"):
+        read_tolerances(t)
+    t.write_text("length_mm = -1\nangle_deg = 0.05\n")
+    with pytest.raises(ToleranceError, match="length_mm: must be >= 0"):
+        read_tolerances(t)
