@@ -3,12 +3,12 @@
 The symmetric derivation (bottom.py, top.py) is written with one rail direction, one
 top radius and one link length for all legs. Calibration needs the derivative of the
 tool with respect to each leg's own geometry, so this module writes the same loop
-closures (ROBOT.md's per-leg section) with per-leg symbols: rail angles gamma_i
-(u_i = (cos gamma_i, sin gamma_i)), slider zero offsets z_i, base radii r_b,i, base
-angles alpha_i, platform radii r_c,i and angles beta_i, links l_1,i, l_2,i and active
-joint zero offsets o_i (theta_i1 = encoder reading + o_i). The geometry file ties some
-of them together today (one base radius, ...): the parameter table in
-``kinegen.calibration`` says which symbols each file key moves.
+closures (docs/conventions.md, generalised per leg as issue 10 asks) with per-leg
+symbols: rail angles gamma_i (u_i = (cos gamma_i, sin gamma_i)), slider zero offsets
+z_i, base radii r_b,i, base angles alpha_i, platform radii r_c,i and angles beta_i,
+links l_1,i, l_2,i and active joint zero offsets o_i (theta_i1 = encoder reading +
+o_i). The geometry file ties some of them together today (one base radius, ...): the
+parameter table in ``kinegen.calibration`` says which symbols each file key moves.
 
 The unknowns x are the bottom pose (p_x, p_y, phi), the top pose (q_x, q_y, q_z,
 psi_x, psi_y, psi_z, the parasitic terms included) and the passive angles theta_i2: 12
@@ -81,7 +81,7 @@ def rail(i):
 
 
 def bottom_closures():
-    """||p + R(phi) b_i - a_i - (d_i + z_i) u_i||^2 - rho_i^2 (ROBOT.md, per leg)."""
+    """||p + R(phi) b_i - a_i - (d_i + z_i) u_i||^2 - rho_i^2 (per leg)."""
     out = []
     for i in range(3):
         c = sp.Matrix([p_x, p_y]) + rot2(phi) * b[i] - a[i] - (d[i] + slider_zero[i]) * rail(i)

@@ -22,7 +22,7 @@ from kinegen.calibration import (
     write_measurements,
 )
 from kinegen.calibration.fit import pose_jacobians
-from kinegen.cli import main
+from kinegen.cli import EXIT_OUTPUT, EXIT_USAGE, main
 from kinegen.geometry import load_geometry
 from kinegen.reference import sample_poses
 from kinegen.tolerance import ToleranceError, read_tolerances, study
@@ -281,8 +281,12 @@ def test_tolerance_linearised_against_monte_carlo(robot, model, tmp_path):
 def test_bad_inputs_name_the_problem(tmp_path, capsys):
     m = tmp_path / "m.csv"
     m.write_text("d_1,d_2,d_3,theta_11,theta_21,theta_31,x,y,z\n1,2,3,0,0,0,1,2,oops\n")
-    assert main(["calibrate", "--measurements", str(m), "--out", str(tmp_path / "c.toml")]) == 1
+    out = ["--out", str(tmp_path / "c.toml")]
+    assert main(["calibrate", "--measurements", str(m), *out]) == EXIT_USAGE
     assert "row 1, column z: not a number" in capsys.readouterr().err
+    assert main(["calibrate", "--measurements", str(tmp_path / "none.csv"), *out]) == EXIT_OUTPUT
+    assert "none.csv: measurement file not found" in capsys.readouterr().err
+    assert not (tmp_path / "c.toml").exists()
     m.write_text("d_1,d_2,d_3,theta_11,theta_21,theta_31,x,y,z,ax,ay,az\n1,2,3,0,0,0,1,2,3,0,0,2\n")
     with pytest.raises(CalibrationError, match="row 1: the axis"):
         read_measurements(m)

@@ -41,7 +41,7 @@ def read_tolerances(path, parameters=None):
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except FileNotFoundError:
-        raise ToleranceError(f"{src}: file not found") from None
+        raise FileNotFoundError(f"{src}: tolerance file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ToleranceError(f"{src}: invalid TOML: {exc}") from None
     return tolerances_from_dict(data, src, parameters)
@@ -227,7 +227,7 @@ def format_study(res, top=8):
 
 def add_arguments(parser):
     parser.add_argument("--tolerances", required=True, help="tolerance TOML (docs/calibration.md)")
-    parser.add_argument("--out", default="out/tolerance", help="folder (default out/tolerance)")
+    parser.add_argument("--out", help="folder (default: out/tolerance/<geometry name>)")
     parser.add_argument("--poses", type=int, default=400, help="workspace poses (400)")
     parser.add_argument("--samples", type=int, default=2000, help="linearised samples (2000)")
     parser.add_argument("--mc", type=int, default=100, help="Monte Carlo parameter sets (100)")
@@ -248,13 +248,18 @@ def run(args):
     for k in ("poses", "samples", "mc"):
         if getattr(args, k) < 1:
             raise ToleranceError(f"--{k} must be a positive count, got {getattr(args, k)}")
+    from . import progress
+
     t0 = time.time()
+    progress.say("loading the robot and the calibration model")
     robot = Robot(_geometry(args))
     model = Model(robot.geometry)
     tol, dist = read_tolerances(args.tolerances, model.parameters)
+    progress.say(f"tolerance study: {args.poses} poses, {args.mc} Monte Carlo sets")
     res = study(
         robot, tol, dist, args.poses, args.samples, args.mc, args.seed, model, args.max_cond
     )
+    progress.done()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {k: v for k, v in res.items() if k not in ("poses", "rms_pose", "p95_pose")}

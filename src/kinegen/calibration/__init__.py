@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -21,10 +22,19 @@ import numpy as np
 from .fit import TRACKER_NAMES, calibrate, suggest_poses
 from .identify import RCOND
 from .io import geometry_text, read_measurements, write_measurements
-from .model import CalibrationError, Model, Parameter, parameter_table
+from .model import (
+    CalibrationError,
+    CalibrationFailure,
+    CheckFailed,
+    Model,
+    Parameter,
+    parameter_table,
+)
 
 __all__ = [
     "CalibrationError",
+    "CalibrationFailure",
+    "CheckFailed",
     "Model",
     "Parameter",
     "calibrate",
@@ -65,7 +75,7 @@ def check_regenerated(geometry, model, p, q, x_nom, out_root=None):
     r = robot.fk(q_true, check=False)
     bad = np.flatnonzero(np.asarray(r.status) != 0)
     if bad.size:
-        raise CalibrationError(
+        raise CheckFailed(
             f"row {bad[0] + 1}: the regenerated calibrated robot's FK refuses this pose "
             f"(status {int(r.status[bad[0]])}); {bad.size} row(s) in all"
         )
@@ -230,14 +240,17 @@ def run_calibration(
     check: regenerate the calibrated geometry's NumPy module (into regen_root, default the
     user cache) and compare its FK with the calibration model before writing the file.
     """
+    from kinegen import progress
     from kinegen.geometry import geometry_from_dict
     from kinegen.robot import Robot
 
     t0 = time.time()
     q, tip, axis = read_measurements(measurements)
+    progress.say("loading the nominal robot and the calibration model")
     robot = Robot(geometry) if robot is None else robot
     model = Model(geometry)
     hold = _holdout_rows(len(q), holdout, seed)
+    progress.say(f"fitting {model.n + (6 if tracker else 0)} parameters to {len(q)} poses")
     cal = calibrate(model, robot, q, tip, axis, tracker, rcond, hold)
     p = cal.theta[: model.n]
     name = name or f"{geometry.name}_calibrated"
@@ -271,14 +284,16 @@ def run_calibration(
         _, r, t, _ = cal.problem.split(cal.theta)
         data["tracker_to_s"] = {"rotation": r.tolist(), "translation_mm": t.tolist()}
     if check:
+        progress.say("regenerating the calibrated robot to check it")
         diff = check_regenerated(calibrated, model, p, q, model.start(robot, q), regen_root)
         data["regenerated_check_mm"] = diff
         if not diff < CHECK_TOL_MM:
-            raise CalibrationError(
+            raise CheckFailed(
                 f"the regenerated robot of the calibrated geometry disagrees with the "
                 f"calibration model by {diff:.3g} mm (tolerance {CHECK_TOL_MM} mm); "
                 f"nothing written"
             )
+    progress.done()
     Path(out).write_text(text)
     data["seconds"] = round(time.time() - t0, 2)
     data["text"] = (
@@ -360,7 +375,23 @@ def run(args):
         return 0
     if not args.measurements:
         raise CalibrationError("kinegen calibrate needs --measurements (or --suggest-poses N)")
-    data = run_calibration(
+    from kinegen.cli import EXIT_CHECK_FAILED, EXIT_KINEMATICS
+
+    try:
+        data = _run_from_args(geometry, args)
+    except CheckFailed as err:
+        print(f"kinegen calibrate: check failed: {err}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+    except CalibrationFailure as err:
+        print(f"kinegen calibrate: {err}", file=sys.stderr)
+        return EXIT_KINEMATICS
+    print(data["text"])
+    print(f"calibrated geometry written to {args.out} in {data['seconds']} s")
+    return 0
+
+
+def _run_from_args(geometry, args):
+    return run_calibration(
         geometry,
         args.measurements,
         args.out,
@@ -372,6 +403,3 @@ def run(args):
         args.rcond,
         not args.no_check,
     )
-    print(data["text"])
-    print(f"calibrated geometry written to {args.out} in {data['seconds']} s")
-    return 0

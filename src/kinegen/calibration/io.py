@@ -28,9 +28,9 @@ def read_measurements(path):
         with open(path, newline="", encoding="utf-8") as f:
             rows = list(csv.reader(f))
     except FileNotFoundError:
-        raise CalibrationError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CalibrationError(f"{path}: cannot read: {exc}") from None
+        raise FileNotFoundError(f"{path}: measurement file not found") from None
+    except UnicodeDecodeError as exc:
+        raise CalibrationError(f"{path}: not UTF-8 CSV text: {exc}") from None
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if not rows:
         raise CalibrationError(f"{path}: empty file (a header and one row per pose expected)")

@@ -27,7 +27,15 @@ LENGTH, ANGLE = "length", "angle"
 
 
 class CalibrationError(ValueError):
-    """Bad measurements, a pose the model cannot solve, or an impossible request."""
+    """Bad measurements or an impossible request (the CLI's usage error)."""
+
+
+class CalibrationFailure(CalibrationError):
+    """The kinematics failed: a pose the model cannot solve (the CLI's exit status 1)."""
+
+
+class CheckFailed(CalibrationError):
+    """The calibrated file's regenerated robot disagrees with the model (exit status 3)."""
 
 
 @dataclass(frozen=True)
@@ -219,7 +227,7 @@ class Model:
             from kinegen.status import describe_status
 
             i = int(bad[0])
-            raise CalibrationError(
+            raise CalibrationFailure(
                 f"row {i + 1}: the nominal robot's FK refuses these encoder readings "
                 f"({describe_status(int(r.status[i]), int(r.leg[i]), int(r.limit[i]))}); "
                 f"{bad.size} row(s) in all"
@@ -248,7 +256,7 @@ class Model:
         x, ok = self.solve(x, q, np.zeros(self.n))
         if not ok.all():
             i = int(np.flatnonzero(~ok)[0])
-            raise CalibrationError(f"row {i + 1}: the nominal closures do not converge")
+            raise CalibrationFailure(f"row {i + 1}: the nominal closures do not converge")
         return x
 
     def solve(self, x0, q, p, iterations=40, tol=1e-10):
@@ -308,7 +316,7 @@ class Model:
         x, ok = self.solve(x_start, q, p)
         bad = np.flatnonzero(~(ok & self.same_mode(x, x_start, q, p)))
         if bad.size:
-            raise CalibrationError(
+            raise CalibrationFailure(
                 f"row {bad[0] + 1}: the FK of the candidate geometry does not converge in the "
                 f"nominal working mode ({bad.size} row(s)); the geometry has moved too far"
             )
