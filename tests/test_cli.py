@@ -196,3 +196,15 @@ def test_outputs_are_named_by_geometry(command, tmp_path):
         args = cli.parser().parse_args(argv)
         cli._default_out(args)
         assert args.out == f"out/{command}/{name}"
+
+
+def test_backend_names_are_the_backends():
+    from kinegen.backends import BACKENDS
+
+    assert list(cli.BACKEND_NAMES) == list(BACKENDS)
+
+
+def test_help_of_every_subcommand(capsys):
+    for command in ("generate", "build", "ik", "fk", "plan", "simulate", "workspace"):
+        assert main([command, "--help"]) == 0
+        assert "--quiet" in capsys.readouterr().out

@@ -59,6 +59,8 @@ EXTERNAL = {
 POSE_NAMES = ("p_x", "p_y", "phi", "q_z", "psi_x", "psi_y")
 ACTUATOR_NAMES = ("d_1", "d_2", "d_3", "theta_11", "theta_21", "theta_31")
 PARASITIC = ("q_x", "q_y", "psi_z")
+# The backends' names (kinegen.backends.ORDER), without importing their printers (SymPy).
+BACKEND_NAMES = ("python", "c", "casadi")
 TIP = ("tip_x", "tip_y", "tip_z")
 # Angles beyond these (rad) are not poses of this robot: typed in degrees, most likely.
 DEGREE_HINT = {"phi": 2 * math.pi, "psi_x": math.pi / 2, "psi_y": math.pi / 2}
@@ -381,9 +383,13 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------------------- parser
-def parser() -> argparse.ArgumentParser:
-    """The ``kinegen`` argument parser (its subcommands, their options)."""
-    from .backends import BACKENDS
+def parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``kinegen`` argument parser (its subcommands, their options).
+
+    Only the module of the subcommand named in ``argv`` (plan, simulate, workspace) is
+    imported, so that a command's first output is not held up by CasADi or matplotlib
+    imports it does not need; ``argv=None`` imports them all (for --help of each).
+    """
 
     p = _Parser(
         prog="kinegen",
@@ -406,7 +412,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument(
         "--backend",
         action="append",
-        choices=list(BACKENDS),
+        choices=list(BACKEND_NAMES),
         help="only this backend (repeat for several; default: all)",
     )
     g.add_argument(
@@ -434,8 +440,12 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="batch: each row's previous pose is the row before's (a trajectory)",
     )
+    wanted = None if argv is None else [a for a in argv if not a.startswith("-")][:1]
     for name, (module, help_) in EXTERNAL.items():
         s = add(name, None, help_)
+        if wanted is not None and wanted != [name]:
+            s.set_defaults(func=_not_loaded)
+            continue
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError:
@@ -445,6 +455,10 @@ def parser() -> argparse.ArgumentParser:
         if any(a.dest == "out" for a in s._actions):
             s.set_defaults(out=None)  # resolved per geometry: out/<command>/<name>
     return p
+
+
+def _not_loaded(args: argparse.Namespace) -> int:  # pragma: no cover - never chosen
+    raise UsageError("internal: the subcommand's module was not loaded")
 
 
 def _default_out(args: argparse.Namespace) -> None:
@@ -460,7 +474,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .robot import KinematicsError
 
     try:
-        args = parser().parse_args(argv)
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = parser(argv).parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) and usage errors (EXIT_USAGE)
         return int(exc.code or 0)
     _progress.enable(sys.stderr.isatty() and not getattr(args, "quiet", False))
@@ -469,6 +484,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         _default_out(args)
+        if args.command in EXTERNAL:
+            _say(f"{args.command}: {EXTERNAL[args.command][1]}")
         code = args.func(args)
         sys.stdout.flush()
         return code

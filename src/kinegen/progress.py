@@ -10,7 +10,7 @@ import sys
 import time
 
 _enabled = False
-_last = None  # (text, start) of the step announced last
+_start = time.perf_counter()
 
 
 def enable(on: bool = True) -> None:
@@ -24,21 +24,12 @@ def enabled() -> bool:
 
 
 def say(text: str) -> None:
-    """Announce a step that is starting: ``kinegen: <text> ...`` (and how long the
-    previous one took) on stderr, when enabled."""
-    global _last
-    if not _enabled:
-        return
-    now = time.perf_counter()
-    if _last is not None:
-        print(f"  ({now - _last[1]:.1f} s)", file=sys.stderr, flush=True)
-    print(f"kinegen: {text} ...", end="", file=sys.stderr, flush=True)
-    _last = (text, now)
+    """Announce a step that is starting, as one whole line on stderr (so that it never
+    interleaves with a command's own output): ``kinegen [  3.2 s]: <text> ...``."""
+    if _enabled:
+        print(f"kinegen [{time.perf_counter() - _start:5.1f} s]: {text} ...", file=sys.stderr)
+        sys.stderr.flush()
 
 
 def done() -> None:
-    """End the current step's line (its duration), when enabled."""
-    global _last
-    if _enabled and _last is not None:
-        print(f"  ({time.perf_counter() - _last[1]:.1f} s)", file=sys.stderr, flush=True)
-    _last = None
+    """The end of a step (nothing to print: the next line or the output says it)."""
