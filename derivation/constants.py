@@ -10,7 +10,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from kinegen.geometry import home_actuators
+from kinegen.geometry import HOME_MARGIN, GeometryError, geometry_scale, home_actuators
 
 
 def evaluate(kernel, **inputs):
@@ -40,7 +40,17 @@ def solver_constants(geometry, desc):
     th2_home = -np.arccos(ik["k2"]) - ik["elev"]
     par = evaluate(desc.kernel("top_parasitic"), pose=top_home)["parasitic"]
     modes_b = evaluate(desc.kernel("bottom_mode_terms"), d=d_home, pose=np.array(home[:3]))
-    det_top = evaluate(desc.kernel("top_constraints"), theta1=th1_home, theta2=th2_home)["det"]
+    top_c = evaluate(desc.kernel("top_constraints"), theta1=th1_home, theta2=th2_home)
+    det_top = top_c["det"]
+    rows = np.linalg.norm(top_c["D_theta2"], axis=1)
+    rel = abs(det_top[0]) / np.prod(rows) if np.all(rows > 0) else 0.0
+    if not rel >= HOME_MARGIN:  # the loader checks the rest of ROBOT.md's working mode
+        raise GeometryError(
+            g.source,
+            "home",
+            f"the top module is singular at home (type II: relative det dD/dtheta_i2 = "
+            f"{rel:.3g}, needs >= {HOME_MARGIN:g})",
+        )
     psi = np.array([home[4], home[5], par[2]])
     modes_t = evaluate(desc.kernel("top_mode_terms"), theta1=th1_home, theta2=th2_home, psi=psi)
     j_top = evaluate(desc.kernel("top_jacobian"), theta1=th1_home, pose=top_home)["J"]
@@ -74,6 +84,9 @@ def solver_constants(geometry, desc):
         "l_2": g.top.upper_link,
         "needle_length": g.needle_length,
         **bottom_certificate_constants(g),
+        # The geometry's scale over the default's (its longest rod, 250 mm): length
+        # tolerances are written for the default and scaled by this (x1 in mm, x1000 in um).
+        "length_unit": geometry_scale(g) / 250.0,
     }
 
 

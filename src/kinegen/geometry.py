@@ -10,6 +10,7 @@ import hashlib
 import math
 import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -28,7 +29,30 @@ __all__ = [
 
 DEFAULT_SOURCE = "<default: paper_table1>"
 _DEFAULT_RESOURCE = "data/paper_table1.toml"
-_NAME_RE = re.compile(r"[a-z][a-z0-9_]*\Z")
+# Words separated by single underscores: no "__" (reserved in C++, and the header is
+# included from C++), no leading or trailing underscore.
+_NAME_RE = re.compile(r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*\Z")
+NAME_MAX = 32  # characters: file names {name}_kinematics.* and C identifiers stay short
+# The first word after the prefix of every identifier the generated C defines
+# (``{name}_bottom_ik``, ``{NAME}_OK``, ...; tests/test_c_symbols.py checks this list
+# against the generated files). A name may not use one of these as a later word: then
+# two valid names can never give the same symbol (``a`` + ``bottom_ik`` and
+# ``a_bottom`` + ``ik`` would), because the symbol ``n1_f1`` equal to ``n2_f2`` with n2
+# longer needs n2 = n1 + "_" + (the first words of f1).
+RESERVED_WORDS = frozenset(
+    "bad bottom candidate check clip1 continuation copy estimate fail finite fk ik "
+    "jacobian joint k kinematics limit needle newton no ok parasitic polish real "
+    "singular singularity solve3 solved status step top transform unreachable wrap".split()
+)
+MAX_FILE_BYTES = 1 << 20  # a geometry file is ~1.5 kB; anything this large is not one
+# Lengths: the geometry's scale (its longest rod) must lie in [SCALE_MIN, SCALE_MAX],
+# and every length and coordinate within SCALE_MAX: the float build's constants and
+# their squares then stay normal single-precision numbers (FLT_MAX ~ 3.4e38).
+SCALE_MIN, SCALE_MAX = 1e-3, 1e9
+LENGTH_RATIO_MIN = 1e-6  # every part length at least this fraction of the scale
+# Home must be this far from every singularity and limit (relative measures, see
+# _check_home_margins): 1e-3 is ~0.06 deg of a joint angle or 1e-3 of the scale.
+HOME_MARGIN = 1e-3
 _RAIL_WIDTH_RTOL = 1e-6
 # ROBOT.md: sign((B_i - s_i) . u) at home for the default geometry, legs 1, 2, 3.
 DEFAULT_HOME_SIDES = (1, -1, 1)
@@ -110,8 +134,9 @@ class Geometry:
 
 # --------------------------------------------------------------------------- parsing
 
-# The schema: key -> kind. Kinds: "name", "length" (positive number), "number",
-# ("vec", n), ("points", n, m), ("lengths", n), ("ranges", n), "range", "angle90".
+# The schema: key -> kind. Kinds: "name", "length" (positive, within SCALE_MAX),
+# "coordinate" (within SCALE_MAX), "number", ("vec", n), ("points", n, m),
+# ("lengths", n), ("ranges", n), "range", "angle90", "angle180".
 _TOP_LEVEL = {"name": "name", "needle_length": "length"}
 _TABLES = {
     "bottom": {
@@ -133,12 +158,12 @@ _TABLES = {
         "tilt_limit_deg": "angle90",
     },
     "home": {
-        "p_x": "number",
-        "p_y": "number",
-        "phi_deg": "number",
-        "q_z": "number",
-        "psi_x_deg": "number",
-        "psi_y_deg": "number",
+        "p_x": "coordinate",
+        "p_y": "coordinate",
+        "phi_deg": "angle180",
+        "q_z": "coordinate",
+        "psi_x_deg": "angle180",
+        "psi_y_deg": "angle180",
     },
 }
 
@@ -160,13 +185,26 @@ class _Reader:
         # bool is a subclass of int: reject it explicitly.
         if isinstance(x, bool) or not isinstance(x, int | float):
             raise self.fail(key, f"must be a number, got {_type_name(x)} {x!r}")
-        v = float(x)
+        try:
+            v = float(x)
+        except OverflowError:  # a TOML integer beyond float range
+            raise self.fail(
+                key, f"must be a finite number, got an integer of {len(str(x))} digits"
+            ) from None
         if not math.isfinite(v):
             raise self.fail(key, f"must be a finite number, got {v!r}")
         return v
 
-    def length(self, x: Any, key: str) -> float:
+    def coordinate(self, x: Any, key: str) -> float:
         v = self.number(x, key)
+        if abs(v) > SCALE_MAX:
+            raise self.fail(
+                key, f"{v!r} is beyond the length bound {SCALE_MAX:g} (single precision overflows)"
+            )
+        return v
+
+    def length(self, x: Any, key: str) -> float:
+        v = self.coordinate(x, key)
         if v <= 0.0:
             raise self.fail(key, f"must be a positive length, got {v!r}")
         return v
@@ -182,8 +220,12 @@ class _Reader:
         arr = self.array(x, n, key, "numbers")
         return tuple(self.number(v, f"{key}[{i}]") for i, v in enumerate(arr))
 
-    def range_(self, x: Any, key: str) -> Pair:
-        lo, hi = self.vec(x, 2, key)
+    def coords(self, x: Any, n: int, key: str) -> tuple[float, ...]:
+        arr = self.array(x, n, key, "numbers")
+        return tuple(self.coordinate(v, f"{key}[{i}]") for i, v in enumerate(arr))
+
+    def range_(self, x: Any, key: str, coordinate: bool = False) -> Pair:
+        lo, hi = (self.coords if coordinate else self.vec)(x, 2, key)
         if not lo < hi:
             raise self.fail(key, f"must be a range [min, max] with min < max, got [{lo}, {hi}]")
         return (lo, hi)
@@ -201,21 +243,44 @@ class _Reader:
                 raise self.fail(f"{prefix}{k}", "missing key")
         return {k: self.value(x[k], f"{prefix}{k}", kind) for k, kind in schema.items()}
 
+    def name(self, x: str, key: str) -> str:
+        if len(x) > NAME_MAX:
+            raise self.fail(key, f"must be at most {NAME_MAX} characters, got {len(x)}")
+        if not _NAME_RE.match(x):
+            raise self.fail(
+                key,
+                "must be lowercase words [a-z0-9] joined by single underscores, starting "
+                f"with a letter (a C identifier prefix), got {x!r}",
+            )
+        reserved = [w for w in x.split("_")[1:] if w in RESERVED_WORDS]
+        if reserved:
+            raise self.fail(
+                key,
+                f"{x!r}: the word {reserved[0]!r} after the first is reserved (the generated "
+                f"C symbols of two robots could collide: a + bottom_ik = a_bottom + ik)",
+            )
+        return x
+
     def value(self, x: Any, key: str, kind: Any) -> Any:
         if isinstance(kind, dict):
             return self.table(x, key, kind)
         if kind == "name":
             if not isinstance(x, str):
                 raise self.fail(key, f"must be a string, got {_type_name(x)} {x!r}")
-            if not _NAME_RE.match(x):
-                raise self.fail(key, f"must be a C identifier matching [a-z][a-z0-9_]*, got {x!r}")
-            return x
+            return self.name(x, key)
         if kind == "length":
             return self.length(x, key)
         if kind == "number":
             return self.number(x, key)
+        if kind == "coordinate":
+            return self.coordinate(x, key)
         if kind == "range":
             return self.range_(x, key)
+        if kind == "angle180":
+            v = self.number(x, key)
+            if not -180.0 < v < 180.0:
+                raise self.fail(key, f"must be an angle in (-180, 180) degrees, got {v!r}")
+            return v
         if kind == "angle90":
             v = self.number(x, key)
             if not 0.0 < v < 90.0:
@@ -226,7 +291,7 @@ class _Reader:
             return self.vec(x, kind[1], key)
         if tag == "points":
             arr = self.array(x, kind[1], key, "[x, y] points")
-            return tuple(self.vec(p, kind[2], f"{key}[{i}]") for i, p in enumerate(arr))
+            return tuple(self.coords(p, kind[2], f"{key}[{i}]") for i, p in enumerate(arr))
         if tag == "lengths":
             arr = self.array(x, kind[1], key, "lengths")
             return tuple(self.length(v, f"{key}[{i}]") for i, v in enumerate(arr))
@@ -238,7 +303,7 @@ class _Reader:
             return tuple(int(v) for v in arr)
         if tag == "ranges":
             arr = self.array(x, kind[1], key, "[min, max] ranges")
-            return tuple(self.range_(r, f"{key}[{i}]") for i, r in enumerate(arr))
+            return tuple(self.range_(r, f"{key}[{i}]", True) for i, r in enumerate(arr))
         raise AssertionError(kind)  # pragma: no cover
 
 
@@ -303,8 +368,46 @@ def geometry_from_dict(data: dict, source: str, sha256: str) -> Geometry:
         source=source,
         sha256=sha256,
     )
+    _check_scale(geom)
     _check_home_assembly(geom)
+    _check_home_margins(geom)
     return geom
+
+
+def geometry_scale(g: Geometry) -> float:
+    """The geometry's length scale: its longest rod (tolerances are relative to it)."""
+    return max(g.bottom.rod_lengths)
+
+
+def _check_scale(g: Geometry) -> None:
+    scale = geometry_scale(g)
+    if scale < SCALE_MIN:
+        raise GeometryError(
+            g.source,
+            "bottom.rod_lengths",
+            f"the longest rod, {scale!r}, is below the smallest supported scale {SCALE_MIN:g} "
+            "(single precision underflows; use a smaller length unit)",
+        )
+    b, t = g.bottom, g.top
+    parts = [(f"bottom.rod_lengths[{i}]", r) for i, r in enumerate(b.rod_lengths)]
+    parts += [
+        ("bottom.rail_width", b.rail_width),
+        ("top.base_radius", t.base_radius),
+        ("top.platform_radius", t.platform_radius),
+        ("top.lower_link", t.lower_link),
+        ("top.upper_link", t.upper_link),
+        ("needle_length", g.needle_length),
+    ]
+    parts.append(("bottom.platform_joints", sum(math.hypot(*p) for p in b.platform_joints) / 3))
+    for key, v in parts:
+        if v < LENGTH_RATIO_MIN * scale:
+            what = "the platform's mean joint radius" if key.endswith("joints") else "the length"
+            raise GeometryError(
+                g.source,
+                key,
+                f"{what} {v!r} is below {LENGTH_RATIO_MIN:g} of the geometry's scale "
+                f"(the longest rod, {scale!r}): a degenerate robot",
+            )
 
 
 def _from_bytes(raw: bytes, source: str) -> Geometry:
@@ -317,20 +420,52 @@ def _from_bytes(raw: bytes, source: str) -> Geometry:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:  # message carries "(at line L, column C)"
         raise GeometryError(source, None, f"invalid TOML: {exc}") from None
+    except RecursionError:
+        raise GeometryError(
+            source, None, "invalid TOML: arrays or tables nested too deep"
+        ) from None
     return geometry_from_dict(data, source, sha)
 
 
-def load_geometry(path: str | os.PathLike) -> Geometry:
-    """Read and validate a geometry TOML file."""
-    source = os.fspath(path)
+def _read_bounded(source: str) -> bytes:
+    """The bytes of a regular file of at most MAX_FILE_BYTES (no FIFO, device or hang)."""
     try:
-        with open(source, "rb") as f:
-            raw = f.read()
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below.
+        fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
         raise GeometryError(source, None, "file not found") from None
     except OSError as exc:
         raise GeometryError(source, None, f"cannot read file: {exc.strerror or exc}") from None
-    return _from_bytes(raw, source)
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = "a directory" if stat.S_ISDIR(mode) else "not a regular file"
+            raise GeometryError(source, None, f"cannot read file: {kind}")
+        chunks, size = [], 0
+        while size <= MAX_FILE_BYTES:
+            chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        raw = b"".join(chunks)
+    except OSError as exc:
+        raise GeometryError(source, None, f"cannot read file: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if len(raw) > MAX_FILE_BYTES:
+        raise GeometryError(
+            source, None, f"larger than {MAX_FILE_BYTES} bytes: not a geometry file"
+        )
+    return raw
+
+
+def load_geometry(path: str | os.PathLike) -> Geometry:
+    """Read and validate a geometry TOML file (a regular file of at most 1 MiB)."""
+    source = os.fspath(path)
+    if isinstance(source, bytes):
+        source = os.fsdecode(source)
+    return _from_bytes(_read_bounded(source), source)
 
 
 def default_geometry() -> Geometry:
@@ -441,6 +576,110 @@ def _check_home_assembly(g: Geometry) -> None:
                 f"theta_{i + 1}1 = {math.degrees(theta):.4f} deg is outside the limit "
                 f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
             )
+
+
+def _check_home_margins(g: Geometry) -> None:
+    """Home in the working mode, inside every limit, HOME_MARGIN away from singularity.
+
+    Relative measures (ROBOT.md's working mode rules and limits): per bottom leg
+    |c_i . u| / |c_i| (0: the rod is perpendicular to its rail, a type I singularity);
+    det A with its rows divided by |c_i| and its phi column by |b| (type II); each B_i
+    inside the rails by HOME_MARGIN x scale; per top leg sin(theta_i1 - theta_i2) (0: a
+    stretched or folded leg) and the S joint's height above its knee over the link
+    length; the tilt, active angles and strokes inside their limits by the margin.
+    """
+    src, b, t, m = g.source, g.bottom, g.top, HOME_MARGIN
+    scale = geometry_scale(g)
+    px, py, phi = g.home[:3]
+    c, s = math.cos(phi), math.sin(phi)
+    u = b.rail_direction
+    rows = []
+    for i, ((wu, disc), rho) in enumerate(zip(_bottom_home_legs(g), b.rod_lengths, strict=True)):
+        d = wu - b.rod_sides[i] * math.sqrt(max(disc, 0.0))
+        lo, hi = b.stroke[i]
+        if not lo + m * scale <= d <= hi - m * scale:
+            raise GeometryError(
+                src,
+                f"bottom.stroke[{i}]",
+                f"leg {i + 1}: the home slider displacement {d:.6g} is within "
+                f"{m:g} x scale of the stroke's end [{lo}, {hi}]",
+            )
+        along = math.sqrt(max(disc, 0.0)) / rho
+        if along < m:
+            raise GeometryError(
+                src,
+                f"bottom.rod_lengths[{i}]",
+                f"leg {i + 1}: the rod is perpendicular to its rail at home (type I "
+                f"singularity: |c.u|/|c| = {along:.3g} < {m:g})",
+            )
+        bx, by = b.platform_joints[i]
+        rb = (c * bx - s * by, s * bx + c * by)
+        ax, ay = b.slider_reference[i]
+        joint = (px + rb[0], py + rb[1])
+        ci = (joint[0] - ax - d * u[0], joint[1] - ay - d * u[1])
+        rows.append((ci[0] / rho, ci[1] / rho, _cross(rb, ci) / rho))
+        offset, rails = _cross(joint, u), [_cross(a, u) for a in b.slider_reference]
+        if not min(rails) + m * scale < offset < max(rails) - m * scale:
+            raise GeometryError(
+                src,
+                "home",
+                f"leg {i + 1}: the platform joint B_{i + 1} is not inside the rails at home "
+                "(ROBOT.md working mode rule 3)",
+            )
+    b_mean = sum(math.hypot(*p) for p in b.platform_joints) / 3
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = rows
+    det = (
+        a11 * (a22 * a33 - a23 * a32)
+        - a12 * (a21 * a33 - a23 * a31)
+        + a13 * (a21 * a32 - a22 * a31)
+    ) / b_mean
+    if not abs(det) >= m:
+        raise GeometryError(
+            src,
+            "home",
+            f"the bottom module is singular at home (type II: relative det A = {det:.3g}, "
+            f"needs |det| >= {m:g})",
+        )
+    psi_z, tilt, _ = _top_home_rotation(g.home[4], g.home[5])
+    if not math.cos(g.home[4]) + math.cos(g.home[5]) > m:
+        raise GeometryError(src, "home", "cos psi_x + cos psi_y must be > 0 (ROBOT.md top rule 3)")
+    if not tilt <= t.tilt_limit - m:
+        raise GeometryError(
+            src,
+            "top.tilt_limit_deg",
+            f"the home tilt {math.degrees(tilt):.4f} deg is not inside the tilt limit "
+            f"{math.degrees(t.tilt_limit):g} deg",
+        )
+    lo, hi = t.active_angle
+    l1, l2 = t.lower_link, t.upper_link
+    for i, (rho, h) in enumerate(_top_home_legs(g)):
+        theta = _active_angle(l1, l2, rho, h)
+        if theta is None:
+            continue  # reported by _check_home_assembly
+        if not lo + m <= theta <= hi - m:
+            raise GeometryError(
+                src,
+                "top.active_angle_deg",
+                f"top leg {i + 1}: the home active angle {math.degrees(theta):.4f} deg is "
+                f"within {m:g} rad of the limit [{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
+            )
+        knee = (l1 * math.cos(theta), -l1 * math.sin(theta))
+        theta2 = math.atan2(-(h - knee[1]), rho - knee[0])
+        if not math.sin(theta - theta2) >= m:
+            raise GeometryError(
+                src,
+                "home",
+                f"top leg {i + 1}: the knee is not bent outward at home (type I singularity: "
+                f"sin(theta_{i + 1}1 - theta_{i + 1}2) = {math.sin(theta - theta2):.3g} < {m:g})",
+            )
+        if not (h - knee[1]) / l2 >= m or not g.home[3] > 0.0:
+            raise GeometryError(
+                src,
+                "home",
+                f"top leg {i + 1}: the S joint is not above its knee and the base at home "
+                "(ROBOT.md top rule 2)",
+            )
+    del psi_z
 
 
 def home_actuators(

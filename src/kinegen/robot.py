@@ -76,6 +76,16 @@ def _import_module(path: Path, name: str) -> ModuleType:
     return module
 
 
+def _manifest_digest(manifest: Path) -> str | None:
+    """The inputs hash a MANIFEST.json records, or None when missing or unreadable (then
+    the module is regenerated into the cache rather than trusted)."""
+    try:
+        digest = json.loads(manifest.read_text(encoding="utf-8")).get("inputs_sha256")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return digest if isinstance(digest, str) else None
+
+
 def load_numpy_module(geometry: Geometry, out_root: str | Path | None = None) -> ModuleType:
     """Generate (if stale) and import the NumPy module of ``geometry``.
 
@@ -84,8 +94,7 @@ def load_numpy_module(geometry: Geometry, out_root: str | Path | None = None) ->
     """
     digest = render.inputs_hash(geometry)
     if out_root is None:
-        manifest = paths.GENERATED / geometry.name / render.MANIFEST
-        if manifest.is_file() and json.loads(manifest.read_text())["inputs_sha256"] == digest:
+        if _manifest_digest(paths.GENERATED / geometry.name / render.MANIFEST) == digest:
             out_root = paths.GENERATED  # the committed module is current: import it as is
         else:
             out_root = _cache_root() / digest[:16]

@@ -35,7 +35,7 @@ LIMIT_RAIL_REACH = 5  # rod cannot reach its rail
 LIMIT_LEG_REACH = 6  # top leg cannot reach its spherical joint
 LIMIT_NAMES = ("nothing", "slider stroke d_i", "active angle theta_i1", "S-joint cone", "platform tilt", "rod cannot reach its rail", "top leg cannot reach its spherical joint", )
 
-# Geometry constants: limits and the working mode of the home pose (docs/conventions.md).
+# Geometry constants: limits and the working mode of the home pose (ROBOT.md).
 POLY_DEGREE = 4
 ROD_SIDES = numpy.array([1, -1, 1], dtype=float)
 STROKE_MIN = numpy.array([-400.0, -400.0, -400.0])
@@ -61,6 +61,7 @@ L_2 = 200.0
 METRIC_B = 50.0
 METRIC_R_C = 60.0
 NEEDLE_LENGTH = 120.0
+LENGTH_UNIT = 1.0  # longest rod / 250 mm: scales length tolerances
 
 # Solver settings: Newton on the top module, polishing of the bottom roots.
 BLOCK_ROWS = 16384  # rows per block of a long batch (see _in_blocks)
@@ -73,22 +74,13 @@ CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another
 NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
 NEWTON_NEAR = 1e-2  # rad; the ratio test is trusted after a step this small
 POLISH_STEPS = 2
-TRACK_STEPS = 5  # Newton steps from a previous state (bottom_fk with previous)
-EPS = numpy.finfo(float).eps
-DEDUPE_TOL = 1e-8  # mm, rad: two polished candidates closer than this are one
-BOTTOM_GAMMA = 34.0  # the a-posteriori test's constants (constants.py)
-BOTTOM_NOISE = 555000.0
-BOTTOM_STEP_CAP = 2.0
-BOTTOM_RADIUS_CAP = 66.66666666666667
 ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
-RESIDUAL_TOL = 1e-6  # mm^2 of |c_i|^2 - rho_i^2 before the last step: a solution at all
+RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last polish
+DEDUPE_TOL = numpy.array([1e-8 * LENGTH_UNIT, 1e-8 * LENGTH_UNIT, 1e-8])  # mm, mm, rad
 SINGULAR_TOL = 1e-12  # relative determinant
 
 
 class Result(NamedTuple):
-    """A solver's answer: value (NaN on failed rows), and per row the status (OK = 0),
-    the leg to blame and the LIMIT_* code (docs/conventions.md, "Limits")."""
-
     value: numpy.ndarray
     status: numpy.ndarray
     leg: numpy.ndarray  # 1..3 where a leg is to blame, else 0
@@ -1435,61 +1427,18 @@ def _real_roots(coeffs):
     return roots.reshape(coeffs.shape[:-1] + (n + 1,))
 
 
-# A candidate's verdict after its polish (the C backend's KG_NOT_A_SOLUTION, ...).
-NOT_A_SOLUTION, CERTIFIED, UNCERTAIN = 0, 1, 2
+def _polish_bottom(d, pose):
+    """Newton steps on the three loop closures from each candidate pose.
 
-
-def _inv_norm3(J):
-    """||J^-1||_inf of stacks of 3x3 J (largest row sum of |adj J| / |det J|); inf where
-    J is singular or not finite. The inverse's columns are the rows' cross products."""
-    r0, r1, r2 = J[..., 0, :], J[..., 1, :], J[..., 2, :]
-    cols = numpy.stack([numpy.cross(r1, r2), numpy.cross(r2, r0), numpy.cross(r0, r1)], -1)
-    det = (r0 * cols[..., :, 0]).sum(-1)
-    with numpy.errstate(divide="ignore", invalid="ignore"):
-        norm = numpy.abs(cols).sum(-1).max(-1) / numpy.abs(det)
-    return numpy.where((det != 0.0) & numpy.isfinite(det), norm, numpy.inf)
-
-
-def _polish_bottom(d, pose, steps=POLISH_STEPS):
-    """Newton steps on the three loop closures from each candidate pose, and a verdict.
-
-    Returns (pose, verdict, eta, radius). The verdict is a Kantorovich test on the last
-    step, in the variables x = (p_x, p_y, B phi): with J, F at the iterate before it,
-    beta = ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the Lipschitz
-    constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root within eta
-    (mm) of the returned pose and no other within radius = min(1 / (beta gamma), the
-    radius where gamma holds) of the iterate.
+    Returns (pose, F): F is the residual before the last step, which the validity test
+    reads (the last step only shrinks it, so it is not evaluated again).
     """
-    solvable = numpy.ones(pose.shape[:-1], dtype=bool)
-    for _ in range(steps):
+    for _ in range(POLISH_STEPS):
         F, J = bottom_residual(d, pose)
         step = _solve3(J, F)
-        solvable &= numpy.isfinite(step).all(-1)
         pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
     pose[..., 2] = _wrap(pose[..., 2])
-    solution = solvable & (numpy.abs(F) <= RESIDUAL_TOL).all(-1) & numpy.isfinite(pose).all(-1)
-    scaled_J = J * numpy.array([1.0, 1.0, 1.0 / METRIC_B])
-    scaled_step = numpy.abs(step * numpy.array([1.0, 1.0, METRIC_B]))
-    beta = _inv_norm3(scaled_J)
-    with numpy.errstate(invalid="ignore", over="ignore"):
-        eta = scaled_step.max(-1) + beta * EPS * BOTTOM_NOISE
-        certified = (eta <= BOTTOM_STEP_CAP) & (beta * BOTTOM_GAMMA * eta <= 0.25)
-        radius = numpy.minimum(1.0 / (beta * BOTTOM_GAMMA), BOTTOM_RADIUS_CAP)
-    verdict = numpy.where(solution, numpy.where(certified, CERTIFIED, UNCERTAIN), NOT_A_SOLUTION)
-    return pose, verdict, eta, radius
-
-
-def _dedupe(pose, verdict):
-    """Slots polished onto one pose count once (the first kept; certified wins)."""
-    for i in range(1, pose.shape[-2]):
-        for j in range(i):
-            dp = numpy.abs(pose[..., i, :] - pose[..., j, :])
-            dp[..., 2] = numpy.abs(_wrap(pose[..., i, 2] - pose[..., j, 2]))
-            same = (dp < DEDUPE_TOL).all(-1) & (verdict[..., i] > 0) & (verdict[..., j] > 0)
-            upgrade = same & (verdict[..., i] == CERTIFIED) & (verdict[..., j] == UNCERTAIN)
-            pose[..., j, :][upgrade] = pose[..., i, :][upgrade]
-            verdict[..., j][upgrade] = CERTIFIED
-            verdict[..., i][same] = NOT_A_SOLUTION
+    return pose, F
 
 
 def bottom_fk_all(d):
@@ -1497,20 +1446,13 @@ def bottom_fk_all(d):
 
     d: (..., 3). Returns (poses (..., m, 3), valid (..., m) bool, status (...)):
     m = POLY_DEGREE + 1 candidate slots (the last for a root at phi = pi), the real
-    roots polished by Newton, certified and deduplicated; invalid slots hold NaN.
-    SINGULAR where a real root could not be certified (listing the others would
-    present an incomplete set as complete), UNREACHABLE where there is none.
+    roots polished by Newton and deduplicated; invalid slots hold NaN.
     """
-    pose, verdict, status, leg, limit = _bottom_candidates(numpy.asarray(d, dtype=float))
-    _flag(status, leg, limit, (verdict == UNCERTAIN).any(-1), SINGULAR)
-    _flag(status, leg, limit, ~(verdict == CERTIFIED).any(-1), UNREACHABLE)
-    valid = (verdict == CERTIFIED) & (status == OK)[..., None]
-    pose[~valid] = numpy.nan
+    pose, valid, status, _, _ = _bottom_candidates(numpy.asarray(d, dtype=float))
     return pose, valid, status
 
 
 def _bottom_candidates(d):
-    """Polished roots of the polynomial: (pose (..., m, 3), verdict (..., m), status, ...)."""
     status, leg, limit = _check_sliders(d)
     safe = numpy.where(numpy.isfinite(d), d, 0.0)
     coeffs, content = bottom_poly(safe)
@@ -1518,9 +1460,8 @@ def _bottom_candidates(d):
     _flag(status, leg, limit, degenerate, SINGULAR)
     t = _real_roots(coeffs)
     pose = numpy.full(t.shape + (3,), numpy.nan)
-    verdict = numpy.zeros(t.shape, dtype=int)
     valid = (numpy.isfinite(t) | numpy.isinf(t)) & (status == OK)[..., None]
-    # Only the real roots go on: back-substitution, Newton polish, verdict.
+    # Only the real roots go on: back-substitution, Newton polish, residual check.
     dv = numpy.broadcast_to(safe[..., None, :], t.shape + (3,))[valid]
     tv = t[valid]
     at_pi = numpy.isinf(tv)  # leading coefficient 0: phi = pi, p found by Newton
@@ -1530,15 +1471,21 @@ def _bottom_candidates(d):
         p = numpy.where(at_pi[:, None], 0.0, num / den)
     cand = numpy.column_stack([p, numpy.where(at_pi, math.pi, 2.0 * numpy.arctan(tt))])
     good = numpy.isfinite(cand).all(-1)
-    cand, v, _, _ = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
+    cand, F = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
+    good &= (numpy.abs(F) <= RESIDUAL_TOL).all(-1)
     pose[valid] = cand
-    verdict[valid] = numpy.where(good, v, NOT_A_SOLUTION)
-    _dedupe(pose, verdict)
-    return pose, verdict, status, leg, limit
+    valid[valid] = good
+    for i in range(1, t.shape[-1]):  # two roots polished onto one pose count once
+        for j in range(i):
+            same = (numpy.abs(pose[..., i, :] - pose[..., j, :]) < DEDUPE_TOL).all(-1)
+            valid[..., i] &= ~(same & valid[..., j])
+    pose[~valid] = numpy.nan
+    _flag(status, leg, limit, ~valid.any(-1), UNREACHABLE)
+    return pose, valid, status, leg, limit
 
 
 def bottom_working_mode(d, pose):
-    """(..., m) bool: docs/conventions.md's rules 1-3 for candidate poses of sliders d."""
+    """(..., m) bool: ROBOT.md's rules 1-3 for candidate poses of sliders d."""
     side, det_a, offset = bottom_mode_terms(d, pose)
     rule1 = (side * ROD_SIDES > 0.0).all(-1)
     rule2 = det_a[..., 0] * HOME_DET_A_SIGN > 0.0
@@ -1547,7 +1494,7 @@ def bottom_working_mode(d, pose):
 
 
 def bottom_distance(a, b):
-    """docs/conventions.md's pose metric |dp|^2 + (|b| dphi)^2, angles wrapped."""
+    """ROBOT.md's pose metric |dp|^2 + (|b| dphi)^2, angles wrapped."""
     dp = a[..., :2] - b[..., :2]
     dphi = _wrap(a[..., 2] - b[..., 2])
     return (dp**2).sum(-1) + (METRIC_B * dphi) ** 2
@@ -1562,68 +1509,22 @@ def _pick(cands, valid, score):
 def bottom_fk(d, previous=None):
     """Bottom pose (..., 3) of sliders d (..., 3).
 
-    previous=None: the working mode of docs/conventions.md (rules 1-3; if more than one candidate
+    previous=None: the working mode of ROBOT.md (rules 1-3; if more than one candidate
     satisfies them, the one nearest home). previous (..., 3): the real assembly mode
-    nearest to it by docs/conventions.md's metric. SINGULAR where an uncertain candidate (not
-    certified by the polish) would have been chosen.
+    nearest to it by ROBOT.md's metric.
     """
     d = numpy.asarray(d, dtype=float)
-    if previous is None:
-        return _bottom_global(d, HOME_POSE[:3], None)
-    ref = numpy.asarray(previous, dtype=float)
-    status, leg, limit = _check_sliders(d)
-    _flag(status, leg, limit, ~numpy.isfinite(ref).all(-1), BAD_INPUT)
-    tracked, verdict, eta, radius = _bottom_tracked(d, ref, status)
-    # Fast path, provably the global answer: no other solution lies within radius of
-    # the iterate, so one within (radius - 3 eta) / 2 of previous is the nearest of all.
-    with numpy.errstate(invalid="ignore"):
-        near = 2.0 * numpy.sqrt(bottom_distance(tracked, ref)) + 3.0 * eta < radius
-    fast = (verdict == CERTIFIED) & near & (status == OK)
-    if fast.all():
-        return _finish(tracked, status, leg, limit)
-    slow = _bottom_global(d, ref[..., None, :], (tracked, verdict))
-    first = fast | (status != OK)  # the fast path's answer, or a failure found before it
-    return Result(
-        numpy.where(fast[..., None], tracked, slow.value),
-        *(numpy.where(first, f, s) for f, s in zip((status, leg, limit), slow[1:], strict=True)),
-    )
-
-
-def _bottom_tracked(d, ref, status):
-    """Newton from previous on the loop closures: (pose, verdict, eta, radius)."""
-    safe_d = numpy.where(numpy.isfinite(d), d, 0.0)
-    start = numpy.where(numpy.isfinite(ref), ref, 0.0)
-    shape = numpy.broadcast_shapes(safe_d.shape, start.shape)
-    pose, verdict, eta, radius = _polish_bottom(
-        numpy.broadcast_to(safe_d, shape).reshape(-1, 3),
-        numpy.broadcast_to(start, shape).reshape(-1, 3).copy(),
-        TRACK_STEPS,
-    )
-    verdict = numpy.where((status == OK).ravel(), verdict, NOT_A_SOLUTION)
-    rows = shape[:-1]
-    return pose.reshape(shape), verdict.reshape(rows), eta.reshape(rows), radius.reshape(rows)
-
-
-def _bottom_global(d, ref, tracked):
-    """The choice among every polished root (and the tracked candidate, if given)."""
-    cands, verdict, status, leg, limit = _bottom_candidates(d)
-    if tracked is not None:
-        _flag(status, leg, limit, ~numpy.isfinite(ref).all(-1)[..., 0], BAD_INPUT)
-        cands = numpy.concatenate([cands, tracked[0][..., None, :]], -2)
-        verdict = numpy.concatenate([verdict, tracked[1][..., None]], -1)
-        _dedupe(cands, verdict)
+    cands, valid, status, leg, limit = _bottom_candidates(d)
     dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
-    safe = numpy.where((verdict > 0)[..., None], cands, 0.0)
-    usable = verdict > 0
-    if tracked is None:
-        usable = usable & bottom_working_mode(dm, safe)
-    score = bottom_distance(safe, ref)
-    best = numpy.where(usable & (verdict == CERTIFIED), score, numpy.inf).min(-1)
-    doubt = numpy.where(usable & (verdict == UNCERTAIN), score, numpy.inf).min(-1)
-    _flag(status, leg, limit, numpy.isfinite(doubt) & (doubt <= best), SINGULAR)
-    _flag(status, leg, limit, ~(verdict > 0).any(-1), UNREACHABLE)
-    _flag(status, leg, limit, ~numpy.isfinite(best), WRONG_MODE)
-    pose = _pick(safe, usable & (verdict == CERTIFIED), score)
+    safe = numpy.where(valid[..., None], cands, 0.0)
+    if previous is None:
+        valid = valid & bottom_working_mode(dm, safe)
+        ref = HOME_POSE[:3]
+        _flag(status, leg, limit, ~valid.any(-1), WRONG_MODE)
+    else:
+        ref = numpy.asarray(previous, dtype=float)[..., None, :]
+        _flag(status, leg, limit, ~numpy.isfinite(ref).all(-1)[..., 0], BAD_INPUT)
+    pose = _pick(safe, valid, bottom_distance(safe, ref))
     return _finish(pose, status, leg, limit)
 
 
@@ -1658,7 +1559,7 @@ def top_ik_full(pose):
     _flag_top_limits(status, leg, limit, cos_tilt, link_c)
     _flag(status, leg, limit, safe[..., 0] <= 0.0, UNREACHABLE)
     _flag_legs(status, leg, limit, s_above <= 0.0, UNREACHABLE, LIMIT_LEG_REACH)
-    # docs/conventions.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode.
+    # ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode.
     _flag(status, leg, limit, det[..., 0] * HOME_DET_TOP_SIGN <= 0.0, WRONG_MODE)
     _flag(status, leg, limit, ~numpy.isfinite(theta).all(-1), BAD_INPUT)  # overflow
     return _finish(theta, status, leg, limit)
@@ -1749,7 +1650,7 @@ def _top_terms(theta1, theta2):
     """(pose6, in the working mode, cos_tilt, link_c) of solved joints.
 
     One fused kernel of the joints' cos/sin (top_fk_terms: the pose from the joint
-    triangle, docs/conventions.md's rule 1-3 terms, the limit terms) and rule 4's det; the same test
+    triangle, ROBOT.md's rule 1-3 terms, the limit terms) and rule 4's det; the same test
     as top_working_mode, at a third of its kernel evaluations.
     """
     trig = (numpy.cos(theta1), numpy.sin(theta1), numpy.cos(theta2), numpy.sin(theta2))
@@ -1811,7 +1712,7 @@ def top_fk(theta1, previous=None):
     """Top pose (..., 3) = (q_z, psi_x, psi_y) of active angles theta_i1 (..., 3).
 
     Newton from the passive angles of ``previous`` (a top pose, via IK) or from the
-    level-platform seed; the result must satisfy docs/conventions.md's working-mode rules, else
+    level-platform seed; the result must satisfy ROBOT.md's working-mode rules, else
     WRONG_MODE. ``top_fk6`` returns all six (q_x, q_y, q_z, psi_x, psi_y, psi_z).
     """
     r = top_fk6(theta1, previous)
@@ -1819,7 +1720,7 @@ def top_fk(theta1, previous=None):
 
 
 def top_working_mode(theta1, theta2, pose6):
-    """(...) bool: docs/conventions.md's top rules 1-4 for solved joint angles."""
+    """(...) bool: ROBOT.md's top rules 1-4 for solved joint angles."""
     psi = pose6[..., 3:]
     knee, s_above, _, _ = top_mode_terms(theta1, theta2, psi)
     det = top_constraints(theta1, theta2)[2][..., 0]
@@ -1846,7 +1747,7 @@ def top_fk6(theta1, previous=None):
 
 
 def top_distance(a6, b6):
-    """docs/conventions.md's top metric |dq|^2 + (r_c dpsi)^2 over (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
+    """ROBOT.md's top metric |dq|^2 + (r_c dpsi)^2 over (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
     dq = a6[..., :3] - b6[..., :3]
     dpsi = _wrap(a6[..., 3:] - b6[..., 3:])
     return (dq**2).sum(-1) + (METRIC_R_C**2) * (dpsi**2).sum(-1)
