@@ -180,3 +180,38 @@ def test_names(c):
     assert lib.paper_table1_status_name(CODE["WRONG_MODE"]) == b"WRONG_MODE"
     assert lib.paper_table1_status_name(99) == b"?"
     assert lib.paper_table1_limit_name(LIMIT["CONE"]) == b"S-joint cone"
+
+
+def _hostile_rows(rng, n, base, specials):
+    """n rows of base with random entries replaced by specials (NaN, Inf, huge, ...)."""
+    rows = np.tile(base, (n, 1))
+    hit = rng.random(rows.shape) < 0.25
+    rows[hit] = rng.choice(specials, hit.sum())
+    return rows
+
+
+def test_fk_nearest_hostile_previous_c_equals_numpy(c, kin):
+    """C and NumPy give the same (status, leg, limit) on the same hostile rows: a
+    previous state that is non-finite (top part too) or beyond PREVIOUS_*_MAX is
+    BAD_INPUT; one far but within the bounds still picks the nearest mode."""
+    pose, q = _home(kin)
+    rng = np.random.default_rng(99)
+    specials = [np.nan, np.inf, -np.inf, 1e308, -1e308, 1e300, 2e4, 9e3, -9e3, 0.0, 1e-300]
+    prev = _hostile_rows(rng, 3000, pose, specials)
+    qs = _hostile_rows(rng, 3000, q, [np.nan, np.inf, 1e308, 0.0, -0.5, q[0]])
+    qs[::2] = q  # half with good actuators: the previous state decides
+    got = c.batch("fk_nearest", qs, prev)
+    ref = kin.fk(qs, prev)
+    np.testing.assert_array_equal(got.status, ref.status)
+    np.testing.assert_array_equal(got.leg, ref.leg)
+    np.testing.assert_array_equal(got.limit, ref.limit)
+    ok = got.status == CODE["OK"]
+    assert 100 < ok.sum() < 2900
+    np.testing.assert_allclose(got.values[0][ok], ref.value[ok], atol=1e-9)
+    # The reproducer: before, both returned OK with the other assembly mode.
+    for previous in [(0, 1e308, 0, 250, 0, 0), (0, 0, 0, np.nan, 0, 0), (0, 0, 0, 250, np.inf, 0)]:
+        _expect(c, "fk_nearest", [q, np.array(previous)], "BAD_INPUT")
+        _numpy_says(kin.fk(q, np.array(previous)), "BAD_INPUT")
+    # Far but within the bound (1e4 mm): still the mode nearest to it, the working one.
+    far, status, _, _ = c.call("fk_nearest", q, np.array([0.0, 9e3, 0.0, 250.0, 0.0, 0.0]))
+    assert status == CODE["OK"] and np.max(np.abs(far - pose)) < 1e-9

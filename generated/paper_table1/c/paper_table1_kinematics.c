@@ -98,6 +98,10 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define L_1 KG_C(200.0)
 #define L_2 KG_C(200.0)
 #define LENGTH_UNIT KG_C(1.0) /* longest rod / 250 mm: scales length tolerances */
+/* A previous state beyond these (mm, rad) is BAD_INPUT: it says nothing about the mode
+ * and its distance would overflow (NumPy: PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX). */
+#define PREVIOUS_LENGTH_MAX (KG_C(1e4) * LENGTH_UNIT)
+#define PREVIOUS_ANGLE_MAX KG_C(1e4)
 #define CONTINUATION_STEPS 8
 #define POLY_DEGREE 4
 
@@ -1899,6 +1903,19 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 
+/* A previous state is finite and within PREVIOUS_*_MAX (lengths where length[i]). */
+static int paper_table1_previous_ok(const kg_real prev[3], const int length[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        const kg_real bound = length[i] ? PREVIOUS_LENGTH_MAX : PREVIOUS_ANGLE_MAX;
+        if (!(KG_FABS(prev[i]) <= bound)) { /* NaN fails too */
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* |dp|^2 + (|b| dphi)^2, angles wrapped. */
 static kg_real paper_table1_bottom_distance(const kg_real a[3], const kg_real b[3])
 {
@@ -1918,7 +1935,8 @@ static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], in
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    if (!mode_only && !paper_table1_finite(ref, 3)) {
+    static const int lengths[3] = {1, 1, 0};
+    if (!mode_only && !paper_table1_previous_ok(ref, lengths)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     for (i = 0; i < n; ++i) {
@@ -2282,7 +2300,11 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
     paper_table1_top_terms limits;
     paper_table1_solved sv;
     int status, mode, iters;
-    if (previous != 0) {
+    static const int lengths[3] = {1, 0, 0};
+    if (previous != 0 && !paper_table1_previous_ok(previous, lengths)) {
+        /* A bad previous state: a NaN seed, BAD_INPUT after theta1's checks (as NumPy). */
+        seed[0] = seed[1] = seed[2] = (kg_real)NAN;
+    } else if (previous != 0) {
         /* The seed: passive angles of the previous pose, the estimate when its IK fails. */
         if (paper_table1_top_ik_full(previous, prev_theta, 0) == PAPER_TABLE1_OK) {
             paper_table1_copy(seed, prev_theta + 3, 3);

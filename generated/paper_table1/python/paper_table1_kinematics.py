@@ -15,6 +15,8 @@ from typing import NamedTuple
 
 import numpy
 
+from kinegen.arrays import rows as _rows
+
 # Status codes (kinegen.status), the same numbers in every backend.
 OK = 0  # success
 BAD_INPUT = 1  # an input is NaN or Inf
@@ -62,6 +64,10 @@ METRIC_B = 50.0
 METRIC_R_C = 60.0
 NEEDLE_LENGTH = 120.0
 LENGTH_UNIT = 1.0  # longest rod / 250 mm: scales length tolerances
+# A previous state beyond these bounds (mm, rad) is BAD_INPUT: it carries no information
+# about the mode and its distance would overflow (the same rule in C).
+PREVIOUS_LENGTH_MAX = 1e4 * LENGTH_UNIT
+PREVIOUS_ANGLE_MAX = 1e4
 
 # Solver settings: Newton on the top module, polishing of the bottom roots.
 BLOCK_ROWS = 16384  # rows per block of a long batch (see _in_blocks)
@@ -1330,19 +1336,23 @@ def _flag_legs(status, leg, limit, bad, code, limit_code):
         _flag(status, leg, limit, bad[..., i], code, i + 1, limit_code)
 
 
-def _in_blocks(solver):
+def _in_blocks(function, argument):
     """Run ``solver(x, previous=None)`` over blocks of BLOCK_ROWS rows of a long batch.
 
     Each block's temporaries stay in the CPU caches: on 1e5 rows IK ran 1.3-1.5x and FK
     about 1.15x faster in blocks of 16384 than in one call. Rows are independent, so the
-    result is the same; ``previous`` is broadcast against ``x`` first.
+    result is the same; ``previous`` is broadcast against ``x`` first. The arguments are
+    checked first (named ``function``'s ``argument`` and ``previous`` in errors).
     """
+    return functools.partial(_blocks, function=function, argument=argument)
 
+
+def _blocks(solver, function, argument):
     @functools.wraps(solver)
     def run(x, previous=None):
-        x = numpy.asarray(x, dtype=float)
+        x = _rows(x, argument, 6, function)
+        previous = _rows(previous, "previous", 6, function, optional=True)
         if previous is not None:
-            previous = numpy.asarray(previous, dtype=float)
             batch = numpy.broadcast_shapes(x.shape[:-1], previous.shape[:-1])
             previous = numpy.broadcast_to(previous, batch + previous.shape[-1:])
             x = numpy.broadcast_to(x, batch + x.shape[-1:])
@@ -1376,7 +1386,7 @@ def _wrap(angle):
 # ---------------------------------------------------------------- bottom module
 def bottom_ik(pose):
     """Slider displacements d (..., 3) of bottom poses (p_x, p_y, phi) (..., 3)."""
-    pose = numpy.asarray(pose, dtype=float)
+    pose = _rows(pose, "pose", 3, "bottom_ik")
     status, leg, limit = _new_status(pose.shape[:-1])
     _flag(status, leg, limit, ~numpy.isfinite(pose).all(-1), BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, 0.0)
@@ -1448,13 +1458,14 @@ def bottom_fk_all(d):
     m = POLY_DEGREE + 1 candidate slots (the last for a root at phi = pi), the real
     roots polished by Newton and deduplicated; invalid slots hold NaN.
     """
-    pose, valid, status, _, _ = _bottom_candidates(numpy.asarray(d, dtype=float))
+    pose, valid, status, _, _ = _bottom_candidates(_rows(d, "d", 3, "bottom_fk_all"))
     return pose, valid, status
 
 
 def _bottom_candidates(d):
     status, leg, limit = _check_sliders(d)
-    safe = numpy.where(numpy.isfinite(d), d, 0.0)
+    # Rows already failed (NaN, or beyond a stroke: 1e308 would overflow the polynomial).
+    safe = numpy.where((status == OK)[..., None], d, 0.0)
     coeffs, content = bottom_poly(safe)
     degenerate = numpy.abs(content[..., 0]) <= SINGULAR_TOL * (1.0 + numpy.abs(safe).max(-1)) ** 2
     _flag(status, leg, limit, degenerate, SINGULAR)
@@ -1506,6 +1517,12 @@ def _pick(cands, valid, score):
     return numpy.take_along_axis(cands, best[..., None, None], -2)[..., 0, :]
 
 
+def _previous_ok(previous, *bounds):
+    """(...,) bool: a previous state that is finite and within PREVIOUS_*_MAX."""
+    with numpy.errstate(invalid="ignore"):
+        return (numpy.abs(previous) <= numpy.array(bounds)).all(-1)
+
+
 def bottom_fk(d, previous=None):
     """Bottom pose (..., 3) of sliders d (..., 3).
 
@@ -1513,7 +1530,8 @@ def bottom_fk(d, previous=None):
     satisfies them, the one nearest home). previous (..., 3): the real assembly mode
     nearest to it by ROBOT.md's metric.
     """
-    d = numpy.asarray(d, dtype=float)
+    d = _rows(d, "d", 3, "bottom_fk")
+    previous = _rows(previous, "previous", 3, "bottom_fk", optional=True)
     cands, valid, status, leg, limit = _bottom_candidates(d)
     dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
     safe = numpy.where(valid[..., None], cands, 0.0)
@@ -1522,8 +1540,9 @@ def bottom_fk(d, previous=None):
         ref = HOME_POSE[:3]
         _flag(status, leg, limit, ~valid.any(-1), WRONG_MODE)
     else:
-        ref = numpy.asarray(previous, dtype=float)[..., None, :]
-        _flag(status, leg, limit, ~numpy.isfinite(ref).all(-1)[..., 0], BAD_INPUT)
+        bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX)
+        _flag(status, leg, limit, bad, BAD_INPUT)
+        ref = numpy.where(bad[..., None], 0.0, previous)[..., None, :]
     pose = _pick(safe, valid, bottom_distance(safe, ref))
     return _finish(pose, status, leg, limit)
 
@@ -1543,7 +1562,7 @@ def _flag_top_limits(status, leg, limit, cos_tilt, link_c):
 
 def top_ik_full(pose):
     """Active and passive angles (..., 6) = theta_i1, theta_i2 of top poses (q_z, psi_x, psi_y)."""
-    pose = numpy.asarray(pose, dtype=float)
+    pose = _rows(pose, "pose", 3, "top_ik_full")
     status, leg, limit = _new_status(pose.shape[:-1])
     _flag(status, leg, limit, ~numpy.isfinite(pose).all(-1), BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, HOME_POSE[3:])
@@ -1567,7 +1586,7 @@ def top_ik_full(pose):
 
 def top_ik(pose):
     """Active angles theta_i1 (..., 3) of top poses (q_z, psi_x, psi_y) (..., 3)."""
-    r = top_ik_full(pose)
+    r = top_ik_full(_rows(pose, "pose", 3, "top_ik"))
     return Result(r.value[..., :3], r.status, r.leg, r.limit)
 
 
@@ -1682,7 +1701,8 @@ def top_fk_joints(theta1, seed=None):
     seed given: at most NEWTON_SEEDED_MAX_ITER iterations. seed None: ``estimate_seed``,
     and where Newton lands outside the working mode, a continuation from home. Returns (theta1, theta2, status, leg, limit).
     """
-    theta1 = numpy.asarray(theta1, dtype=float)
+    theta1 = _rows(theta1, "theta1", 3, "top_fk_joints")
+    seed = _rows(seed, "seed", 3, "top_fk_joints", optional=True)
     batch = theta1.shape[:-1]
     status, leg, limit = _new_status(batch)
     _flag(status, leg, limit, ~numpy.isfinite(theta1).all(-1), BAD_INPUT)
@@ -1691,7 +1711,7 @@ def top_fk_joints(theta1, seed=None):
     safe1 = numpy.where(numpy.isfinite(theta1), theta1, HOME_ACTUATORS[3:]).reshape(-1, 3)
     given = seed is not None
     if given:
-        seed = numpy.broadcast_to(numpy.asarray(seed, dtype=float), batch + (3,))
+        seed = numpy.broadcast_to(seed, batch + (3,))
         theta2 = numpy.array(seed, dtype=float).reshape(-1, 3)
     else:
         theta2 = estimate_seed(safe1)
@@ -1715,7 +1735,7 @@ def top_fk(theta1, previous=None):
     level-platform seed; the result must satisfy ROBOT.md's working-mode rules, else
     WRONG_MODE. ``top_fk6`` returns all six (q_x, q_y, q_z, psi_x, psi_y, psi_z).
     """
-    r = top_fk6(theta1, previous)
+    r = top_fk6(_rows(theta1, "theta1", 3, "top_fk"), _rows(previous, "previous", 3, "top_fk", optional=True))
     return Result(r.value[..., 2:5], r.status, r.leg, r.limit)
 
 
@@ -1731,15 +1751,17 @@ def top_working_mode(theta1, theta2, pose6):
 
 
 def top_fk6(theta1, previous=None):
-    seed, bad_previous = None, False
+    theta1 = _rows(theta1, "theta1", 3, "top_fk6")
+    previous = _rows(previous, "previous", 3, "top_fk6", optional=True)
+    seed = None
     if previous is not None:
-        previous = numpy.asarray(previous, dtype=float)
-        bad_previous = ~numpy.isfinite(previous).all(-1)
-        prev = top_ik_full(previous)
+        # A bad previous state: a NaN seed, BAD_INPUT after theta1's own checks (as C).
+        bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX, PREVIOUS_ANGLE_MAX)
+        prev = top_ik_full(numpy.where(bad[..., None], HOME_POSE[3:], previous))
         guess = estimate_seed(numpy.where(numpy.isfinite(theta1), theta1, 0.0))
         seed = numpy.where(prev.status[..., None] == OK, prev.value[..., 3:], guess)
+        seed = numpy.where(bad[..., None], numpy.nan, seed)
     theta1, theta2, status, leg, limit = top_fk_joints(theta1, seed)
-    _flag(status, leg, limit, bad_previous, BAD_INPUT)
     pose6, mode, cos_tilt, link_c = _top_terms(theta1, theta2)
     _flag(status, leg, limit, ~mode, WRONG_MODE)
     _flag_top_limits(status, leg, limit, cos_tilt, link_c)
@@ -1761,7 +1783,7 @@ def _merge(rb, rt, value):
     return _finish(value, status, leg, limit)
 
 
-@_in_blocks
+@_in_blocks("ik", "pose")
 def _ik_rows(pose, _previous=None):
     rb, rt = bottom_ik(pose[..., :3]), top_ik(pose[..., 3:])
     return _merge(rb, rt, numpy.concatenate([rb.value, rt.value], -1))
@@ -1776,32 +1798,45 @@ def ik(pose):
     return _ik_rows(pose)
 
 
-@_in_blocks
+@_in_blocks("fk", "q")
 def fk(q, previous=None):
     """Poses (..., 6) of actuators (..., 6): the working mode, or nearest ``previous``."""
-    q = numpy.asarray(q, dtype=float)
     prev_b = prev_t = None
     if previous is not None:
-        previous = numpy.asarray(previous, dtype=float)
         prev_b, prev_t = previous[..., :3], previous[..., 3:]
     rb, rt = bottom_fk(q[..., :3], prev_b), top_fk(q[..., 3:], prev_t)
     return _merge(rb, rt, numpy.concatenate([rb.value, rt.value], -1))
 
 
 def parasitic(pose):
-    """(q_x, q_y, psi_z) (..., 3) of poses (..., 6) (or top poses (..., 3))."""
-    pose = numpy.asarray(pose, dtype=float)
-    return top_parasitic(pose[..., -3:])[0]
+    """(q_x, q_y, psi_z) (..., 3) of poses (..., 6) (or top poses (..., 3)).
+
+    No status: a NaN or Inf input (or an overflow) raises ArrayInputError.
+    """
+    try:
+        n = 3 if numpy.shape(pose)[-1:] == (3,) else 6
+    except ValueError:  # ragged: let _rows say so
+        n = 6
+    pose = _rows(pose, "pose", n, "parasitic", finite=True)
+    return _finite_out(top_parasitic(pose[..., -3:])[0], "parasitic")
+
+
+def _finite_out(value, function):
+    if not numpy.isfinite(value).all():
+        raise ArithmeticError(f"{function}: the result overflows (inputs too large)")
+    return value
 
 
 def transform(pose):
-    """T_sc (..., 4, 4) of poses (..., 6)."""
-    return robot_transform(pose)[0]
+    """T_sc (..., 4, 4) of poses (..., 6). NaN or Inf input raises ArrayInputError."""
+    pose = _rows(pose, "pose", 6, "transform", finite=True)
+    return _finite_out(robot_transform(pose)[0], "transform")
 
 
 def needle_tip(pose):
-    """Needle tip (..., 3) in {s} of poses (..., 6)."""
-    return robot_transform(pose)[1]
+    """Needle tip (..., 3) in {s} of poses (..., 6). NaN or Inf input raises ArrayInputError."""
+    pose = _rows(pose, "pose", 6, "needle_tip", finite=True)
+    return _finite_out(robot_transform(pose)[1], "needle_tip")
 
 
 def jacobian(q, pose):
@@ -1811,7 +1846,8 @@ def jacobian(q, pose):
     (omega_s, v_tip) = J_twist q_dot, and dets (..., 4) = det of the bottom type II,
     bottom type I, top type II and top type I constraint Jacobians (zero: singular).
     """
-    q, pose = numpy.asarray(q, dtype=float), numpy.asarray(pose, dtype=float)
+    q = _rows(q, "q", 6, "jacobian", finite=True)
+    pose = _rows(pose, "pose", 6, "jacobian", finite=True)
     jb, db_x, db_d = bottom_jacobian(q[..., :3], pose[..., :3])
     jt, dt_x, dt_t = top_jacobian(q[..., 3:], pose[..., 3:])
     batch = jb.shape[:-2]
