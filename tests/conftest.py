@@ -1,3 +1,4 @@
+import os
 from pathlib import Path
 
 import numpy as np
@@ -29,3 +30,27 @@ def any_robot(request, robot, asym_robot):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+# CI installs every toolchain the tests use (.ci/install-toolchains.sh): there a skipped
+# test means a missing install step, so with CI=true every skip is reported as a failure.
+_CI = os.environ.get("CI") == "true"
+
+
+def _fail_skip(report):
+    if _CI and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr
+        report.outcome = "failed"
+        report.longrepr = f"CI=true: a skipped test fails here (toolchain missing?): {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    _fail_skip(outcome.get_result())
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    _fail_skip(outcome.get_result())

@@ -116,3 +116,12 @@ def test_rows_helper():
         rows([[1, 2, 3], [1]], "x", 3, "f")
     with pytest.raises(ValueError):  # ArrayInputError is a ValueError (the CLI's exit 1)
         rows(None, "x", 3, "f")
+
+
+def test_nan_rows_opt_in_passes_failed_rows(robot):
+    pose = np.tile(robot.home, (3, 1))
+    pose[1, 0] = np.nan
+    tip = robot.needle_tip(pose, nan_rows=True)
+    assert np.isnan(tip[1]).all() and np.isfinite(tip[[0, 2]]).all()
+    np.testing.assert_allclose(tip[0], [0.0, 0.0, 250.0 + robot.kin.NEEDLE_LENGTH])
+    assert np.isnan(robot.transform(pose, nan_rows=True)[1]).all()

@@ -33,16 +33,15 @@ _DEFAULT_RESOURCE = "data/paper_table1.toml"
 # included from C++), no leading or trailing underscore.
 _NAME_RE = re.compile(r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*\Z")
 NAME_MAX = 32  # characters: file names {name}_kinematics.* and C identifiers stay short
-# The first word after the prefix of every identifier the generated C defines
+# The first word after the prefix of every identifier the generated C header declares
 # (``{name}_bottom_ik``, ``{NAME}_OK``, ...; tests/test_c_symbols.py checks this list
-# against the generated files). A name may not use one of these as a later word: then
-# two valid names can never give the same symbol (``a`` + ``bottom_ik`` and
-# ``a_bottom`` + ``ik`` would), because the symbol ``n1_f1`` equal to ``n2_f2`` with n2
-# longer needs n2 = n1 + "_" + (the first words of f1).
+# against the header and that the library defines no other external symbol). A name
+# may not use one of these as a later word: then two valid names never give the same
+# symbol (``a`` + ``bottom_ik`` and ``a_bottom`` + ``ik`` would), because ``n1_f1`` equal
+# to ``n2_f2`` with n2 longer needs n2 = n1 + "_" + (the first words of f1).
 RESERVED_WORDS = frozenset(
-    "bad bottom candidate check clip1 continuation copy estimate fail finite fk ik "
-    "jacobian joint k kinematics limit needle newton no ok parasitic polish real "
-    "singular singularity solve3 solved status step top transform unreachable wrap".split()
+    "bad bottom fail fk ik jacobian joint kinematics limit needle newton no ok parasitic "
+    "real singular singularity status top transform unreachable wrong".split()
 )
 MAX_FILE_BYTES = 1 << 20  # a geometry file is ~1.5 kB; anything this large is not one
 # Lengths: the geometry's scale (its longest rod) must lie in [SCALE_MIN, SCALE_MAX],

@@ -215,21 +215,23 @@ class Robot:
         r = self.kin.fk(q, previous)
         return _raise_on_failure("FK", r) if check else r
 
-    def parasitic(self, pose: ArrayLike) -> NDArray[np.float64]:
+    # No status for these: NaN/Inf input raises kinegen.arrays.ArrayInputError, unless
+    # nan_rows=True (a batch's failed rows then come out as NaN rows).
+    def parasitic(self, pose: ArrayLike, nan_rows: bool = False) -> NDArray[np.float64]:
         """(q_x, q_y, psi_z) following from the pose."""
-        return self.kin.parasitic(pose)
+        return self.kin.parasitic(pose, nan_rows)
 
-    def transform(self, pose: ArrayLike) -> NDArray[np.float64]:
+    def transform(self, pose: ArrayLike, nan_rows: bool = False) -> NDArray[np.float64]:
         """T_sc (..., 4, 4)."""
-        return self.kin.transform(pose)
+        return self.kin.transform(pose, nan_rows)
 
-    def needle_tip(self, pose: ArrayLike) -> NDArray[np.float64]:
+    def needle_tip(self, pose: ArrayLike, nan_rows: bool = False) -> NDArray[np.float64]:
         """Needle tip in {s} (..., 3)."""
-        return self.kin.needle_tip(pose)
+        return self.kin.needle_tip(pose, nan_rows)
 
-    def jacobian(self, q: ArrayLike, pose: ArrayLike) -> tuple[Any, Any, Any]:
+    def jacobian(self, q: ArrayLike, pose: ArrayLike, nan_rows: bool = False) -> tuple[Any, Any, Any]:
         """(J_pose, J_twist, dets): see the generated module's ``jacobian``."""
-        return self.kin.jacobian(q, pose)
+        return self.kin.jacobian(q, pose, nan_rows)
 
     def conditioning(self, q: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
         """Condition numbers (..., 2) of the bottom and top pose Jacobians.

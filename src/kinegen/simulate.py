@@ -93,7 +93,9 @@ def pose_errors(robot, commanded, recovered):
     """Per-coordinate errors (N, 6) in mm and deg, and the needle-tip error (N,) in mm."""
     err = recovered - commanded
     err[:, ANGLES] = np.degrees((err[:, ANGLES] + math.pi) % (2 * math.pi) - math.pi)
-    tip = np.linalg.norm(robot.needle_tip(recovered) - robot.needle_tip(commanded), axis=-1)
+    # Rows whose FK failed are NaN: their tip error is NaN too (counted as failures).
+    tip_rec = robot.needle_tip(recovered, nan_rows=True)
+    tip = np.linalg.norm(tip_rec - robot.needle_tip(commanded, nan_rows=True), axis=-1)
     return np.abs(err), tip
 
 

@@ -1808,46 +1808,54 @@ def fk(q, previous=None):
     return _merge(rb, rt, numpy.concatenate([rb.value, rt.value], -1))
 
 
-def parasitic(pose):
+def parasitic(pose, nan_rows=False):
     """(q_x, q_y, psi_z) (..., 3) of poses (..., 6) (or top poses (..., 3)).
 
-    No status: a NaN or Inf input (or an overflow) raises ArrayInputError.
+    No status: a NaN or Inf input raises ArrayInputError (an overflow ArithmeticError);
+    ``nan_rows=True`` lets such rows (failed rows of a batch) through as NaN rows.
     """
     try:
         n = 3 if numpy.shape(pose)[-1:] == (3,) else 6
     except ValueError:  # ragged: let _rows say so
         n = 6
-    pose = _rows(pose, "pose", n, "parasitic", finite=True)
-    return _finite_out(top_parasitic(pose[..., -3:])[0], "parasitic")
+    pose = _rows(pose, "pose", n, "parasitic", finite=not nan_rows)
+    return _finite_out(top_parasitic(pose[..., -3:])[0], "parasitic", pose)
 
 
-def _finite_out(value, function):
-    if not numpy.isfinite(value).all():
+def _finite_out(value, function, *inputs):
+    """value, or ArithmeticError on overflow; rows with a non-finite input all NaN."""
+    bad = numpy.zeros(inputs[0].shape[:-1], dtype=bool)
+    for x in inputs:
+        bad = bad | ~numpy.isfinite(x).all(-1)
+    value = numpy.array(value, dtype=float, copy=True)
+    value[bad] = numpy.nan
+    if not numpy.isfinite(value[~bad]).all():
         raise ArithmeticError(f"{function}: the result overflows (inputs too large)")
     return value
 
 
-def transform(pose):
-    """T_sc (..., 4, 4) of poses (..., 6). NaN or Inf input raises ArrayInputError."""
-    pose = _rows(pose, "pose", 6, "transform", finite=True)
-    return _finite_out(robot_transform(pose)[0], "transform")
+def transform(pose, nan_rows=False):
+    """T_sc (..., 4, 4) of poses (..., 6). NaN or Inf input: as ``parasitic``."""
+    pose = _rows(pose, "pose", 6, "transform", finite=not nan_rows)
+    return _finite_out(robot_transform(pose)[0], "transform", pose)
 
 
-def needle_tip(pose):
-    """Needle tip (..., 3) in {s} of poses (..., 6). NaN or Inf input raises ArrayInputError."""
-    pose = _rows(pose, "pose", 6, "needle_tip", finite=True)
-    return _finite_out(robot_transform(pose)[1], "needle_tip")
+def needle_tip(pose, nan_rows=False):
+    """Needle tip (..., 3) in {s} of poses (..., 6). NaN or Inf input: as ``parasitic``."""
+    pose = _rows(pose, "pose", 6, "needle_tip", finite=not nan_rows)
+    return _finite_out(robot_transform(pose)[1], "needle_tip", pose)
 
 
-def jacobian(q, pose):
+def jacobian(q, pose, nan_rows=False):
     """Velocity Jacobians at actuators q (..., 6) and the matching pose (..., 6).
 
     Returns (J_pose, J_twist, dets): pose_dot = J_pose q_dot (block diagonal),
     (omega_s, v_tip) = J_twist q_dot, and dets (..., 4) = det of the bottom type II,
     bottom type I, top type II and top type I constraint Jacobians (zero: singular).
+    NaN or Inf input raises ArrayInputError; ``nan_rows=True`` gives NaN rows instead.
     """
-    q = _rows(q, "q", 6, "jacobian", finite=True)
-    pose = _rows(pose, "pose", 6, "jacobian", finite=True)
+    q = _rows(q, "q", 6, "jacobian", finite=not nan_rows)
+    pose = _rows(pose, "pose", 6, "jacobian", finite=not nan_rows)
     jb, db_x, db_d = bottom_jacobian(q[..., :3], pose[..., :3])
     jt, dt_x, dt_t = top_jacobian(q[..., 3:], pose[..., 3:])
     batch = jb.shape[:-2]
@@ -1855,4 +1863,8 @@ def jacobian(q, pose):
     j_pose[..., :3, :3], j_pose[..., 3:, 3:] = jb, jt
     j_twist = robot_twist_map(pose)[0] @ j_pose
     dets = numpy.concatenate([db_x, db_d, dt_x, dt_t], -1)
+    if nan_rows:  # no overflow test: J is unbounded at a singularity (dets say so)
+        bad = ~(numpy.isfinite(q).all(-1) & numpy.isfinite(pose).all(-1))
+        for out in (j_pose, j_twist, dets):
+            out[bad] = numpy.nan
     return j_pose, j_twist, dets
