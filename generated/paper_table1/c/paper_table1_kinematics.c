@@ -11,6 +11,16 @@
 #include <float.h>
 #include <math.h>
 
+/* -ffast-math, -Ofast and -ffinite-math-only (MSVC: /fp:fast) let the compiler assume
+ * that no NaN or Inf ever occurs: every isfinite() test and every NaN-rejecting
+ * comparison below may then be compiled away, and bad input would come back as OK.
+ * Refused at compile time; build this file without them (per-file flags, e.g.
+ * -fno-fast-math; the rest of a firmware may keep its own). */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__) || \
+    defined(_M_FP_FAST)
+#error "kinegen: compile this file without -ffast-math/-Ofast/-ffinite-math-only: its NaN and Inf checks need IEEE semantics"
+#endif
+
 /* Math in the scalar type: float builds call the float functions (no promotion). */
 #ifdef KG_USE_FLOAT
 #define KG_C(x) x##f
@@ -55,6 +65,8 @@
 #define KG_SINGULAR_TOL KG_C(1e-6)
 #define KG_LEAD_TOL KG_C(1e-6)
 #define KG_POLISH_STEPS 6 /* float roots of the polynomial are rough: Newton finishes */
+#define KG_TRACK_STEPS 8  /* Newton from a previous state (fk_nearest) */
+#define KG_EPS FLT_EPSILON
 #else
 #define KG_NEWTON_STEP_TOL KG_C(1e-12)
 #define KG_NEWTON_NEAR KG_C(1e-2) /* rad */
@@ -65,6 +77,8 @@
 #define KG_SINGULAR_TOL KG_C(1e-12)
 #define KG_LEAD_TOL KG_C(1e-12)
 #define KG_POLISH_STEPS 2
+#define KG_TRACK_STEPS 5
+#define KG_EPS DBL_EPSILON
 #endif
 
 /* The real-root finder reports through the library's own status codes. */
@@ -92,6 +106,9 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define HOME_DET_A_SIGN KG_C(1.0)
 #define HOME_DET_TOP_SIGN KG_C(-1.0)
 #define METRIC_B KG_C(50.0)
+#define BOTTOM_GAMMA KG_C(34.0) /* the a-posteriori test's constants (constants.py) */
+#define BOTTOM_NOISE KG_C(555000.0)
+#define BOTTOM_STEP_CAP KG_C(2.0)
 #define METRIC_R_C KG_C(60.0)
 #define R_B KG_C(55.425600000000003)
 #define R_C KG_C(60.0)
@@ -1779,39 +1796,127 @@ static int paper_table1_check_sliders(const kg_real d[3], paper_table1_fail *fai
     return PAPER_TABLE1_OK;
 }
 
+/* ||A^-1||_inf of a row-major 3x3 A: the largest row sum of |adj A| / |det A|; +inf
+ * when A is singular or not finite. */
+static kg_real paper_table1_inv_norm3(const kg_real A[9])
+{
+    const kg_real adj[9] = {
+        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
+        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
+        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3]};
+    const kg_real det = A[0] * adj[0] + A[1] * adj[3] + A[2] * adj[6];
+    kg_real worst = KG_C(0.0);
+    int r;
+    if (det == KG_C(0.0) || !isfinite(det)) {
+        return (kg_real)INFINITY;
+    }
+    for (r = 0; r < 3; ++r) {
+        const kg_real s = KG_FABS(adj[3 * r]) + KG_FABS(adj[3 * r + 1]) + KG_FABS(adj[3 * r + 2]);
+        worst = s > worst ? s : worst;
+    }
+    return worst / KG_FABS(det);
+}
+
+/* A candidate's verdict after its polish. */
+#define KG_NOT_A_SOLUTION 0 /* residual too large: a spurious root, dropped */
+#define KG_CERTIFIED 1      /* a solution within its error bound, the only one near */
+#define KG_UNCERTAIN 2      /* residual small but not certified: ill-conditioned here */
+
 /* Newton steps on the three loop closures from a candidate (NumPy: _polish_bottom):
  * cand = (p_x, p_y, phi, cos phi, sin phi), the trig carried along by step_trig so no
- * residual needs sin or cos. F receives the residual before the last step, which the
- * validity test reads (the last step only shrinks it: no evaluation after it). */
-static void paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], kg_real F[3])
+ * residual needs sin or cos. The verdict is a Kantorovich test on the last step, in
+ * the variables x = (p_x, p_y, B phi): with J, F at the iterate before it, beta =
+ * ||J^-1||, eta = ||step|| + beta * (F's rounding error), and gamma the Lipschitz
+ * constant of J, h = beta gamma eta <= 1/4 proves a root within eta of the returned
+ * pose and no other within 1 / (beta gamma) of it (and J, so det A, keeps its sign
+ * between). *err receives eta [mm]. Float needs no other tolerance than its eps. */
+static int paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], int steps, kg_real *err)
 {
-    kg_real J[9], step[3], pose_cs[4];
-    int it;
-    for (it = 0; it < KG_POLISH_STEPS; ++it) {
+    kg_real F[3], J[9], step[3], pose_cs[4];
+    kg_real beta, eta, smax = (kg_real)INFINITY;
+    int it, i;
+    for (it = 0; it < steps; ++it) {
         pose_cs[0] = cand[0];
         pose_cs[1] = cand[1];
         pose_cs[2] = cand[3];
         pose_cs[3] = cand[4];
         paper_table1_k_bottom_residual_trig(d, pose_cs, F, J);
-        if (paper_table1_solve3(J, F, step)) {
-            cand[0] -= step[0];
-            cand[1] -= step[1];
-            paper_table1_step_trig(&cand[2], step[2], &cand[3], &cand[4]);
+        if (!paper_table1_solve3(J, F, step)) {
+            return KG_NOT_A_SOLUTION;
         }
+        cand[0] -= step[0];
+        cand[1] -= step[1];
+        paper_table1_step_trig(&cand[2], step[2], &cand[3], &cand[4]);
     }
     cand[2] = paper_table1_wrap(cand[2]);
+    for (i = 0; i < 3; ++i) {
+        if (!(KG_FABS(F[i]) <= KG_RESIDUAL_TOL * LENGTH_UNIT * LENGTH_UNIT)) {
+            return KG_NOT_A_SOLUTION;
+        }
+    }
+    for (i = 0; i < 3; ++i) { /* J in x = (p_x, p_y, B phi): its third column / B */
+        J[3 * i + 2] /= METRIC_B;
+    }
+    step[2] *= METRIC_B;
+    smax = KG_FABS(step[0]);
+    smax = KG_FABS(step[1]) > smax ? KG_FABS(step[1]) : smax;
+    smax = KG_FABS(step[2]) > smax ? KG_FABS(step[2]) : smax;
+    beta = paper_table1_inv_norm3(J);
+    eta = smax + beta * KG_EPS * BOTTOM_NOISE;
+    *err = eta;
+    if (eta <= BOTTOM_STEP_CAP && beta * BOTTOM_GAMMA * eta <= KG_C(0.25)) {
+        return KG_CERTIFIED;
+    }
+    return KG_UNCERTAIN;
+}
+
+/* The bottom FK's candidates: every polished root with its verdict. One slot more
+ * than the polynomial has roots, for the Newton run from a previous state. */
+#define KG_BOTTOM_SLOTS (PAPER_TABLE1_BOTTOM_MODES + 1)
+typedef struct paper_table1_bottom_set {
+    kg_real pose[KG_BOTTOM_SLOTS][5]; /* p_x, p_y, phi, cos phi, sin phi */
+    int verdict[KG_BOTTOM_SLOTS];     /* KG_CERTIFIED or KG_UNCERTAIN */
+    int n, n_uncertain;
+} paper_table1_bottom_set;
+
+/* Polish a start pose and keep it unless it is no solution or one already held. */
+static void paper_table1_bottom_add(const kg_real d[3], kg_real start[5], int steps,
+                               paper_table1_bottom_set *set)
+{
+    kg_real err = KG_C(0.0);
+    int j;
+    const int verdict = paper_table1_polish_bottom(d, start, steps, &err);
+    if (verdict == KG_NOT_A_SOLUTION || !paper_table1_finite(start, 5) || set->n >= KG_BOTTOM_SLOTS) {
+        return;
+    }
+    for (j = 0; j < set->n; ++j) {
+        if (KG_FABS(start[0] - set->pose[j][0]) < KG_DEDUPE_TOL * LENGTH_UNIT &&
+            KG_FABS(start[1] - set->pose[j][1]) < KG_DEDUPE_TOL * LENGTH_UNIT &&
+            KG_FABS(paper_table1_wrap(start[2] - set->pose[j][2])) < KG_DEDUPE_TOL) {
+            if (verdict == KG_CERTIFIED && set->verdict[j] != KG_CERTIFIED) {
+                paper_table1_copy(set->pose[j], start, 5); /* two roots polished onto one pose */
+                set->verdict[j] = KG_CERTIFIED;
+                set->n_uncertain -= 1;
+            }
+            return;
+        }
+    }
+    paper_table1_copy(set->pose[set->n], start, 5);
+    set->verdict[set->n] = verdict;
+    set->n_uncertain += verdict == KG_UNCERTAIN;
+    set->n += 1;
 }
 
 /* Candidate poses of sliders d: real roots t of the polynomial (and phi = pi when the
- * leading coefficient vanishes), p from t, Newton polish, residual test, dedupe.
- * Returns the status; cand[0..*n-1] are the distinct valid modes, each as
- * (p_x, p_y, phi, cos phi, sin phi). */
-static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5],
-                                     int *n, paper_table1_fail *fail)
+ * leading coefficient vanishes), p from t, Newton polish, verdict, dedupe. */
+static int paper_table1_bottom_candidates(const kg_real d[3], paper_table1_bottom_set *set,
+                                     paper_table1_fail *fail)
 {
     kg_real coeffs[POLY_DEGREE + 1], content[1], roots[POLY_DEGREE];
     kg_real scale = KG_C(0.0), dmax = KG_C(0.0);
-    int status, n_roots = 0, k, i, j, count = 0;
+    int status, n_roots = 0, k, i;
+    set->n = 0;
+    set->n_uncertain = 0;
     status = paper_table1_check_sliders(d, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
@@ -1828,11 +1933,10 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
     }
     /* Real roots (and near-double ones) by the derivative cascade, which keeps the
      * count right in float where the Sturm chain loses it. Roots the finder could not
-     * certify (status != OK) are still candidates: the residual test below decides. */
+     * certify (status != OK) are still candidates: the polish's verdict decides. */
     (void)paper_table1_k_real_roots_cascade(coeffs, roots, &n_roots);
     for (k = 0; k <= n_roots; ++k) {
-        kg_real pose[5], F[3];
-        int ok = 1;
+        kg_real pose[5];
         if (k < n_roots) {
             /* cos/sin(phi) rational in t = tan(phi/2); phi itself only for the output. */
             const kg_real t = roots[k], w = KG_C(1.0) / (KG_C(1.0) + t * t);
@@ -1859,45 +1963,35 @@ static int paper_table1_bottom_candidates(const kg_real d[3], kg_real cand[PAPER
             pose[3] = KG_C(-1.0);
             pose[4] = KG_C(0.0);
         }
-        if (!paper_table1_finite(pose, 5)) {
-            continue;
+        if (paper_table1_finite(pose, 5)) {
+            paper_table1_bottom_add(d, pose, KG_POLISH_STEPS, set);
         }
-        paper_table1_polish_bottom(d, pose, F);
-        for (i = 0; i < 3; ++i) {
-            if (!(KG_FABS(F[i]) <= KG_RESIDUAL_TOL * LENGTH_UNIT * LENGTH_UNIT)) {
-                ok = 0;
-            }
-        }
-        for (j = 0; j < count && ok; ++j) {
-            if (KG_FABS(pose[0] - cand[j][0]) < KG_DEDUPE_TOL * LENGTH_UNIT &&
-                KG_FABS(pose[1] - cand[j][1]) < KG_DEDUPE_TOL * LENGTH_UNIT &&
-                KG_FABS(pose[2] - cand[j][2]) < KG_DEDUPE_TOL) {
-                ok = 0; /* two roots polished onto one pose count once */
-            }
-        }
-        if (ok) {
-            paper_table1_copy(cand[count], pose, 5);
-            ++count;
-        }
-    }
-    *n = count;
-    if (count == 0) {
-        return paper_table1_fail_with(fail, PAPER_TABLE1_UNREACHABLE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     return PAPER_TABLE1_OK;
+}
+
+/* No certified candidate: SINGULAR where some real root could not be certified (the
+ * pose may exist, but this precision cannot resolve it), else UNREACHABLE. */
+static int paper_table1_bottom_none(const paper_table1_bottom_set *set, paper_table1_fail *fail)
+{
+    const int status = set->n_uncertain > 0 ? PAPER_TABLE1_SINGULAR : PAPER_TABLE1_UNREACHABLE;
+    return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
                          int *n_modes, paper_table1_fail *fail)
 {
-    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5];
-    int n = 0, i, status;
-    status = paper_table1_bottom_candidates(d, cand, &n, fail);
+    paper_table1_bottom_set set;
+    int i, n = 0;
+    const int status = paper_table1_bottom_candidates(d, &set, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    for (i = 0; i < n; ++i) {
-        paper_table1_copy(poses[i], cand[i], 3);
+    if (set.n_uncertain > 0 || set.n == 0) { /* a mode it cannot certify: no list */
+        return paper_table1_bottom_none(&set, fail);
+    }
+    for (i = 0; i < set.n && i < PAPER_TABLE1_BOTTOM_MODES; ++i) {
+        paper_table1_copy(poses[n++], set.pose[i], 3);
     }
     *n_modes = n;
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
@@ -1924,14 +2018,18 @@ static kg_real paper_table1_bottom_distance(const kg_real a[3], const kg_real b[
     return dx * dx + dy * dy + dphi * dphi;
 }
 
-/* The candidate nearest ref, among those in the working mode if mode_only. */
+/* The candidate nearest ref, among those in the working mode if mode_only. A previous
+ * state (not mode_only) also starts a Newton run of its own, so the mode it tracks is
+ * found even where the polynomial's roots are rough (float near a singularity). An
+ * uncertain candidate that would have been chosen makes the answer SINGULAR: a mode
+ * choice the scalar type cannot resolve is reported, not guessed. */
 static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], int mode_only,
                                kg_real pose[3], paper_table1_fail *fail)
 {
-    kg_real cand[PAPER_TABLE1_BOTTOM_MODES][5];
-    kg_real best_score = KG_C(0.0);
-    int n = 0, i, best = -1, status;
-    status = paper_table1_bottom_candidates(d, cand, &n, fail);
+    paper_table1_bottom_set set;
+    kg_real best_score = KG_C(0.0), uncertain_score = (kg_real)INFINITY;
+    int i, best = -1, status;
+    status = paper_table1_bottom_candidates(d, &set, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
@@ -1939,21 +2037,38 @@ static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], in
     if (!mode_only && !paper_table1_previous_ok(ref, lengths)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    for (i = 0; i < n; ++i) {
+    if (!mode_only) {
+        kg_real start[5];
+        start[0] = ref[0];
+        start[1] = ref[1];
+        start[2] = ref[2];
+        start[3] = KG_COS(ref[2]);
+        start[4] = KG_SIN(ref[2]);
+        paper_table1_bottom_add(d, start, KG_TRACK_STEPS, &set);
+    }
+    for (i = 0; i < set.n; ++i) {
         kg_real score;
-        if (mode_only && !paper_table1_candidate_in_mode(d, cand[i])) {
+        if (mode_only && !paper_table1_candidate_in_mode(d, set.pose[i])) {
             continue;
         }
-        score = paper_table1_bottom_distance(cand[i], ref);
-        if (best < 0 || score < best_score) {
+        score = paper_table1_bottom_distance(set.pose[i], ref);
+        if (set.verdict[i] != KG_CERTIFIED) {
+            uncertain_score = score < uncertain_score ? score : uncertain_score;
+        } else if (best < 0 || score < best_score) {
             best = i;
             best_score = score;
         }
     }
+    if (uncertain_score < (kg_real)INFINITY && (best < 0 || uncertain_score <= best_score)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_SINGULAR, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
     if (best < 0) {
+        if (set.n == 0) {
+            return paper_table1_bottom_none(&set, fail);
+        }
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    paper_table1_copy(pose, cand[best], 3);
+    paper_table1_copy(pose, set.pose[best], 3);
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 

@@ -80,9 +80,15 @@ CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another
 NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
 NEWTON_NEAR = 1e-2  # rad; the ratio test is trusted after a step this small
 POLISH_STEPS = 2
+TRACK_STEPS = 5  # Newton steps from a previous state (bottom_fk with previous)
+EPS = numpy.finfo(float).eps
+# mm, mm, rad: two polished candidates closer than this are one
+DEDUPE_TOL = numpy.array([1e-8 * LENGTH_UNIT, 1e-8 * LENGTH_UNIT, 1e-8])
+BOTTOM_GAMMA = 34.0  # the a-posteriori test's constants (constants.py)
+BOTTOM_NOISE = 555000.0
+BOTTOM_STEP_CAP = 2.0
 ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
-RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last polish
-DEDUPE_TOL = numpy.array([1e-8 * LENGTH_UNIT, 1e-8 * LENGTH_UNIT, 1e-8])  # mm, mm, rad
+RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last step
 SINGULAR_TOL = 1e-12  # relative determinant
 
 
@@ -1437,18 +1443,59 @@ def _real_roots(coeffs):
     return roots.reshape(coeffs.shape[:-1] + (n + 1,))
 
 
-def _polish_bottom(d, pose):
-    """Newton steps on the three loop closures from each candidate pose.
+# A candidate's verdict after its polish (the C backend's KG_NOT_A_SOLUTION, ...).
+NOT_A_SOLUTION, CERTIFIED, UNCERTAIN = 0, 1, 2
 
-    Returns (pose, F): F is the residual before the last step, which the validity test
-    reads (the last step only shrinks it, so it is not evaluated again).
+
+def _inv_norm3(J):
+    """||J^-1||_inf of stacks of 3x3 J (largest row sum of |adj J| / |det J|); inf where
+    J is singular or not finite. The inverse's columns are the rows' cross products."""
+    r0, r1, r2 = J[..., 0, :], J[..., 1, :], J[..., 2, :]
+    cols = numpy.stack([numpy.cross(r1, r2), numpy.cross(r2, r0), numpy.cross(r0, r1)], -1)
+    det = (r0 * cols[..., :, 0]).sum(-1)
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        norm = numpy.abs(cols).sum(-1).max(-1) / numpy.abs(det)
+    return numpy.where((det != 0.0) & numpy.isfinite(det), norm, numpy.inf)
+
+
+def _polish_bottom(d, pose, steps=POLISH_STEPS):
+    """Newton steps on the three loop closures from each candidate pose, and a verdict.
+
+    Returns (pose, verdict, err). The verdict is a Kantorovich test on the last step, in
+    the variables x = (p_x, p_y, B phi): with J, F at the iterate before it, beta =
+    ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the Lipschitz
+    constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root within eta
+    (err, mm) of the returned pose and no other within 1 / (beta gamma) of it.
     """
-    for _ in range(POLISH_STEPS):
+    solvable = numpy.ones(pose.shape[:-1], dtype=bool)
+    for _ in range(steps):
         F, J = bottom_residual(d, pose)
         step = _solve3(J, F)
+        solvable &= numpy.isfinite(step).all(-1)
         pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
     pose[..., 2] = _wrap(pose[..., 2])
-    return pose, F
+    solution = solvable & (numpy.abs(F) <= RESIDUAL_TOL).all(-1) & numpy.isfinite(pose).all(-1)
+    scaled_J = J * numpy.array([1.0, 1.0, 1.0 / METRIC_B])
+    scaled_step = numpy.abs(step * numpy.array([1.0, 1.0, METRIC_B]))
+    beta = _inv_norm3(scaled_J)
+    with numpy.errstate(invalid="ignore", over="ignore"):
+        eta = scaled_step.max(-1) + beta * EPS * BOTTOM_NOISE
+        certified = (eta <= BOTTOM_STEP_CAP) & (beta * BOTTOM_GAMMA * eta <= 0.25)
+    verdict = numpy.where(solution, numpy.where(certified, CERTIFIED, UNCERTAIN), NOT_A_SOLUTION)
+    return pose, verdict, eta
+
+
+def _dedupe(pose, verdict):
+    """Slots polished onto one pose count once (the first kept; certified wins)."""
+    for i in range(1, pose.shape[-2]):
+        for j in range(i):
+            dp = numpy.abs(pose[..., i, :] - pose[..., j, :])
+            dp[..., 2] = numpy.abs(_wrap(pose[..., i, 2] - pose[..., j, 2]))
+            same = (dp < DEDUPE_TOL).all(-1) & (verdict[..., i] > 0) & (verdict[..., j] > 0)
+            upgrade = same & (verdict[..., i] == CERTIFIED) & (verdict[..., j] == UNCERTAIN)
+            pose[..., j, :][upgrade] = pose[..., i, :][upgrade]
+            verdict[..., j][upgrade] = CERTIFIED
+            verdict[..., i][same] = NOT_A_SOLUTION
 
 
 def bottom_fk_all(d):
@@ -1456,13 +1503,20 @@ def bottom_fk_all(d):
 
     d: (..., 3). Returns (poses (..., m, 3), valid (..., m) bool, status (...)):
     m = POLY_DEGREE + 1 candidate slots (the last for a root at phi = pi), the real
-    roots polished by Newton and deduplicated; invalid slots hold NaN.
+    roots polished by Newton, certified and deduplicated; invalid slots hold NaN.
+    SINGULAR where a real root could not be certified (listing the others would
+    present an incomplete set as complete), UNREACHABLE where there is none.
     """
-    pose, valid, status, _, _ = _bottom_candidates(_rows(d, "d", 3, "bottom_fk_all"))
+    pose, verdict, status, leg, limit = _bottom_candidates(_rows(d, "d", 3, "bottom_fk_all"))
+    _flag(status, leg, limit, (verdict == UNCERTAIN).any(-1), SINGULAR)
+    _flag(status, leg, limit, ~(verdict == CERTIFIED).any(-1), UNREACHABLE)
+    valid = (verdict == CERTIFIED) & (status == OK)[..., None]
+    pose[~valid] = numpy.nan
     return pose, valid, status
 
 
 def _bottom_candidates(d):
+    """Polished roots of the polynomial: (pose (..., m, 3), verdict (..., m), status, ...)."""
     status, leg, limit = _check_sliders(d)
     # Rows already failed (NaN, or beyond a stroke: 1e308 would overflow the polynomial).
     safe = numpy.where((status == OK)[..., None], d, 0.0)
@@ -1471,8 +1525,9 @@ def _bottom_candidates(d):
     _flag(status, leg, limit, degenerate, SINGULAR)
     t = _real_roots(coeffs)
     pose = numpy.full(t.shape + (3,), numpy.nan)
+    verdict = numpy.zeros(t.shape, dtype=int)
     valid = (numpy.isfinite(t) | numpy.isinf(t)) & (status == OK)[..., None]
-    # Only the real roots go on: back-substitution, Newton polish, residual check.
+    # Only the real roots go on: back-substitution, Newton polish, verdict.
     dv = numpy.broadcast_to(safe[..., None, :], t.shape + (3,))[valid]
     tv = t[valid]
     at_pi = numpy.isinf(tv)  # leading coefficient 0: phi = pi, p found by Newton
@@ -1482,17 +1537,11 @@ def _bottom_candidates(d):
         p = numpy.where(at_pi[:, None], 0.0, num / den)
     cand = numpy.column_stack([p, numpy.where(at_pi, math.pi, 2.0 * numpy.arctan(tt))])
     good = numpy.isfinite(cand).all(-1)
-    cand, F = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
-    good &= (numpy.abs(F) <= RESIDUAL_TOL).all(-1)
+    cand, v, _ = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
     pose[valid] = cand
-    valid[valid] = good
-    for i in range(1, t.shape[-1]):  # two roots polished onto one pose count once
-        for j in range(i):
-            same = (numpy.abs(pose[..., i, :] - pose[..., j, :]) < DEDUPE_TOL).all(-1)
-            valid[..., i] &= ~(same & valid[..., j])
-    pose[~valid] = numpy.nan
-    _flag(status, leg, limit, ~valid.any(-1), UNREACHABLE)
-    return pose, valid, status, leg, limit
+    verdict[valid] = numpy.where(good, v, NOT_A_SOLUTION)
+    _dedupe(pose, verdict)
+    return pose, verdict, status, leg, limit
 
 
 def bottom_working_mode(d, pose):
@@ -1528,22 +1577,38 @@ def bottom_fk(d, previous=None):
 
     previous=None: the working mode of ROBOT.md (rules 1-3; if more than one candidate
     satisfies them, the one nearest home). previous (..., 3): the real assembly mode
-    nearest to it by ROBOT.md's metric.
+    nearest to it by ROBOT.md's metric; previous also starts a Newton run of its own, so
+    the mode it tracks is found where the polynomial's roots are rough. SINGULAR where
+    an uncertain candidate (not certified by the polish) would have been chosen.
     """
     d = _rows(d, "d", 3, "bottom_fk")
     previous = _rows(previous, "previous", 3, "bottom_fk", optional=True)
-    cands, valid, status, leg, limit = _bottom_candidates(d)
-    dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
-    safe = numpy.where(valid[..., None], cands, 0.0)
+    cands, verdict, status, leg, limit = _bottom_candidates(d)
     if previous is None:
-        valid = valid & bottom_working_mode(dm, safe)
         ref = HOME_POSE[:3]
-        _flag(status, leg, limit, ~valid.any(-1), WRONG_MODE)
     else:
         bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX)
         _flag(status, leg, limit, bad, BAD_INPUT)
         ref = numpy.where(bad[..., None], 0.0, previous)[..., None, :]
-    pose = _pick(safe, valid, bottom_distance(safe, ref))
+        start = numpy.broadcast_to(ref, d.shape[:-1] + (1, 3))
+        dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], start.shape)
+        tracked, v, _ = _polish_bottom(dm.reshape(-1, 3), start.reshape(-1, 3).copy(), TRACK_STEPS)
+        v = numpy.where((status == OK).ravel(), v, NOT_A_SOLUTION)
+        cands = numpy.concatenate([cands, tracked.reshape(start.shape)], -2)
+        verdict = numpy.concatenate([verdict, v.reshape(start.shape[:-1])], -1)
+        _dedupe(cands, verdict)
+    dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
+    safe = numpy.where((verdict > 0)[..., None], cands, 0.0)
+    usable = verdict > 0
+    if previous is None:
+        usable = usable & bottom_working_mode(dm, safe)
+    score = bottom_distance(safe, ref)
+    best = numpy.where(usable & (verdict == CERTIFIED), score, numpy.inf).min(-1)
+    doubt = numpy.where(usable & (verdict == UNCERTAIN), score, numpy.inf).min(-1)
+    _flag(status, leg, limit, numpy.isfinite(doubt) & (doubt <= best), SINGULAR)
+    _flag(status, leg, limit, ~(verdict > 0).any(-1), UNREACHABLE)
+    _flag(status, leg, limit, ~numpy.isfinite(best), WRONG_MODE)
+    pose = _pick(safe, usable & (verdict == CERTIFIED), score)
     return _finish(pose, status, leg, limit)
 
 
