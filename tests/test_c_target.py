@@ -87,7 +87,7 @@ def rows(tools):
     # double) float cannot resolve the assembly mode: a refusal there is right.
     with np.errstate(all="ignore"):
         home = kin.jacobian(kin.HOME_ACTUATORS[None], kin.HOME_POSE[None])[2][0]
-        dets = kin.jacobian(data["q"], data["pose"])[2]
+        dets = kin.jacobian(data["q"], data["pose"], nan_rows=True)[2]  # failed rows: NaN
         near = np.abs(dets[:, [0, 2]] / home[[0, 2]]) < SINGULAR_NEAR
     at_edge |= from_ik & near.any(-1)
     return kin, data, from_ik, at_edge

@@ -57,11 +57,16 @@ def test_default_matches_robot_md_table():
     assert g.sha256 == hashlib.sha256(raw).hexdigest()
 
 
-def test_default_file_is_exactly_the_specified_text():
-    # The brief fixes the default file byte for byte; guard its key lines.
-    assert 'name = "paper_table1"' in DEFAULT_TEXT
-    assert "base_radius = 55.4256" in DEFAULT_TEXT
-    assert "active_angle_deg = [-100.0, 20.0]" in DEFAULT_TEXT
+# The default file is pinned byte for byte: an edit changes every generated module,
+# the committed generated/ and the documented numbers, so it must be deliberate (update
+# ROBOT.md's table, the docs and this hash together). Its values are checked against
+# ROBOT.md's table independently in test_default_matches_robot_md_table.
+DEFAULT_SHA256 = "8b60eb92c188a8ea9de27a425c1ced4de162372bbddb9aec7c8b4f1ece4f7222"
+
+
+def test_default_file_is_pinned_byte_for_byte():
+    raw = resources.files("kinegen").joinpath("data/paper_table1.toml").read_bytes()
+    assert hashlib.sha256(raw).hexdigest() == DEFAULT_SHA256
 
 
 def test_numeric_values_keys_and_values():

@@ -10,6 +10,7 @@ import argparse
 
 import numpy as np
 import pytest
+from pictures import coloured_fraction
 
 from kinegen import simulate as sim
 from kinegen import trajectories as tr
@@ -102,8 +103,10 @@ def test_report_writes_table_and_pictures(robot, tmp_path):
     for name, _unit, paper, mean, _mx, enc_mean, _emx in s["table"][:6]:
         assert mean < 1e-9 < enc_mean < paper * 5, name  # exact << encoders ~ paper's order
     for png in s["images"]:
-        size = (tmp_path / png.split("/")[-1]).stat().st_size
-        assert 10_000 < size < 600_000
+        path = tmp_path / png.split("/")[-1]
+        # data in colour (robot links, error curves), not an empty set of axes
+        frac = coloured_fraction(path)
+        assert 0.005 < frac < 0.6, (path, frac)
     assert (tmp_path / "summary.json").is_file() and (tmp_path / "errors.md").is_file()
     assert s["failed"] is False and "| p_x | mm | 0.322 |" in s["text"]  # what build prints
 

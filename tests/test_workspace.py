@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from pictures import colormap_fraction
 
 from kinegen import workspace as ws
 
@@ -69,13 +70,39 @@ def test_top_tilt_at_home_height_is_the_tilt_limit(robot):
     assert set(s["edge_limits"]) == {"tilt"}
 
 
+def _hand_det_a(robot, x, phi):
+    """det A, rows [c_i, (R b_i) x c_i], at (x, 0, phi), sliders on the home sides (rule
+    1), all from the geometry by hand."""
+    b = robot.geometry.bottom
+    u = np.array(b.rail_direction)
+    c, s_ = math.cos(phi), math.sin(phi)
+    rows = []
+    for (ax, ay), (bx, by), rho, side in zip(
+        b.slider_reference, b.platform_joints, b.rod_lengths, b.rod_sides, strict=True
+    ):
+        rb = np.array([c * bx - s_ * by, s_ * bx + c * by])
+        w = np.array([x, 0.0]) + rb - np.array([ax, ay])
+        across = w[0] * u[1] - w[1] * u[0]
+        ci = w - (w @ u - side * math.sqrt(rho * rho - across * across)) * u
+        rows.append([ci[0], ci[1], rb[0] * ci[1] - rb[1] * ci[0]])
+    return float(np.linalg.det(np.array(rows)))
+
+
 def test_report_pictures_and_numbers(robot, tmp_path):
     s = ws.report(robot, tmp_path, step_mm=8.0, step_deg=2.0)
     assert [b["phi_deg"] for b in s["bottom"]] == list(ws.BOTTOM_PHI_DEG)
     assert all(b["area_mm2"] > 1e4 for b in s["bottom"])
-    assert s["bottom_singular_x_at_y0"]  # det A = 0 found inside the x range for phi < 0
+    curve = s["bottom_singular_x_at_y0"]
+    assert [c["phi_deg"] for c in curve] == [-50.0, -45.0, -40.0, -35.0, -30.0]  # -60: x* < -140
+    for c in curve:  # det A from the geometry by hand changes sign at x*
+        dets = [_hand_det_a(robot, c["x_star"] + dx, math.radians(c["phi_deg"])) for dx in (-1, 1)]
+        assert dets[0] * dets[1] < 0, c
+        at = _hand_det_a(robot, c["x_star"], math.radians(c["phi_deg"]))
+        assert abs(at) < 1e-6 * max(abs(d) for d in dets), (c, at, dets)
     for png in s["images"]:
-        assert 10_000 < (tmp_path / png.split("/")[-1]).stat().st_size < 600_000
+        path = tmp_path / png.split("/")[-1]
+        # the condition-number maps (viridis) fill a good part of the picture
+        assert 0.08 < colormap_fraction(path, "viridis") < 0.9, path
     text = ws.format_summary(s)
     assert "q_z at psi = 0" in text and "det A = 0" in text
 

@@ -323,7 +323,7 @@ def simulation_figures(robot, runs, sing, out):
             names, title = ("q_z", "psi_x", "psi_y"), "Fig. 7: top module and needle insertion"
             views, zoom = ("xy", "xz", "yz"), 110.0
         exact = dict(exact, tip_cmd=robot.needle_tip(traj.pose))
-        exact["tip_rec"] = robot.needle_tip(exact["recovered"])
+        exact["tip_rec"] = robot.needle_tip(exact["recovered"], nan_rows=True)  # failed: NaN
         shot = snapshot_figure(robot, traj, out / f"{name}_robot.png", 5, title, views, zoom)
         paths.append(shot)
         paths.append(
