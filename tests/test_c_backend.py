@@ -156,7 +156,7 @@ def test_float_within_measured_bounds(setup):
 
 
 def test_bottom_fk_all_double_against_numpy_roots(default_setup):
-    """Real modes come from the C Sturm solver: same count as numpy.roots + polish."""
+    """Real modes come from the C derivative cascade: same count as numpy.roots + polish."""
     kin, folder, ref, tmp = default_setup
     c = cbuild.load(cbuild.compile_shared(folder, tmp), "paper_table1")
     r = cbuild._compare_all_modes(c, kin, ref["inputs"]["q"][:, :3])

@@ -4,7 +4,8 @@ configurations, limits hit exactly). ASan cannot be loaded into Python, so a sta
 driver (tests/fuzz/driver_main.c) reads the rows from stdin, runs every public
 function with the contract checks of tests/fuzz/exercise.h (finite outputs on success,
 untouched outputs on failure, valid codes) and prints the statuses; these must equal
-the statuses of the ordinary (ctypes) build on the same rows."""
+the statuses of the ordinary (ctypes) build on the same rows, and in double those of
+the NumPy backend (an independent implementation of the same contract)."""
 
 import shutil
 import subprocess
@@ -88,6 +89,27 @@ def _run_driver(exe, rows):
     return out
 
 
+def _numpy_statuses(kin, rows):
+    """The NumPy backend's status for each entry of CALLS that has one (None: no status)."""
+    pose, q, prev, seed = rows[:, 0:6], rows[:, 6:12], rows[:, 12:18], rows[:, 18:21]
+    return {
+        "bottom_ik": kin.bottom_ik(pose[:, :3]).status,
+        "bottom_fk": kin.bottom_fk(q[:, :3]).status,
+        "bottom_fk_nearest": kin.bottom_fk(q[:, :3], prev[:, :3]).status,
+        "bottom_fk_all": kin.bottom_fk_all(q[:, :3])[2],
+        "top_ik": kin.top_ik(pose[:, 3:]).status,
+        "top_ik_full": kin.top_ik_full(pose[:, 3:]).status,
+        ("top_fk_joints", None): kin.top_fk_joints(q[:, 3:])[2],
+        ("top_fk_joints", "seed"): kin.top_fk_joints(q[:, 3:], seed)[2],
+        "top_fk": kin.top_fk(q[:, 3:]).status,
+        "top_fk_nearest": kin.top_fk(q[:, 3:], prev[:, 3:]).status,
+        "top_fk6": kin.top_fk6(q[:, 3:], prev[:, 3:]).status,
+        "ik": kin.ik(pose).status,
+        "fk": kin.fk(q).status,
+        "fk_nearest": kin.fk(q, prev).status,
+    }
+
+
 def _shim_statuses(c, rows):
     parts = {
         "pose": rows[:, 0:6],
@@ -123,6 +145,31 @@ def test_sanitizers_random_and_adversarial(tmp_path, real):
     for rows, got in ((random, got_random), (special, got_special)):
         ref = _shim_statuses(c, rows)
         assert np.array_equal(got, ref), np.argwhere(got != ref)[:10]
+    if real == "double":
+        # The same statuses as NumPy. Top FK from an estimate is a search: on arbitrary
+        # actuator sets the two may end in different places (cbuild.SEARCHES), so the
+        # searches are compared on the special rows (home actuators with 1-3 entries
+        # replaced) and on random rows whose actuators are the IK of a pose.
+        ik_rows = np.isfinite(
+            cbuild.random_inputs(kin, np.random.default_rng(11), 1500)["q_of_pose"]
+        ).all(-1)
+        for rows, got, search_ok in ((random, got_random, ik_rows), (special, got_special, None)):
+            ref = _numpy_statuses(kin, rows)
+            for col, (name, args) in enumerate(CALLS):
+                key = name if name != "top_fk_joints" else (name, args[1])
+                if key not in ref:
+                    continue
+                mask = slice(None)
+                if search_ok is not None and name in cbuild.SEARCHES:
+                    mask = search_ok
+                bad = np.flatnonzero(got[mask, col] != ref[key][mask])
+                assert bad.size == 0, (
+                    name,
+                    args,
+                    rows[mask][bad[:3]].tolist(),
+                    got[mask, col][bad[:3]],
+                    ref[key][mask][bad[:3]],
+                )
     # A NaN pose coordinate is BAD_INPUT for its module's IK (the whole-robot IK may
     # report the other module's failure first: the bottom is checked first).
     assert np.all(got_special[np.isnan(special[:, 0:3]).any(-1), 0] == 1)

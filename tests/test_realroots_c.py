@@ -1,10 +1,11 @@
-"""Tests for templates/c/realroots.h.j2 (Sturm-sequence real-root solver in C).
+"""Tests for templates/c/realroots.h.j2: the derivative-cascade real-root finder in C
+({prefix}_real_roots_cascade, what the bottom FK uses).
 
 The template is rendered for degrees 1..8 (one prefix per degree, all in one
 translation unit), compiled as a shared library with strict warnings (double
 and float builds) and driven through ctypes.  Random polynomials are built
 from known real roots and complex-conjugate pairs, so the true roots are known
-independently of both the C solver and numpy.roots.
+independently of both the C solver and numpy.roots (also compared).
 """
 
 from __future__ import annotations
@@ -124,18 +125,11 @@ def write_sources(tmp: Path, main: bool = False) -> Path:
         (tmp / f"rr{deg}.h").write_text(render(f"kgt_deg{deg}", deg))
     includes = "".join(f'#include "rr{deg}.h"\n' for deg in DEGREES)
     cases = "\n".join(
-        f"        case {deg}: st[k] = kgt_deg{deg}_real_roots(ck, rk, n + k); break;"
-        for deg in DEGREES
-    )
-    cascade = "\n".join(
         f"        case {deg}: st[k] = kgt_deg{deg}_real_roots_cascade(ck, rk, n + k); break;"
         for deg in DEGREES
     )
-    wrap_cascade = (WRAPPER % cascade).replace("kg_rr_batch", "kg_rr_batch_cascade")
     src = tmp / ("driver.c" if main else "wrapper.c")
-    src.write_text(
-        PRELUDE + includes + WRAPPER % cases + wrap_cascade + (DRIVER_MAIN if main else "")
-    )
+    src.write_text(PRELUDE + includes + WRAPPER % cases + (DRIVER_MAIN if main else ""))
     return src
 
 
@@ -244,46 +238,10 @@ def test_random_double(solver_d: Solver, deg: int) -> None:
         ref = numpy_real_roots(coeffs)
         if ref.size == found.size:
             worst_np = max(worst_np, match_error(found, ref))
+    # numpy.roots (LAPACK eigenvalues) agrees wherever it finds the same real roots.
+    assert worst_np <= 1e-8, worst_np
     MAX_ERR["double", deg] = (worst_true, worst_np)
     print(f"double deg {deg}: max err vs true {worst_true:.3e}, vs numpy.roots {worst_np:.3e}")
-
-
-FLOAT_ROBUST = (2, 3)
-
-
-@pytest.mark.parametrize(
-    "deg",
-    [
-        d
-        if d in FLOAT_ROBUST
-        else pytest.param(
-            d,
-            marks=pytest.mark.xfail(
-                reason="known: float Sturm chain miscounts some degree>=4 polynomials",
-                strict=False,
-            ),
-        )
-        for d in RANDOM_DEGREES
-    ],
-)
-def test_random_float(solver_f: Solver, deg: int) -> None:
-    rng = np.random.default_rng(2000 + deg)
-    cases = []
-    while len(cases) < N_RANDOM:
-        coeffs, true = random_case(rng, deg, 6e-8, 1e-4)
-        c32 = coeffs.astype(np.float32).astype(np.float64)
-        cases.append((c32, true))
-    st, n, r = solver_f(deg, np.array([c for c, _ in cases]))
-    assert np.all(st == KG_OK)
-    worst = 0.0
-    for k, (coeffs, true) in enumerate(cases):
-        found = r[k, : n[k]]
-        assert n[k] == true.size, (coeffs.tolist(), found, true)
-        err = match_error(found, true)
-        assert err <= 2e-3, (coeffs.tolist(), found, true)
-        worst = max(worst, err)
-    MAX_ERR["float", deg] = (worst, math.nan)
-    print(f"float deg {deg}: max err vs true {worst:.3e}")
 
 
 def test_degree_one(solver_d: Solver) -> None:
@@ -320,7 +278,7 @@ def test_small_but_significant_leading(solver_d: Solver) -> None:
 def test_double_and_near_double_roots(solver_d: Solver) -> None:
     rng = np.random.default_rng(11)
     worst_double = worst_near = 0.0
-    missed = total = 0
+    split = total = 0
     for _ in range(300):
         deg = int(rng.integers(3, 9))
         x0 = rng.uniform(-2.0, 2.0)
@@ -337,10 +295,23 @@ def test_double_and_near_double_roots(solver_d: Solver) -> None:
         st, n, r = solver_d(deg, coeffs)
         assert st[0] == KG_OK
         total += 1
-        if n[0] != true.size:
-            missed += 1  # rounded coefficients turned the double root into a complex pair
-        else:
-            worst_double = max(worst_double, match_error(r[0, : n[0]], true))
+        # Rounding the coefficients may split the double root into two real roots
+        # ~sqrt(eps) apart (or a complex pair that close, a touch point): either way every
+        # true root is found to its conditioning, sqrt(eps) for the double one, and
+        # nothing else is reported.
+        found = r[0, : n[0]]
+        assert true.size <= n[0] <= true.size + 1, (coeffs.tolist(), found, true)
+        to_true = np.abs(found[:, None] - true[None, :]) / np.maximum(1.0, np.abs(true))
+        # a double root moves by ~sqrt(eps sum|a_i||x|^i / |p''(x) / 2|) under rounding
+        p2 = abs(np.polyval(np.polyder(coeffs, 2), x0)) / 2
+        tol = 10 * math.sqrt(2.2e-16 * np.polyval(np.abs(coeffs), abs(x0)) / p2)
+        tols = np.where(np.abs(true - x0) < 1e-12, tol, 1e-9 * np.maximum(1.0, np.abs(true)))
+        err = np.abs(found[:, None] - true[None, :])
+        assert (err.min(0) <= tols).all(), (coeffs.tolist(), found, true, tol)
+        assert (err.min(1) <= tols[err.argmin(1)]).all(), (coeffs.tolist(), found, true, tol)
+        split += n[0] > true.size
+        simple = np.abs(true - x0) > 1e-3
+        worst_double = max(worst_double, to_true.min(0)[simple].max(initial=0.0))
         # near-double root (separation 1e-5): both roots reported
         sep = 1e-5
         coeffs = np.concatenate([np.zeros(pad), np.polymul(np.poly([x0, x0 + sep]), base)])
@@ -350,15 +321,13 @@ def test_double_and_near_double_roots(solver_d: Solver) -> None:
         assert n[0] == true2.size, (coeffs.tolist(), r[0, : n[0]], true2)
         worst_near = max(worst_near, match_error(r[0, : n[0]], true2))
     print(
-        f"double roots: max err {worst_double:.3e}, missed {missed}/{total}; "
+        f"double roots: simple roots' max err {worst_double:.3e}, split {split}/{total}; "
         f"near-double (1e-5): {worst_near:.3e}"
     )
-    assert worst_double <= 1e-9
+    assert worst_double <= 1e-9  # the simple roots beside a double one stay accurate
     # a pair 1e-5 apart is ill conditioned (error ~ eps * sum|a_i||x|^i / |p'(x)|,
     # p' ~ 1e-5): the achievable accuracy is ~1e-7, not 1e-9.
     assert worst_near <= 1e-6
-    if missed:
-        pytest.xfail(f"known: {missed}/{total} exact double roots not detected by the gcd test")
 
 
 def test_triple_root_and_zero_root(solver_d: Solver) -> None:
@@ -462,51 +431,20 @@ def test_sanitizers(tmp_path: Path) -> None:
         assert match_error(np.array([float(v) for v in fields[2:]]), true) <= 1e-9
     tail = [line.split() for line in out[len(lines) :]]
     assert [int(f[0]) for f in tail[:4]] == [KG_ERR_BAD_INPUT] * 4
-    assert tail[4][:3] == ["0", "1", "1"]  # (t-1)^4: one root
+    # (t-1)^4: one root, to eps^(1/4) ~ 1e-4 (a quadruple root's conditioning)
+    assert tail[4][:2] == ["0", "1"] and abs(float(tail[4][2]) - 1.0) <= 1e-3
     assert [int(f[1]) for f in tail[5:]] == [2, 2]  # t(t^5 - 1) scaled: 0, 1
 
 
-# ---------------------------------------------------------------- derivative cascade
-# {prefix}_real_roots_cascade (what the kinematics uses): the same random polynomials,
-# in double and in float, where the Sturm chain miscounts.
-
-
-@pytest.fixture(scope="module")
-def cascade_d(tmp_path_factory) -> Solver:
-    lib = compile_lib(tmp_path_factory.mktemp("rrc_double"), False)
-    return Solver(lib, np.float64, "kg_rr_batch_cascade")
-
-
-@pytest.fixture(scope="module")
-def cascade_f(tmp_path_factory) -> Solver:
-    lib = compile_lib(tmp_path_factory.mktemp("rrc_float"), True)
-    return Solver(lib, np.float32, "kg_rr_batch_cascade")
-
-
 @pytest.mark.parametrize("deg", RANDOM_DEGREES)
-def test_cascade_random_double(cascade_d: Solver, deg: int) -> None:
-    rng = np.random.default_rng(1000 + deg)
-    cases = [random_case(rng, deg, 2.2e-16, 1e-11) for _ in range(N_RANDOM)]
-    st, n, r = cascade_d(deg, np.array([c for c, _ in cases]))
-    assert np.all(st == KG_OK)
-    worst = 0.0
-    for k, (coeffs, true) in enumerate(cases):
-        found = r[k, : n[k]]
-        assert n[k] == true.size, (coeffs.tolist(), found, true)
-        worst = max(worst, match_error(found, true))
-    assert worst <= 1e-9
-    print(f"cascade double deg {deg}: max err vs true {worst:.3e}")
-
-
-@pytest.mark.parametrize("deg", RANDOM_DEGREES)
-def test_cascade_random_float(cascade_f: Solver, deg: int) -> None:
-    """Float: every well-conditioned real root found (the Sturm build misses some)."""
+def test_random_float(solver_f: Solver, deg: int) -> None:
+    """Float: every well-conditioned real root found, to 2e-3 (touch points may add one)."""
     rng = np.random.default_rng(2000 + deg)
     cases = []
     while len(cases) < N_RANDOM:
         coeffs, true = random_case(rng, deg, 6e-8, 1e-4)
         cases.append((coeffs.astype(np.float32).astype(np.float64), true))
-    st, n, r = cascade_f(deg, np.array([c for c, _ in cases]))
+    st, n, r = solver_f(deg, np.array([c for c, _ in cases]))
     assert np.all(st == KG_OK)
     missed = worst = 0
     for k, (_, true) in enumerate(cases):
@@ -520,15 +458,15 @@ def test_cascade_random_float(cascade_f: Solver, deg: int) -> None:
     print(f"cascade float deg {deg}: max err vs true {worst:.3e}")
 
 
-def test_cascade_bad_input_and_touch(cascade_d: Solver) -> None:
+def test_bad_input_and_touch(solver_d: Solver) -> None:
     cases = np.array([[0.0] * 7, [1.0, np.nan, 0, 0, 0, 0, 1.0], [0.0] * 6 + [3.0]])
-    st, n, _ = cascade_d(6, cases)
+    st, n, _ = solver_d(6, cases)
     assert np.all(st == KG_ERR_BAD_INPUT) and np.all(n == 0)
     # (t - 1)^2 (t + 2): the double root at 1 is reported once (a touch point), -2 too.
-    st, n, r = cascade_d(3, np.poly([1.0, 1.0, -2.0]))
+    st, n, r = solver_d(3, np.poly([1.0, 1.0, -2.0]))
     assert st[0] == KG_OK and n[0] == 2
     assert match_error(r[0, :2], np.array([-2.0, 1.0])) <= 1e-7
     # (t - 1)^2 + 1e-14: a complex pair 1e-7 off the axis is kept as a near-double root;
     # (t - 1)^2 + 1e-2 is not.
-    st, n, r = cascade_d(2, np.array([[1.0, -2.0, 1.0 + 1e-14], [1.0, -2.0, 1.01]]))
+    st, n, r = solver_d(2, np.array([[1.0, -2.0, 1.0 + 1e-14], [1.0, -2.0, 1.01]]))
     assert n.tolist() == [1, 0] and abs(r[0, 0] - 1.0) <= 1e-12

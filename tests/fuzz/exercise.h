@@ -25,6 +25,11 @@
 #include KG_HEADER_X(KG_GEOMETRY)
 
 #define KG_ROW 21 /* pose 6, q 6, previous 6, seed 3 */
+/* top_fk_joints' Newton budget (the header): without a seed one run from the estimate,
+ * then, if it leaves the working mode, 8 continuation runs and a last run, each at most
+ * NEWTON_MAX_ITER iterations; with a seed one run. */
+#define KG_NEWTON_MAX KG_CAT(KG_GEOMETRY_UC, NEWTON_MAX_ITER)
+#define KG_TOP_ITER_BOUND (10 * KG_NEWTON_MAX)
 #define KG_SENTINEL ((kg_real)-12345.0)
 #define KG_NFUNC 18
 
@@ -102,10 +107,14 @@ static void kg_exercise(const kg_real *row, int *statuses)
     KG_CALL(3, KG_FN(top_ik)(pose + 3, out, &f));
     KG_CALL(6, KG_FN(top_ik_full)(pose + 3, out, &f));
     KG_CALL(3, KG_FN(top_fk_joints)(q + 3, 0, out, &iters, &f));
-    if (iters < 0 || iters > 20 * KG_CAT(KG_GEOMETRY_UC, NEWTON_MAX_ITER)) {
+    if (iters < 0 || iters > KG_TOP_ITER_BOUND) {
         abort();
     }
-    KG_CALL(3, KG_FN(top_fk_joints)(q + 3, seed, out, 0, &f));
+    iters = -1;
+    KG_CALL(3, KG_FN(top_fk_joints)(q + 3, seed, out, &iters, &f));
+    if (iters < 0 || iters > KG_NEWTON_MAX) {
+        abort();
+    }
     KG_CALL(3, KG_FN(top_fk)(q + 3, out, &f));
     KG_CALL(3, KG_FN(top_fk_nearest)(q + 3, prev + 3, out, &f));
     KG_CALL(6, KG_FN(top_fk6)(q + 3, prev + 3, out, &f));
@@ -116,9 +125,35 @@ static void kg_exercise(const kg_real *row, int *statuses)
     KG_CALL_NOFAIL(16, KG_FN(transform)(pose, out));
     KG_CALL_NOFAIL(3, KG_FN(needle_tip)(pose, out));
     kg_fill(out2, 36);
+    kg_fill(dets, 4);
     KG_CALL(36, KG_FN(jacobian)(q, pose, out, out2, dets, &f));
     kg_expect(s, out2, 36);
-    (void)KG_FN(singularity)(q, pose, dets);
+    {
+        /* singularity: dets alone, the same numbers as jacobian's whenever it succeeds;
+         * BAD_INPUT exactly where jacobian's inputs are not finite. */
+        kg_real dets2[4];
+        const int js = s;
+        int i;
+        kg_fill(dets2, 4);
+        s = KG_FN(singularity)(q, pose, dets2);
+        if (s != 0 && s != 1) {
+            abort();
+        }
+        kg_expect(s, dets2, 4);
+        if (js == 0) {
+            if (s != 0) {
+                abort();
+            }
+            for (i = 0; i < 4; ++i) {
+                if (dets2[i] != dets[i]) {
+                    abort();
+                }
+            }
+        }
+        if (js == 1 && s != 1) {
+            abort(); /* jacobian's BAD_INPUT is non-finite input, singularity's too */
+        }
+    }
 #undef KG_CALL
 #undef KG_CALL_NOFAIL
 }

@@ -234,7 +234,7 @@ int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_p
                     kg_real J_twist[36], kg_real dets[4], paper_table1_fail *fail);
 
 /* The singularity measure alone: dets (4) as in jacobian (0: singular).
- * Fails: BAD_INPUT. */
+ * Fails: BAD_INPUT (non-finite input, or dets that overflow). */
 int paper_table1_singularity(const kg_real q[6], const kg_real pose[6], kg_real dets[4]);
 
 /* ---------------------------------------------------------------- helpers */
