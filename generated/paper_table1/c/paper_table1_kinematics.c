@@ -109,6 +109,7 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define BOTTOM_GAMMA KG_C(34.0) /* the a-posteriori test's constants (constants.py) */
 #define BOTTOM_NOISE KG_C(555000.0)
 #define BOTTOM_STEP_CAP KG_C(2.0)
+#define BOTTOM_RADIUS_CAP KG_C(66.666666666666671)
 #define METRIC_R_C KG_C(60.0)
 #define R_B KG_C(55.425600000000003)
 #define R_C KG_C(60.0)
@@ -1783,8 +1784,10 @@ static kg_real paper_table1_inv_norm3(const kg_real A[9])
  * ||J^-1||, eta = ||step|| + beta * (F's rounding error), and gamma the Lipschitz
  * constant of J, h = beta gamma eta <= 1/4 proves a root within eta of the returned
  * pose and no other within 1 / (beta gamma) of it (and J, so det A, keeps its sign
- * between). *err receives eta [mm]. Float needs no other tolerance than its eps. */
-static int paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], int steps, kg_real *err)
+ * between). cert receives eta and R = min(1 / (beta gamma), the radius where gamma
+ * holds) [mm]: no other solution lies within R of the iterate. Float needs no other
+ * tolerance than its eps. */
+static int paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], int steps, kg_real cert[2])
 {
     kg_real F[3], J[9], step[3], pose_cs[4];
     kg_real beta, eta, smax = (kg_real)INFINITY;
@@ -1817,7 +1820,9 @@ static int paper_table1_polish_bottom(const kg_real d[3], kg_real cand[5], int s
     smax = KG_FABS(step[2]) > smax ? KG_FABS(step[2]) : smax;
     beta = paper_table1_inv_norm3(J);
     eta = smax + beta * KG_EPS * BOTTOM_NOISE;
-    *err = eta;
+    cert[0] = eta;
+    cert[1] = KG_C(1.0) / (beta * BOTTOM_GAMMA);
+    cert[1] = cert[1] < BOTTOM_RADIUS_CAP ? cert[1] : BOTTOM_RADIUS_CAP;
     if (eta <= BOTTOM_STEP_CAP && beta * BOTTOM_GAMMA * eta <= KG_C(0.25)) {
         return KG_CERTIFIED;
     }
@@ -1833,13 +1838,10 @@ typedef struct paper_table1_bottom_set {
     int n, n_uncertain;
 } paper_table1_bottom_set;
 
-/* Polish a start pose and keep it unless it is no solution or one already held. */
-static void paper_table1_bottom_add(const kg_real d[3], kg_real start[5], int steps,
-                               paper_table1_bottom_set *set)
+/* Keep a polished candidate unless it is no solution or one already held. */
+static void paper_table1_bottom_keep(const kg_real start[5], int verdict, paper_table1_bottom_set *set)
 {
-    kg_real err = KG_C(0.0);
     int j;
-    const int verdict = paper_table1_polish_bottom(d, start, steps, &err);
     if (verdict == KG_NOT_A_SOLUTION || !paper_table1_finite(start, 5) || set->n >= KG_BOTTOM_SLOTS) {
         return;
     }
@@ -1859,6 +1861,15 @@ static void paper_table1_bottom_add(const kg_real d[3], kg_real start[5], int st
     set->verdict[set->n] = verdict;
     set->n_uncertain += verdict == KG_UNCERTAIN;
     set->n += 1;
+}
+
+/* Polish a start pose and keep it (bottom_keep). */
+static void paper_table1_bottom_add(const kg_real d[3], kg_real start[5], int steps,
+                               paper_table1_bottom_set *set)
+{
+    kg_real cert[2];
+    const int verdict = paper_table1_polish_bottom(d, start, steps, cert);
+    paper_table1_bottom_keep(start, verdict, set);
 }
 
 /* Candidate poses of sliders d: real roots t of the polynomial (and phi = pi when the
@@ -1982,23 +1993,37 @@ static int paper_table1_bottom_pick(const kg_real d[3], const kg_real ref[3], in
 {
     paper_table1_bottom_set set;
     kg_real best_score = KG_C(0.0), uncertain_score = (kg_real)INFINITY;
-    int i, best = -1, status;
+    kg_real tracked[5], cert[2];
+    int i, best = -1, status, tracked_verdict = KG_NOT_A_SOLUTION;
+    if (!mode_only) {
+        status = paper_table1_check_sliders(d, fail);
+        if (status != PAPER_TABLE1_OK) {
+            return status;
+        }
+        static const int lengths[3] = {1, 1, 0};
+        if (!paper_table1_previous_ok(ref, lengths)) {
+            return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+        tracked[0] = ref[0];
+        tracked[1] = ref[1];
+        tracked[2] = ref[2];
+        tracked[3] = KG_COS(ref[2]);
+        tracked[4] = KG_SIN(ref[2]);
+        tracked_verdict = paper_table1_polish_bottom(d, tracked, KG_TRACK_STEPS, cert);
+        /* Fast path, provably the global answer: no other solution lies within R of
+         * the iterate, so one within (R - 3 eta) / 2 of ref is the nearest of all. */
+        if (tracked_verdict == KG_CERTIFIED && paper_table1_finite(tracked, 5) &&
+            KG_C(2.0) * KG_SQRT(paper_table1_bottom_distance(tracked, ref)) + KG_C(3.0) * cert[0] < cert[1]) {
+            paper_table1_copy(pose, tracked, 3);
+            return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+    }
     status = paper_table1_bottom_candidates(d, &set, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    static const int lengths[3] = {1, 1, 0};
-    if (!mode_only && !paper_table1_previous_ok(ref, lengths)) {
-        return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
-    }
     if (!mode_only) {
-        kg_real start[5];
-        start[0] = ref[0];
-        start[1] = ref[1];
-        start[2] = ref[2];
-        start[3] = KG_COS(ref[2]);
-        start[4] = KG_SIN(ref[2]);
-        paper_table1_bottom_add(d, start, KG_TRACK_STEPS, &set);
+        paper_table1_bottom_keep(tracked, tracked_verdict, &set);
     }
     for (i = 0; i < set.n; ++i) {
         kg_real score;

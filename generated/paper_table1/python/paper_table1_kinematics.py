@@ -84,6 +84,7 @@ DEDUPE_TOL = numpy.array([1e-8 * LENGTH_UNIT, 1e-8 * LENGTH_UNIT, 1e-8])
 BOTTOM_GAMMA = 34.0  # the a-posteriori test's constants (constants.py)
 BOTTOM_NOISE = 555000.0
 BOTTOM_STEP_CAP = 2.0
+BOTTOM_RADIUS_CAP = 66.66666666666667
 ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
 RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last step
 SINGULAR_TOL = 1e-12  # relative determinant
@@ -1458,11 +1459,12 @@ def _inv_norm3(J):
 def _polish_bottom(d, pose, steps=POLISH_STEPS):
     """Newton steps on the three loop closures from each candidate pose, and a verdict.
 
-    Returns (pose, verdict, err). The verdict is a Kantorovich test on the last step, in
-    the variables x = (p_x, p_y, B phi): with J, F at the iterate before it, beta =
-    ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the Lipschitz
+    Returns (pose, verdict, eta, radius). The verdict is a Kantorovich test on the last
+    step, in the variables x = (p_x, p_y, B phi): with J, F at the iterate before it,
+    beta = ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the Lipschitz
     constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root within eta
-    (err, mm) of the returned pose and no other within 1 / (beta gamma) of it.
+    (mm) of the returned pose and no other within radius = min(1 / (beta gamma), the
+    radius where gamma holds) of the iterate.
     """
     solvable = numpy.ones(pose.shape[:-1], dtype=bool)
     for _ in range(steps):
@@ -1478,8 +1480,9 @@ def _polish_bottom(d, pose, steps=POLISH_STEPS):
     with numpy.errstate(invalid="ignore", over="ignore"):
         eta = scaled_step.max(-1) + beta * EPS * BOTTOM_NOISE
         certified = (eta <= BOTTOM_STEP_CAP) & (beta * BOTTOM_GAMMA * eta <= 0.25)
+        radius = numpy.minimum(1.0 / (beta * BOTTOM_GAMMA), BOTTOM_RADIUS_CAP)
     verdict = numpy.where(solution, numpy.where(certified, CERTIFIED, UNCERTAIN), NOT_A_SOLUTION)
-    return pose, verdict, eta
+    return pose, verdict, eta, radius
 
 
 def _dedupe(pose, verdict):
@@ -1534,7 +1537,7 @@ def _bottom_candidates(d):
         p = numpy.where(at_pi[:, None], 0.0, num / den)
     cand = numpy.column_stack([p, numpy.where(at_pi, math.pi, 2.0 * numpy.arctan(tt))])
     good = numpy.isfinite(cand).all(-1)
-    cand, v, _ = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
+    cand, v, _, _ = _polish_bottom(dv, numpy.where(good[:, None], cand, 0.0))
     pose[valid] = cand
     verdict[valid] = numpy.where(good, v, NOT_A_SOLUTION)
     _dedupe(pose, verdict)
@@ -1574,30 +1577,60 @@ def bottom_fk(d, previous=None):
 
     previous=None: the working mode of ROBOT.md (rules 1-3; if more than one candidate
     satisfies them, the one nearest home). previous (..., 3): the real assembly mode
-    nearest to it by ROBOT.md's metric; previous also starts a Newton run of its own, so
-    the mode it tracks is found where the polynomial's roots are rough. SINGULAR where
-    an uncertain candidate (not certified by the polish) would have been chosen.
+    nearest to it by ROBOT.md's metric. SINGULAR where an uncertain candidate (not
+    certified by the polish) would have been chosen.
     """
     d = _rows(d, "d", 3, "bottom_fk")
     previous = _rows(previous, "previous", 3, "bottom_fk", optional=True)
-    cands, verdict, status, leg, limit = _bottom_candidates(d)
     if previous is None:
-        ref = HOME_POSE[:3]
-    else:
-        bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX)
-        _flag(status, leg, limit, bad, BAD_INPUT)
-        ref = numpy.where(bad[..., None], 0.0, previous)[..., None, :]
-        start = numpy.broadcast_to(ref, d.shape[:-1] + (1, 3))
-        dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], start.shape)
-        tracked, v, _ = _polish_bottom(dm.reshape(-1, 3), start.reshape(-1, 3).copy(), TRACK_STEPS)
-        v = numpy.where((status == OK).ravel(), v, NOT_A_SOLUTION)
-        cands = numpy.concatenate([cands, tracked.reshape(start.shape)], -2)
-        verdict = numpy.concatenate([verdict, v.reshape(start.shape[:-1])], -1)
+        return _bottom_global(d, HOME_POSE[:3], None)
+    status, leg, limit = _check_sliders(d)
+    bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX)
+    _flag(status, leg, limit, bad, BAD_INPUT)
+    ref = numpy.where(bad[..., None], 0.0, previous)  # its rows failed: no overflow below
+    tracked, verdict, eta, radius = _bottom_tracked(d, ref, status)
+    # Fast path, provably the global answer: no other solution lies within radius of
+    # the iterate, so one within (radius - 3 eta) / 2 of previous is the nearest of all.
+    with numpy.errstate(invalid="ignore"):
+        near = 2.0 * numpy.sqrt(bottom_distance(tracked, ref)) + 3.0 * eta < radius
+    fast = (verdict == CERTIFIED) & near & (status == OK)
+    if fast.all():
+        return _finish(tracked, status, leg, limit)
+    slow = _bottom_global(d, ref[..., None, :], (tracked, verdict))
+    first = fast | (status != OK)  # the fast path's answer, or a failure found before it
+    return Result(
+        numpy.where(fast[..., None], tracked, slow.value),
+        *(numpy.where(first, f, s) for f, s in zip((status, leg, limit), slow[1:], strict=True)),
+    )
+
+
+def _bottom_tracked(d, ref, status):
+    """Newton from previous on the loop closures: (pose, verdict, eta, radius)."""
+    safe_d = numpy.where(numpy.isfinite(d), d, 0.0)
+    start = numpy.where(numpy.isfinite(ref), ref, 0.0)
+    shape = numpy.broadcast_shapes(safe_d.shape, start.shape)
+    pose, verdict, eta, radius = _polish_bottom(
+        numpy.broadcast_to(safe_d, shape).reshape(-1, 3),
+        numpy.broadcast_to(start, shape).reshape(-1, 3).copy(),
+        TRACK_STEPS,
+    )
+    verdict = numpy.where((status == OK).ravel(), verdict, NOT_A_SOLUTION)
+    rows = shape[:-1]
+    return pose.reshape(shape), verdict.reshape(rows), eta.reshape(rows), radius.reshape(rows)
+
+
+def _bottom_global(d, ref, tracked):
+    """The choice among every polished root (and the tracked candidate, if given)."""
+    cands, verdict, status, leg, limit = _bottom_candidates(d)
+    if tracked is not None:
+        _flag(status, leg, limit, ~numpy.isfinite(ref).all(-1)[..., 0], BAD_INPUT)
+        cands = numpy.concatenate([cands, tracked[0][..., None, :]], -2)
+        verdict = numpy.concatenate([verdict, tracked[1][..., None]], -1)
         _dedupe(cands, verdict)
     dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
     safe = numpy.where((verdict > 0)[..., None], cands, 0.0)
     usable = verdict > 0
-    if previous is None:
+    if tracked is None:
         usable = usable & bottom_working_mode(dm, safe)
     score = bottom_distance(safe, ref)
     best = numpy.where(usable & (verdict == CERTIFIED), score, numpy.inf).min(-1)
