@@ -2575,6 +2575,10 @@ int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_p
     }
     paper_table1_k_bottom_jacobian(q, pose, jb, d4, d4 + 1);
     paper_table1_k_top_jacobian(q + 3, pose + 3, jt, d4 + 2, d4 + 3);
+    if (!paper_table1_finite(d4, 4)) {
+        /* finite but huge inputs overflow: BAD_INPUT, as singularity (fuzz finding) */
+        return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
     paper_table1_copy(dets, d4, 4);
     paper_table1_k_robot_twist_map(pose, M);
     for (k = 0; k < 36; ++k) {
