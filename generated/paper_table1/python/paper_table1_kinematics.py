@@ -1959,7 +1959,9 @@ def jacobian(q, pose, nan_rows=False):
     j_pose[..., :3, :3], j_pose[..., 3:, 3:] = jb, jt
     j_twist = robot_twist_map(pose)[0] @ j_pose
     dets = numpy.concatenate([db_x, db_d, dt_x, dt_t], -1)
-    if nan_rows:  # no overflow test: J is unbounded at a singularity (dets say so)
+    if not nan_rows and not numpy.isfinite(dets).all():  # as C's BAD_INPUT
+        raise ArithmeticError("jacobian: the determinants overflow (inputs too large)")
+    if nan_rows:  # no test on J: it is unbounded at a singularity (dets say so)
         bad = ~(numpy.isfinite(q).all(-1) & numpy.isfinite(pose).all(-1))
         for out in (j_pose, j_twist, dets):
             out[bad] = numpy.nan
