@@ -229,7 +229,9 @@ class Robot:
         """Needle tip in {s} (..., 3)."""
         return self.kin.needle_tip(pose, nan_rows)
 
-    def jacobian(self, q: ArrayLike, pose: ArrayLike, nan_rows: bool = False) -> tuple[Any, Any, Any]:
+    def jacobian(
+        self, q: ArrayLike, pose: ArrayLike, nan_rows: bool = False
+    ) -> tuple[Any, Any, Any]:
         """(J_pose, J_twist, dets): see the generated module's ``jacobian``."""
         return self.kin.jacobian(q, pose, nan_rows)
 

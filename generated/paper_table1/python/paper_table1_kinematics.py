@@ -37,7 +37,7 @@ LIMIT_RAIL_REACH = 5  # rod cannot reach its rail
 LIMIT_LEG_REACH = 6  # top leg cannot reach its spherical joint
 LIMIT_NAMES = ("nothing", "slider stroke d_i", "active angle theta_i1", "S-joint cone", "platform tilt", "rod cannot reach its rail", "top leg cannot reach its spherical joint", )
 
-# Geometry constants: limits and the working mode of the home pose (ROBOT.md).
+# Geometry constants: limits and the working mode of the home pose (docs/conventions.md).
 POLY_DEGREE = 4
 ROD_SIDES = numpy.array([1, -1, 1], dtype=float)
 STROKE_MIN = numpy.array([-400.0, -400.0, -400.0])
@@ -91,6 +91,9 @@ SINGULAR_TOL = 1e-12  # relative determinant
 
 
 class Result(NamedTuple):
+    """A solver's answer: value (NaN on failed rows), and per row the status (OK = 0),
+    the leg to blame and the LIMIT_* code (docs/conventions.md, "Limits")."""
+
     value: numpy.ndarray
     status: numpy.ndarray
     leg: numpy.ndarray  # 1..3 where a leg is to blame, else 0
@@ -1545,7 +1548,7 @@ def _bottom_candidates(d):
 
 
 def bottom_working_mode(d, pose):
-    """(..., m) bool: ROBOT.md's rules 1-3 for candidate poses of sliders d."""
+    """(..., m) bool: docs/conventions.md's rules 1-3 for candidate poses of sliders d."""
     side, det_a, offset = bottom_mode_terms(d, pose)
     rule1 = (side * ROD_SIDES > 0.0).all(-1)
     rule2 = det_a[..., 0] * HOME_DET_A_SIGN > 0.0
@@ -1554,7 +1557,7 @@ def bottom_working_mode(d, pose):
 
 
 def bottom_distance(a, b):
-    """ROBOT.md's pose metric |dp|^2 + (|b| dphi)^2, angles wrapped."""
+    """docs/conventions.md's pose metric |dp|^2 + (|b| dphi)^2, angles wrapped."""
     dp = a[..., :2] - b[..., :2]
     dphi = _wrap(a[..., 2] - b[..., 2])
     return (dp**2).sum(-1) + (METRIC_B * dphi) ** 2
@@ -1575,9 +1578,9 @@ def _previous_ok(previous, *bounds):
 def bottom_fk(d, previous=None):
     """Bottom pose (..., 3) of sliders d (..., 3).
 
-    previous=None: the working mode of ROBOT.md (rules 1-3; if more than one candidate
+    previous=None: the working mode of docs/conventions.md (rules 1-3; if more than one candidate
     satisfies them, the one nearest home). previous (..., 3): the real assembly mode
-    nearest to it by ROBOT.md's metric. SINGULAR where an uncertain candidate (not
+    nearest to it by docs/conventions.md's metric. SINGULAR where an uncertain candidate (not
     certified by the polish) would have been chosen.
     """
     d = _rows(d, "d", 3, "bottom_fk")
@@ -1673,7 +1676,7 @@ def top_ik_full(pose):
     _flag_top_limits(status, leg, limit, cos_tilt, link_c)
     _flag(status, leg, limit, safe[..., 0] <= 0.0, UNREACHABLE)
     _flag_legs(status, leg, limit, s_above <= 0.0, UNREACHABLE, LIMIT_LEG_REACH)
-    # ROBOT.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode.
+    # docs/conventions.md rule 4: beyond det(dD/dtheta_i2) = 0 the pose belongs to another mode.
     _flag(status, leg, limit, det[..., 0] * HOME_DET_TOP_SIGN <= 0.0, WRONG_MODE)
     _flag(status, leg, limit, ~numpy.isfinite(theta).all(-1), BAD_INPUT)  # overflow
     return _finish(theta, status, leg, limit)
@@ -1764,7 +1767,7 @@ def _top_terms(theta1, theta2):
     """(pose6, in the working mode, cos_tilt, link_c) of solved joints.
 
     One fused kernel of the joints' cos/sin (top_fk_terms: the pose from the joint
-    triangle, ROBOT.md's rule 1-3 terms, the limit terms) and rule 4's det; the same test
+    triangle, docs/conventions.md's rule 1-3 terms, the limit terms) and rule 4's det; the same test
     as top_working_mode, at a third of its kernel evaluations.
     """
     trig = (numpy.cos(theta1), numpy.sin(theta1), numpy.cos(theta2), numpy.sin(theta2))
@@ -1828,7 +1831,7 @@ def top_fk(theta1, previous=None):
     """Top pose (..., 3) = (q_z, psi_x, psi_y) of active angles theta_i1 (..., 3).
 
     Newton from the passive angles of ``previous`` (a top pose, via IK) or from the
-    level-platform seed; the result must satisfy ROBOT.md's working-mode rules, else
+    level-platform seed; the result must satisfy docs/conventions.md's working-mode rules, else
     WRONG_MODE. ``top_fk6`` returns all six (q_x, q_y, q_z, psi_x, psi_y, psi_z).
     """
     r = top_fk6(_rows(theta1, "theta1", 3, "top_fk"), _rows(previous, "previous", 3, "top_fk", optional=True))
@@ -1836,7 +1839,7 @@ def top_fk(theta1, previous=None):
 
 
 def top_working_mode(theta1, theta2, pose6):
-    """(...) bool: ROBOT.md's top rules 1-4 for solved joint angles."""
+    """(...) bool: docs/conventions.md's top rules 1-4 for solved joint angles."""
     psi = pose6[..., 3:]
     knee, s_above, _, _ = top_mode_terms(theta1, theta2, psi)
     det = top_constraints(theta1, theta2)[2][..., 0]
@@ -1865,7 +1868,7 @@ def top_fk6(theta1, previous=None):
 
 
 def top_distance(a6, b6):
-    """ROBOT.md's top metric |dq|^2 + (r_c dpsi)^2 over (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
+    """docs/conventions.md's top metric |dq|^2 + (r_c dpsi)^2 over (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
     dq = a6[..., :3] - b6[..., :3]
     dpsi = _wrap(a6[..., 3:] - b6[..., 3:])
     return (dq**2).sum(-1) + (METRIC_R_C**2) * (dpsi**2).sum(-1)
