@@ -27,8 +27,9 @@
 #define KG_ROW 21 /* pose 6, q 6, previous 6, seed 3 */
 /* top_fk_joints' Newton budget (the header): without a seed one run from the estimate,
  * then, if it leaves the working mode, 8 continuation runs and a last run, each at most
- * NEWTON_MAX_ITER iterations; with a seed one run. */
+ * NEWTON_MAX_ITER iterations; with a seed one run of at most NEWTON_SEEDED_MAX_ITER. */
 #define KG_NEWTON_MAX KG_CAT(KG_GEOMETRY_UC, NEWTON_MAX_ITER)
+#define KG_NEWTON_SEEDED_MAX KG_CAT(KG_GEOMETRY_UC, NEWTON_SEEDED_MAX_ITER)
 #define KG_TOP_ITER_BOUND (10 * KG_NEWTON_MAX)
 #define KG_SENTINEL ((kg_real)-12345.0)
 #define KG_NFUNC 18
@@ -112,7 +113,7 @@ static void kg_exercise(const kg_real *row, int *statuses)
     }
     iters = -1;
     KG_CALL(3, KG_FN(top_fk_joints)(q + 3, seed, out, &iters, &f));
-    if (iters < 0 || iters > KG_NEWTON_MAX) {
+    if (iters < 0 || iters > KG_NEWTON_SEEDED_MAX) {
         abort();
     }
     KG_CALL(3, KG_FN(top_fk)(q + 3, out, &f));

@@ -73,6 +73,10 @@ SEED_ANGLE_MAX = 64.0  # rad; a Newton seed beyond it is BAD_INPUT (steps below 
 # Solver settings: Newton on the top module, polishing of the bottom roots.
 BLOCK_ROWS = 16384  # rows per block of a long batch (see _in_blocks)
 NEWTON_MAX_ITER = 50
+# Newton from a given seed (a previous state): a seed that needs more iterations is not
+# near a regular solution (in the test workspace only rows within ~2e-3 of home's top
+# type-II determinant took more); NO_CONVERGENCE bounds the tracking FK's worst case.
+NEWTON_SEEDED_MAX_ITER = 10
 CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another mode
 NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
 NEWTON_NEAR = 1e-2  # rad; the ratio test is trusted after a step this small
@@ -1704,7 +1708,7 @@ def _solve3(J, b):
         return numpy.stack([det3(b, c1, c2), det3(c0, b, c2), det3(c0, c1, b)], -1) / det[..., None]
 
 
-def _newton_top(theta1, theta2):
+def _newton_top(theta1, theta2, max_iter=NEWTON_MAX_ITER):
     """Eq. 25 on theta_i2 for (n, 3) rows; returns (theta2, converged, singular, iterations).
 
     A row has converged once the step it just took predicts a next step below
@@ -1724,7 +1728,7 @@ def _newton_top(theta1, theta2):
     singular = numpy.zeros(n, dtype=bool)
     active = numpy.arange(n)
     iters = 0
-    for iters in range(1, NEWTON_MAX_ITER + 1):
+    for iters in range(1, max_iter + 1):
         if active.size == 0:
             break
         D, J, det = top_constraints(theta1[active], theta2[active])
@@ -1778,8 +1782,8 @@ def _top_terms(theta1, theta2):
     return pose6, mode & (det * HOME_DET_TOP_SIGN > 0.0), cos_tilt, link_c
 
 
-def _top_solve(theta1, seed):
-    theta2, converged, singular, _ = _newton_top(theta1, seed)
+def _top_solve(theta1, seed, max_iter=NEWTON_MAX_ITER):
+    theta2, converged, singular, _ = _newton_top(theta1, seed, max_iter)
     mode = converged & ~singular & _top_terms(theta1, theta2)[1]
     return theta2, converged, singular, mode
 
@@ -1796,8 +1800,8 @@ def _continuation(theta1, rows):
 def top_fk_joints(theta1, seed=None):
     """Passive angles theta_i2 (..., 3) by Newton (Eq. 25) from ``seed``.
 
-    seed None: ``estimate_seed``, and where Newton lands outside the working mode, a
-    continuation from home. Returns (theta1, theta2, status, leg, limit).
+    seed given: at most NEWTON_SEEDED_MAX_ITER iterations. seed None: ``estimate_seed``,
+    and where Newton lands outside the working mode, a continuation from home. Returns (theta1, theta2, status, leg, limit).
     """
     theta1 = _rows(theta1, "theta1", 3, "top_fk_joints")
     seed = _rows(seed, "seed", 3, "top_fk_joints", optional=True)
@@ -1817,7 +1821,8 @@ def top_fk_joints(theta1, seed=None):
         bad_seed = ~(numpy.abs(theta2) <= SEED_ANGLE_MAX).all(-1)  # NaN fails too
     _flag(status, leg, limit, bad_seed.reshape(batch), BAD_INPUT)
     theta2 = numpy.where(bad_seed[:, None], HOME_THETA2, theta2)
-    theta2, converged, singular, mode = _top_solve(safe1, theta2)
+    cap = NEWTON_SEEDED_MAX_ITER if given else NEWTON_MAX_ITER
+    theta2, converged, singular, mode = _top_solve(safe1, theta2, cap)
     retry = ~mode & (status.ravel() == OK)
     if not given and retry.any():
         seed2 = _continuation(safe1, retry)
