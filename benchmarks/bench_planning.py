@@ -1,63 +1,77 @@
-"""Planning time at 50, 100 and 200 knots per phase, and the replay deviations.
+"""Planning time per solver, knot count and objective, re-planning, and the replay.
 
-    python benchmarks/bench_planning.py [time|jerk ...] [knots ...]
+    python benchmarks/bench_planning.py [time|jerk ...] [fatrop|ipopt ...] [knots ...]
 
-Prints one row per (objective, knots, call): wall time of ``plan``, split into build
-(the Opti calls plus CasADi's setup of the NLP Functions and IPOPT) and solve (IPOPT's
-own wall time), summed over the trajectory solves (minimum time: a minimum-jerk solve
-over safe durations, then the warm-started minimum-time one), the last solve's IPOPT
-iterations, the phase durations and the needle tip's deviation from the insertion line
-replayed through the NumPy and C FK at the knots and at 1 kHz. Each case runs twice
-("first", "again") to show what a repeated call costs. The minimum-jerk row uses
-fixed durations (1.5 s, 9 s) so it times one solve.
+One row per (solver, objective, knots, call): wall time of ``plan`` split into build
+(problem set-up and CasADi's set-up of the NLP Functions and the solver: paid on the
+first call of a geometry, knot count and limit set, then cached) and solve (the
+solver's own wall time), the iterations of each trajectory solve (minimum time: a
+minimum-jerk solve over safe durations, then the warm-started minimum-time one), the
+solver that finished (FATROP falls back to IPOPT when it fails), the phase durations,
+the needle tip's deviation from the line replayed through the NumPy FK at the knots
+and at 1 kHz, the largest velocity over its limit at 1 kHz and the samples whose FK
+status is not OK (a limit crossed between knots). "first" is the first call in the
+process, "again" the repeated one, "replan" a warm start after the target moved 2 mm.
+The minimum-jerk rows use fixed durations (1.5 s, 9 s) so they time one solve.
 """
 
 import sys
 import time
 
-from kinegen.planning import PlanningError, PlanOptions, default_task, plan, replay
+import numpy as np
+
+from kinegen.planning import PlanningError, PlanOptions, Task, default_task, plan, replay
 from kinegen.robot import Robot
 
 
-def main(knots, objectives=("jerk", "time")):
+def main(knots, objectives, solvers):
     robot = Robot.default()
     task = default_task(robot)
-    plan(task, options=PlanOptions(knots=8), robot=robot)  # warm: imports, Functions
     print(
-        f"{'objective':9} {'knots':>5} {'call':>5} {'plan s':>7} {'build s':>7} "
-        f"{'solve s':>7} {'iter':>5} {'T_a s':>6} {'T_i s':>6} "
-        f"{'knots dev mm':>12} {'1kHz dev mm':>11} {'C 1kHz dev mm':>13}"
+        f"{'solver':6} {'obj':4} {'knots':>5} {'call':>6} {'plan s':>7} {'build s':>7} "
+        f"{'solve s':>7} {'iterations':>10} {'finished':>8} {'T_a s':>6} {'T_i s':>6} "
+        f"{'knots dev mm':>12} {'1kHz dev mm':>11} {'v/vmax':>6} {'viol':>4}"
     )
-    for objective in objectives:
-        for n in knots:
-            durations = (1.5, 9.0) if objective == "jerk" else None
-            opts = PlanOptions(objective=objective, knots=n, durations=durations)
-            for call in ("first", "again"):
-                row(robot, task, opts, call)
+    for solver in solvers:
+        for objective in objectives:
+            for n in knots:
+                durations = (1.5, 9.0) if objective == "jerk" else None
+                opts = PlanOptions(
+                    objective=objective, knots=n, durations=durations, solver=solver, refine=0
+                )
+                first = row(robot, task, opts, "first")
+                row(robot, task, opts, "again")
+                if first is not None:
+                    moved = Task(task.entry, task.target + np.array([2.0, 0.0, 0.0]))
+                    row(robot, moved, opts, "replan", previous=first)
 
 
-def row(robot, task, opts, call):
-    head = f"{opts.objective:9} {opts.knots:5d} {call:>5}"
+def row(robot, task, opts, call, previous=None):
+    head = f"{opts.solver:6} {opts.objective:4} {opts.knots:5d} {call:>6}"
     t0 = time.perf_counter()
     try:
-        p = plan(task, options=opts, robot=robot)
+        p = plan(task, options=opts, robot=robot, previous=previous)
     except PlanningError as err:
         print(f"{head} {time.perf_counter() - t0:7.2f} failed: {err}", flush=True)
-        return
+        return None
     seconds = time.perf_counter() - t0
-    r = replay(p, robot)
-    c = r.get("c_max_line_deviation_1kHz_mm", float("nan"))
+    r = replay(p, robot, use_c=False)
     s = p.stats
+    its = "+".join(str(i) for i in s["iterations_all"])
+    v = max(r["approach_max_velocity_ratio_1kHz"], r["insertion_max_velocity_ratio_1kHz"])
     print(
         f"{head} {seconds:7.2f} {s['build_seconds']:7.2f} {s['solve_seconds']:7.2f} "
-        f"{s['ipopt_iterations']:5d} {p.approach.duration:6.3f} {p.insertion.duration:6.3f} "
+        f"{its:>10} {s['solver']:>8} {p.approach.duration:6.3f} {p.insertion.duration:6.3f} "
         f"{r['numpy_max_line_deviation_knots_mm']:12.2e} "
-        f"{r['numpy_max_line_deviation_1kHz_mm']:11.2e} {c:13.2e}",
+        f"{r['numpy_max_line_deviation_1kHz_mm']:11.2e} {v:6.3f} "
+        f"{r['limit_violations_1kHz']:4d}",
         flush=True,
     )
+    return p
 
 
 if __name__ == "__main__":
     words = sys.argv[1:]
-    chosen = tuple(w for w in words if w in ("time", "jerk")) or ("jerk", "time")
-    main([int(w) for w in words if w.isdigit()] or [50, 100, 200], chosen)
+    objectives = tuple(w for w in words if w in ("time", "jerk")) or ("jerk", "time")
+    solvers = tuple(w for w in words if w in ("fatrop", "ipopt")) or ("fatrop", "ipopt")
+    main([int(w) for w in words if w.isdigit()] or [50, 100, 200, 500], objectives, solvers)

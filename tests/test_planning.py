@@ -1,6 +1,8 @@
 """The planner: plans replayed through the NumPy FK (independent of CasADi), limits
 checked with the NumPy module's own status, and errors that name the binding limit."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -31,31 +33,38 @@ def test_plan_respects_limits_by_numpy_status(demo, robot):
     for phase in p.phases:
         r = robot.kin.ik(phase.pose)  # NumPy: strokes, angles, cones, tilt, reach
         assert np.all(r.status == 0), phase.name
-        assert np.allclose(r.value, phase.q, rtol=0, atol=1e-9)
+        # q = IK(pose) is a constraint the solvers hold to 1e-8 (mm, rad)
+        assert np.allclose(r.value, phase.q, rtol=0, atol=5e-8)
         assert np.all(np.abs(phase.qd) <= opts.velocity_limits() * (1 + 1e-6))
         assert np.all(np.abs(phase.qdd) <= opts.acceleration_limits() * (1 + 1e-6))
-        assert np.all(phase.qd[[0, -1]] == 0)  # at rest at both ends
+        # at rest at both ends (velocity and acceleration: the trajectory is C2)
+        assert np.all(np.abs(phase.qd[[0, -1]]) <= 1e-9 * opts.velocity_limits())
+        assert np.all(np.abs(phase.qdd[[0, -1]]) <= 1e-9 * opts.acceleration_limits())
     assert np.allclose(p.approach.q[0], robot.kin.HOME_ACTUATORS)
     assert np.array_equal(p.approach.pose[-1], p.insertion.pose[0])
 
 
-def test_insertion_speed_bounds_the_minimum_time(robot):
-    """Minimum time can't beat depth / insertion speed (30 mm at 5 mm/s: 6 s)."""
+@pytest.fixture(scope="module")
+def min_time(robot):
     task = default_task(robot)
-    p = plan(task, options=PlanOptions(objective="time", knots=8), robot=robot)
+    return task, plan(task, options=PlanOptions(objective="time", knots=50), robot=robot)
+
+
+def test_insertion_speed_bounds_the_minimum_time(min_time, robot):
+    """Minimum time can't beat depth / insertion speed (30 mm at 5 mm/s: 6 s)."""
+    task, p = min_time
     assert p.insertion.duration >= task.depth / 5.0 * (1 - 1e-6)
     adv = np.diff(task.progress(robot.needle_tip(p.insertion.pose)))
     assert np.all(adv >= -1e-9)  # the needle never retracts
 
 
-def test_minimum_time_converges_and_some_rate_limit_binds(robot):
-    """The demo at 50 knots (it hit the iteration cap at 100 before the warm start).
-    Minimum time is only minimal if the approach runs at some limit: a velocity or
-    acceleration, checked on the plan's own rates against the options, or the
-    insertion at its speed limit (30 mm at 5 mm/s: 6 s)."""
-    task = default_task(robot)
-    opts = PlanOptions(objective="time", knots=50)
-    p = plan(task, options=opts, robot=robot)
+def test_minimum_time_converges_and_some_rate_limit_binds(min_time, robot):
+    """The demo at 50 knots. Minimum time is only minimal if the approach runs at some
+    limit: a velocity or acceleration, checked on the plan's own rates against the
+    options; the insertion is bounded by its speed limit (30 mm at 5 mm/s: 6 s), and
+    the jerk weight (1e-3) and the C2 start and stop cost it less than 20 %."""
+    task, p = min_time
+    opts = p.options
     report = replay(p, robot, use_c=False)
     assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6
     a = p.approach
@@ -64,7 +73,8 @@ def test_minimum_time_converges_and_some_rate_limit_binds(robot):
         np.max(np.abs(a.qdd) / opts.acceleration_limits()),
     )
     assert 0.999 <= usage <= 1 + 1e-6
-    assert p.insertion.duration == pytest.approx(task.depth / opts.insertion_speed, rel=1e-3)
+    bound = task.depth / opts.insertion_speed
+    assert bound * (1 - 1e-6) <= p.insertion.duration <= 1.2 * bound
     # Faster than the minimum-jerk blend durations it was warm-started from.
     assert p.approach.duration < 1.0
 
@@ -89,6 +99,12 @@ def test_bad_input_is_named():
         Task([0, np.nan, 0], [0, 0, 1])
     with pytest.raises(ValueError, match="knots"):
         PlanOptions(knots=2)
+    with pytest.raises(ValueError, match="knots must be between 4 and 1000"):
+        PlanOptions(knots=3000)
+    with pytest.raises(ValueError, match="max_duration"):
+        PlanOptions(objective="jerk", durations=(1e9, 1e9))
+    with pytest.raises(ValueError, match="solver"):
+        PlanOptions(solver="snopt")
     with pytest.raises(ValueError, match="slider_velocity"):
         PlanOptions(slider_velocity=-1)
 
@@ -115,3 +131,92 @@ def test_cli_plan_writes_outputs(tmp_path, capsys):
     data = np.load(out / "plan.npz")
     assert data["insertion_q_1kHz"].shape[1] == 6
     assert "numpy_max_line_deviation_knots_mm" in capsys.readouterr().out
+    report = json.loads((out / "report.json").read_text())
+    from kinegen import render
+    from kinegen.robot import Robot
+
+    geometry = Robot.default().geometry
+    assert report["geometry"] == geometry.name
+    assert report["inputs_hash"] == render.inputs_hash(geometry)
+    assert report["solver"] == "fatrop" and report["knots"] == 8
+    assert report["return_status"] == "Solve_Succeeded" and report["iterations"] > 0
+    header = (out / "plan.csv").read_text().splitlines()[0]
+    assert "t [s]" in header and "d_1 [mm]" in header and "theta_11_dot [rad/s]" in header
+    rows = (out / "plan_1kHz.csv").read_text().splitlines()
+    # 1 kHz: one row per millisecond of both phases (1.5 s + 9 s) plus the end knots
+    assert len(rows) - 1 == pytest.approx(10500 + 2, abs=2)
+
+
+def test_fatrop_and_ipopt_agree(robot):
+    """The same staged problem solved by FATROP and by IPOPT (two independent
+    interior-point codes, Riccati against MUMPS): the same optimum."""
+    task = default_task(robot)
+    plans = [
+        plan(task, options=PlanOptions(**FAST, solver=s, refine=0), robot=robot)
+        for s in ("fatrop", "ipopt")
+    ]
+    costs = [_jerk_cost(p) for p in plans]
+    assert costs[0] == pytest.approx(costs[1], rel=1e-4)  # both stop at tolerance 1e-6
+    # The cost is flat in the roll about the needle axis and nearly so in how the
+    # slow insertion spreads its advance (tips 0.16 mm apart at equal cost), so the
+    # trajectories are compared through the independent replay, not to each other.
+    for p in plans:
+        assert replay(p, robot, use_c=False)["numpy_max_line_deviation_knots_mm"] <= 1e-6
+
+
+def _jerk_cost(p):
+    """Integral of the squared jerk over the acceleration limits, from the plan's own
+    knots (each interval's constant jerk times its length)."""
+    amax = p.options.acceleration_limits()
+    return sum(float(np.sum((ph.jerk / amax) ** 2) * np.diff(ph.t)[0]) for ph in p.phases)
+
+
+def test_replanning_warm_start_matches_a_cold_plan(min_time, robot):
+    """Re-planning after the target moved 2 mm, warm-started from the previous plan,
+    reaches the same optimum as a cold plan of the moved task (and skips the static
+    solve and the minimum-jerk step)."""
+    task, first = min_time
+    opts = first.options
+    moved = Task(task.entry, task.target + np.array([2.0, 0.0, 0.0]))
+    warm = plan(moved, options=opts, robot=robot, previous=first)
+    cold = plan(moved, options=opts, robot=robot)
+    assert warm.stats["warm_started"] and not cold.stats["warm_started"]
+    assert warm.stats["trajectory_solves"] == 1
+    total = [p.approach.duration + p.insertion.duration for p in (warm, cold)]
+    assert total[0] == pytest.approx(total[1], rel=1e-5)
+    tips = robot.needle_tip(warm.insertion.pose)
+    assert np.linalg.norm(tips[-1] - moved.target) <= 1e-6
+
+
+def test_edge_target_plans_or_names_the_limit(robot):
+    """Targets deeper along the demo axis, up to beyond the workspace edge: each plans
+    (its replay through the NumPy FK on the line) or fails with a PlanningError that
+    names a limit, never a solver assertion."""
+    task = default_task(robot)
+    for depth in (90.0, 120.0):
+        far = Task(task.entry, task.entry + depth * task.axis)
+        try:
+            p = plan(far, options=PlanOptions(**FAST), robot=robot)
+        except PlanningError as err:
+            assert "binds" in str(err) or "outside the workspace" in str(err), str(err)
+            continue
+        report = replay(p, robot, use_c=False)
+        assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6
+
+
+def test_replay_uses_the_plans_own_geometry(asym_robot, robot):
+    """The C FK the replay runs for the asymmetric robot is that robot's (rendered for
+    it): it agrees with the asymmetric NumPy FK, while the default robot's C does not."""
+    from kinegen.planning.replay import c_fk
+
+    fk, reason = c_fk(asym_robot.geometry)
+    if fk is None:
+        pytest.skip(reason)
+    q = asym_robot.kin.HOME_ACTUATORS + np.linspace(-1, 1, 6)[:, None] * [1, -1, 1, 0.01, 0, -0.01]
+    ref = asym_robot.kin.fk(q)
+    assert np.all(ref.status == 0)
+    poses, status = fk(q)
+    assert np.all(status == 0)
+    assert np.allclose(poses, ref.value, rtol=0, atol=1e-9)
+    other, status = c_fk(robot.geometry)[0](q)
+    assert np.any(status != 0) or not np.allclose(other, ref.value, rtol=0, atol=1e-3)

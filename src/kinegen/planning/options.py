@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 OBJECTIVES = ("time", "jerk")
+SOLVERS = ("fatrop", "ipopt")
+MAX_KNOTS = 1000
 
 
 @dataclass
@@ -26,7 +28,16 @@ class PlanOptions:
     singularity_margin: every velocity-Jacobian determinant keeps its home sign and at
       least this fraction of its home magnitude.
     max_duration: upper bound of each phase (s); a plan needing longer is refused.
-    expand: expand the NLP to SX before solving (slower to build, see docs/planning.md).
+    jerk_weight: weight of the normalized jerk in the minimum-time objective.
+    path_weight: weight of the squared pose steps (a regularizer of the free roll).
+    solver: "fatrop" (structure-exploiting, the default) or "ipopt" (MUMPS).
+    tolerance, max_iter: the solver's convergence tolerance and iteration bound.
+    verbose: print the solver's iterations (and CasADi's warnings).
+    expand: expand the NLP to SX before solving (faster iterations, slower set-up; the
+      set-up is paid once per geometry and knot count, see docs/planning.md).
+    refine: how many times a plan whose 1 kHz replay crosses a limit between knots is
+      re-planned with twice the knots (0: no check; the plan is then not replayed).
+    solver_options: extra options passed to the solver (IPOPT's or FATROP's names).
     """
 
     objective: str = "time"
@@ -39,19 +50,36 @@ class PlanOptions:
     insertion_speed: float = 5.0
     singularity_margin: float = 0.05
     max_duration: float = 120.0
-    jerk_weight: float = 1e-4
+    jerk_weight: float = 1e-3
     path_weight: float = 0.0
     tolerance: float = 1e-6
     max_iter: int = 500
     verbose: bool = False
-    expand: bool = False
-    ipopt: dict = field(default_factory=dict)
+    expand: bool = True
+    solver: str = "fatrop"
+    refine: int = 1
+    solver_options: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
-        if int(self.knots) < 4:
-            raise ValueError(f"knots must be at least 4, got {self.knots}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        if isinstance(self.knots, bool) or int(self.knots) != self.knots:
+            raise ValueError(f"knots must be an integer, got {self.knots!r}")
+        if not 4 <= int(self.knots) <= MAX_KNOTS:
+            raise ValueError(
+                f"knots must be between 4 and {MAX_KNOTS} per phase, got {self.knots} "
+                "(more knots than the 1 kHz replay has samples buy nothing)"
+            )
+        if not 0 <= int(self.refine) <= 4:
+            raise ValueError(f"refine must be between 0 and 4, got {self.refine}")
+        if int(self.max_iter) < 1:
+            raise ValueError(f"max_iter must be at least 1, got {self.max_iter}")
+        for name in ("tolerance", "jerk_weight", "path_weight"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0 or (name == "tolerance" and value == 0):
+                raise ValueError(f"{name} must be finite and non-negative, got {value}")
         for name in (
             "slider_velocity",
             "slider_acceleration",
@@ -69,6 +97,12 @@ class PlanOptions:
             d = np.asarray(self.durations, dtype=float)
             if d.shape != (2,) or not np.all(np.isfinite(d)) or np.any(d <= 0):
                 raise ValueError(f"durations must be two positive seconds, got {self.durations}")
+            if np.any(d < 0.1) or np.any(d > self.max_duration):
+                raise ValueError(
+                    f"durations must be between 0.1 s and max_duration ({self.max_duration} s) "
+                    f"each, got {tuple(d.tolist())}"
+                )
+            self.durations = tuple(float(x) for x in d)
 
     def velocity_limits(self):
         return np.array([self.slider_velocity] * 3 + [self.angle_velocity] * 3)

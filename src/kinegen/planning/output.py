@@ -25,22 +25,47 @@ def _knots(plan, robot):
     return rows
 
 
+def _units(names, unit):
+    return [f"{n} [{unit}]" for n in names]
+
+
+ACTUATOR_UNITS = ("mm", "mm", "mm", "rad", "rad", "rad")
+POSE_UNITS = ("mm", "mm", "rad", "mm", "rad", "rad")
+
+
 def write_csv(plan, robot, path):
+    """The knots: phase, time, actuators and their rates, pose, needle tip (units in
+    the header)."""
     header = [
         "phase",
-        "t_s",
-        *ACTUATORS,
-        *(f"{a}_dot" for a in ACTUATORS),
-        *POSE,
-        "tip_x",
-        "tip_y",
-        "tip_z",
+        "t [s]",
+        *(f"{a} [{u}]" for a, u in zip(ACTUATORS, ACTUATOR_UNITS, strict=True)),
+        *(f"{a}_dot [{u}/s]" for a, u in zip(ACTUATORS, ACTUATOR_UNITS, strict=True)),
+        *(f"{p} [{u}]" for p, u in zip(POSE, POSE_UNITS, strict=True)),
+        *_units(("tip_x", "tip_y", "tip_z"), "mm"),
     ]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for row in _knots(plan, robot):
             w.writerow([row[0]] + [f"{x:.17g}" for x in row[1:]])
+
+
+def write_samples_csv(plan, path, rate_hz=1000.0):
+    """The actuator set-points at ``rate_hz`` (what a controller streams)."""
+    header = [
+        "phase",
+        "t [s]",
+        *(f"{a} [{u}]" for a, u in zip(ACTUATORS, ACTUATOR_UNITS, strict=True)),
+        *(f"{a}_dot [{u}/s]" for a, u in zip(ACTUATORS, ACTUATOR_UNITS, strict=True)),
+    ]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for phase in plan.phases:
+            t, q, qd = interpolate(phase, rate_hz, rates=True)
+            for i in range(len(t)):
+                w.writerow([phase.name] + [f"{x:.17g}" for x in (t[i], *q[i], *qd[i])])
 
 
 def write_npz(plan, robot, path, rate_hz=1000.0):
@@ -107,6 +132,7 @@ def write_all(plan, robot, folder, report):
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     write_csv(plan, robot, folder / "plan.csv")
+    write_samples_csv(plan, folder / "plan_1kHz.csv")
     write_npz(plan, robot, folder / "plan.npz")
     plot_actuators(plan, folder / "actuators.png")
     plot_tip(plan, robot, folder / "needle_tip.png")

@@ -59,15 +59,19 @@ class Builder:
             # monotone mu stalls on the free-time problem (tried: 3x the iterations)
             "mu_strategy": "adaptive",
         }
-        ipopt.update(self.options.ipopt)
+        if self.options.solver == "ipopt":
+            ipopt.update(self.options.solver_options)
         # No expand: the mapped knot Function (SX inside) keeps one copy of the IK and
         # of its derivatives; expanding inlines 2N copies and builds the Hessian over
         # all of them, 5-10 x slower to set up for a few ms per iteration less.
-        plugin = {"expand": self.options.expand, "print_time": False, "record_time": True}
+        plugin = {"expand": False, "print_time": False, "record_time": True}
         self.opti.solver("ipopt", plugin, ipopt)
         t0 = time.perf_counter()
         try:
-            return self.opti.solve()
+            from .solve import _quiet
+
+            with _quiet(not self.options.verbose):
+                return self.opti.solve()
         finally:
             # Opti builds the NLP Functions and IPOPT inside solve(): the build is what
             # the solve's own wall time (record_time) does not cover.

@@ -18,8 +18,9 @@ from ..status import describe_status
 RATE_HZ = 1000.0
 
 
-def interpolate(phase, rate_hz=RATE_HZ):
-    """(t (m,), q (m, 6)) of a phase sampled at ``rate_hz``, its end knot included."""
+def interpolate(phase, rate_hz=RATE_HZ, rates=False):
+    """(t (m,), q (m, 6)) of a phase sampled at ``rate_hz``, its end knot included;
+    with ``rates`` also the velocity q' (m, 6) of the same cubic."""
     t0, t1 = phase.t[0], phase.t[-1]
     t = np.append(np.arange(t0, t1, 1.0 / rate_hz), t1)
     k = np.clip(np.searchsorted(phase.t, t, side="right") - 1, 0, len(phase.t) - 2)
@@ -32,7 +33,34 @@ def interpolate(phase, rate_hz=RATE_HZ):
         s**3 - s**2,
     )
     q0, q1, v0, v1 = phase.q[k], phase.q[k + 1], phase.qd[k], phase.qd[k + 1]
-    return t, h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
+    q = h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
+    if not rates:
+        return t, q
+    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, 6 * s - 6 * s**2, 3 * s**2 - 2 * s
+    return t, q, (d00 * q0 + d01 * q1) / h + d10 * v0 + d11 * v1
+
+
+def between_knots(plan, robot, rate_hz=RATE_HZ):
+    """The limits on the 1 kHz replay (NumPy FK): the largest velocity over its limit
+    per phase, and the samples whose FK status is not OK (a stroke, angle, S-joint cone
+    or tilt limit crossed between knots, or a leg out of reach), with the first named."""
+    vmax = plan.options.velocity_limits()
+    report, bad_total, first = {}, 0, None
+    for phase in plan.phases:
+        t, q, qd = interpolate(phase, rate_hz, rates=True)
+        report[f"{phase.name}_max_velocity_ratio_1kHz"] = float(np.max(np.abs(qd) / vmax))
+        _, status, leg, limit = _numpy_fk(robot, q)
+        bad = np.flatnonzero(status != 0)
+        bad_total += int(bad.size)
+        if bad.size and first is None:
+            i = bad[0]
+            first = (
+                f"{phase.name} at t = {t[i]:.4f} s: "
+                f"{describe_status(int(status[i]), int(leg[i]), int(limit[i]))}"
+            )
+    report["limit_violations_1kHz"] = bad_total
+    report["first_violation"] = first
+    return report
 
 
 def _numpy_fk(robot, q):
@@ -40,22 +68,34 @@ def _numpy_fk(robot, q):
     return r.value, r.status, r.leg, r.limit
 
 
-def c_fk():
-    """A (q (m, 6) -> poses (m, 6), status (m,)) callable from the generated C, or None
-    with the reason (the C backend's ``kinegen.cbuild`` is written by another helper)."""
+_C_LIBS = {}  # inputs hash -> loaded library (one build per geometry and process)
+
+
+def c_fk(geometry=None):
+    """A (q (m, 6) -> poses (m, 6), status (m,)) callable from the generated C of
+    ``geometry`` (default: the default robot's), or None with the reason. The committed
+    generated/<name>/c is used when its inputs hash is current; any other geometry's C
+    is rendered into the cache first, so the replay runs the plan's own robot."""
     try:
         cbuild = importlib.import_module("kinegen.cbuild")
     except ModuleNotFoundError:
         return None, "kinegen.cbuild is not available (the C backend is not built)"
-    from .. import paths
+    from .. import render
+    from ..robot import default_geometry
+    from .model import _cache_root
 
-    folder = paths.GENERATED / "paper_table1" / "c"
-    if not folder.is_dir():
-        return None, f"{folder} does not exist"
-    try:
-        lib = cbuild.load(cbuild.compile_shared(folder, Path(tempfile.mkdtemp())), "paper_table1")
-    except Exception as err:  # a broken C build is reported, not fatal to the replay
-        return None, f"the C backend did not build: {err}"
+    geometry = geometry if geometry is not None else default_geometry()
+    digest = render.inputs_hash(geometry)
+    if digest not in _C_LIBS:
+        folder = _c_folder(geometry, digest, render, _cache_root())
+        if isinstance(folder, str):
+            return None, folder
+        try:
+            lib_path = cbuild.compile_shared(folder, Path(tempfile.mkdtemp()))
+            _C_LIBS[digest] = cbuild.load(lib_path, geometry.name)
+        except Exception as err:  # a broken C build is reported, not fatal to the replay
+            return None, f"the C backend did not build: {err}"
+    lib = _C_LIBS[digest]
 
     def fk(q):
         b = lib.batch("fk", np.asarray(q, dtype=float))
@@ -64,26 +104,35 @@ def c_fk():
     return fk, ""
 
 
+def _c_folder(geometry, digest, render, cache):
+    from .. import paths
+
+    committed = paths.GENERATED / geometry.name
+    manifest = committed / render.MANIFEST
+    if manifest.is_file() and digest in manifest.read_text() and (committed / "c").is_dir():
+        return committed / "c"
+    out_root = cache / f"{digest[:16]}-c"
+    try:
+        render.generate(geometry, out_root, backends=["c"])
+    except Exception as err:
+        return f"the C backend of {geometry.name} did not render: {err}"
+    return out_root / geometry.name / "c"
+
+
 def _deviation(robot, task, poses):
     tips = robot.needle_tip(poses)
     return task.line_deviation(tips), tips
 
 
 def replay(plan, robot, rate_hz=RATE_HZ, use_c=True):
-    """Deviations (mm) of the replayed needle tip; raises ValueError if a sample fails."""
-    report = {}
+    """Deviations (mm) of the replayed needle tip from the line, at the knots and at
+    1 kHz between them, and the limits between knots (``between_knots``); raises
+    ValueError if a sample leaves the workspace or crosses a limit."""
+    report = between_knots(plan, robot, rate_hz)
+    if report["limit_violations_1kHz"]:
+        raise ValueError(f"replay: {report['first_violation']}")
     ins = plan.insertion
     samples = {"knots": ins.q, "1kHz": interpolate(ins, rate_hz)[1]}
-    approach_q = interpolate(plan.approach, rate_hz)[1]
-    for name, q in [("approach 1kHz", approach_q)] + list(samples.items()):
-        _, status, leg, limit = _numpy_fk(robot, q)
-        bad = np.flatnonzero(status != 0)
-        if bad.size:
-            i = bad[0]
-            raise ValueError(
-                f"replay ({name}, sample {i}): "
-                f"{describe_status(int(status[i]), int(leg[i]), int(limit[i]))}"
-            )
     for name, q in samples.items():
         poses = robot.kin.fk(q).value
         dev, tips = _deviation(robot, plan.task, poses)
@@ -91,9 +140,9 @@ def replay(plan, robot, rate_hz=RATE_HZ, use_c=True):
         if name == "knots":
             report["numpy_entry_error_mm"] = float(np.linalg.norm(tips[0] - plan.task.entry))
             report["numpy_target_error_mm"] = float(np.linalg.norm(tips[-1] - plan.task.target))
-    report["samples_1kHz"] = int(len(samples["1kHz"]) + len(approach_q))
+    report["samples_1kHz"] = int(sum(len(interpolate(p, rate_hz)[0]) for p in plan.phases))
     if use_c:
-        fk, reason = c_fk()
+        fk, reason = c_fk(robot.geometry)
         if fk is None:
             report["c"] = f"skipped: {reason}"
         else:

@@ -8,7 +8,7 @@ import casadi
 import numpy as np
 
 from ..robot import Robot
-from . import limits
+from . import limits, ocp
 from .model import casadi_functions
 from .options import PlanOptions
 from .problem import (
@@ -60,6 +60,8 @@ class Plan:
     entry_pose: np.ndarray
     target_pose: np.ndarray
     stats: dict = field(default_factory=dict)
+    state: dict = field(default_factory=dict, repr=False)  # staged solutions, for warm starts
+    robot_hash: str = ""
 
     @property
     def approach(self):
@@ -68,25 +70,6 @@ class Plan:
     @property
     def insertion(self):
         return self.phases[1]
-
-
-def _solve_or_diagnose(build, what):
-    """Solve; if IPOPT fails, solve the elastic twin and name the limits that bind."""
-    b, objective, read = build(elastic=False)
-    try:
-        sol = b.solve(objective)
-        return read(sol), {**b.opti.stats(), "seconds": b.seconds}
-    except RuntimeError:
-        status = b.opti.stats().get("return_status", "unknown")
-    e, objective, _ = build(elastic=True)
-    try:
-        sol = e.solve(objective)
-    except RuntimeError:
-        raise PlanningError(f"{what}: IPOPT failed ({status}) and so did the diagnosis") from None
-    binding = limits.binding(sol, e.groups)
-    if not binding:
-        raise PlanningError(f"{what}: IPOPT failed ({status}) though no limit binds")
-    raise PlanningError(what, binding)
 
 
 def _static(module, f, options, task, start_pose):
@@ -119,7 +102,9 @@ def _static(module, f, options, task, start_pose):
     )
 
 
-def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, durations, warm=None):
+def _diagnose(module, f, kin, options, task, start_pose, x_entry, x_target, durations, status):
+    """The solver failed: the elastic twin (IPOPT over the knot-wise problem, one slack
+    per limit group) names the limits that would have to give."""
     n = int(options.knots)
 
     def build(elastic):
@@ -130,23 +115,179 @@ def _trajectory(module, f, kin, options, task, start_pose, x_entry, x_target, du
         insertion = Phase(b, "insertion", approach.X[:, -1], approach.Q[:, -1], n, ti)
         entry_constraints(b, approach, task)
         insertion_constraints(b, insertion, task)
-        if warm is None:
-            approach.guess(b.opti, start_pose, x_entry, kin, options)
-            slowest = 1.5 * task.depth / options.insertion_speed
-            insertion.guess(b.opti, x_entry, x_target, kin, options, slowest)
-        else:
-            approach.warm(b.opti, warm[0])
-            insertion.warm(b.opti, warm[1])
+        approach.guess(b.opti, start_pose, x_entry, kin, options)
+        slowest = 1.5 * task.depth / options.insertion_speed
+        insertion.guess(b.opti, x_entry, x_target, kin, options, slowest)
+        objective = approach.jerk_cost(b) + insertion.jerk_cost(b)
         if durations is None:
-            smooth = approach.smoothing_cost(b) + insertion.smoothing_cost(b)
-            objective = approach.T + insertion.T + options.jerk_weight * smooth
-        else:
-            objective = approach.jerk_cost(b) + insertion.jerk_cost(b)
-        objective += options.path_weight * (approach.path_cost() + insertion.path_cost())
-        return b, objective, lambda sol: [_read(sol, p) for p in (approach, insertion)]
+            objective = approach.T + insertion.T
+        return b, objective, None
 
     what = "no trajectory satisfies the limits"
-    return _solve_or_diagnose(build, what)
+    e, objective, _ = build(elastic=True)
+    try:
+        sol = e.solve(objective)
+    except RuntimeError:
+        raise PlanningError(f"{what}: {status} and so did the diagnosis") from None
+    binding = limits.binding(sol, e.groups)
+    if not binding:
+        raise PlanningError(f"{what}: {status} though no limit binds")
+    raise PlanningError(what, binding)
+
+
+_PROBLEMS = {}  # (geometry hash, knots, fixed time, limits) -> ocp.Staged, built once
+
+
+def staged_problem(robot, module, f, options, fixed_time):
+    """The cached staged problem of this geometry, knot count and limit set."""
+    from .. import render
+
+    key = (
+        options.solver,
+        render.inputs_hash(robot.geometry),
+        int(options.knots),
+        bool(fixed_time),
+        tuple(options.velocity_limits()),
+        tuple(options.acceleration_limits()),
+        options.insertion_speed,
+        options.singularity_margin,
+        options.max_duration,
+        options.jerk_weight,
+        options.path_weight,
+    )
+    problem = _PROBLEMS.get(key)
+    if problem is None:
+        if len(_PROBLEMS) >= 8:
+            _PROBLEMS.pop(next(iter(_PROBLEMS)))
+        problem = _PROBLEMS[key] = ocp.Staged(module, f, options, int(options.knots), fixed_time)
+    return problem
+
+
+def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, durations, warm=None):
+    """Solve the staged problem with the chosen solver; if FATROP fails, with IPOPT from
+    the same start (recorded as ``fallback``). ``guess`` = (x_entry, x_target,
+    durations guess) for a cold start, or ``warm`` a previous (X, P)."""
+    from dataclasses import replace
+
+    phases, stats = _trajectory_with(
+        robot, module, f, options, task, start_pose, start_q, guess, durations, warm
+    )
+    if phases is None and options.solver == "fatrop":
+        first = stats
+        ipopt = replace(options, solver="ipopt", solver_options={})
+        phases, stats = _trajectory_with(
+            robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm
+        )
+        stats["fallback_from"] = {k: first[k] for k in ("solver", "return_status", "iterations")}
+        stats["seconds"]["solve"] += first["seconds"]["solve"]
+        stats["seconds"]["build"] += first["seconds"]["build"]
+    return phases, stats
+
+
+def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess, durations, warm):
+    t0 = time.perf_counter()
+    problem = staged_problem(robot, module, f, options, durations is not None)
+    problem.configure(
+        options.solver,
+        options.tolerance,
+        options.max_iter,
+        options.verbose,
+        options.solver_options,
+        options.expand,
+    )
+    problem.set_task(task, start_pose, start_q, durations)
+    if warm is not None:
+        problem.initial(*warm)
+    else:
+        x_entry, x_target, t_guess = guess
+        problem.guess(robot, task, start_pose, x_entry, x_target, t_guess)
+    t_set = time.perf_counter()
+    try:
+        with _quiet(not options.verbose):
+            sol = problem.solve()
+        ok, result = True, problem.read(sol)
+    except RuntimeError:
+        ok, result = False, None
+    stats = problem.opti.stats()
+    if options.verbose:
+        print(
+            f"{options.solver}: {stats.get('return_status')} "
+            f"in {stats.get('iter_count')} iterations"
+        )
+    t_end = time.perf_counter()
+    solve = float(stats.get("t_wall_total", 0.0) or 0.0)
+    stats = {
+        "solver": options.solver,
+        "return_status": _status_text(options.solver, stats.get("return_status", "unknown")),
+        "success": bool(stats.get("success", ok)) and ok,
+        "iterations": int(stats.get("iter_count", -1)),
+        "seconds": {"build": t_end - t0 - solve, "solve": solve, "set": t_set - t0},
+    }
+    if not ok:
+        return None, stats
+    X, U, P = result
+    return _phases(problem, X, U, P), {**stats, "state": (X, P)}
+
+
+def _status_text(solver, status):
+    """IPOPT reports a name; FATROP a number (0: converged, anything else: not)."""
+    if solver == "fatrop" and not isinstance(status, str):
+        return "Solve_Succeeded" if int(status) == 0 else f"Not_Converged (fatrop {int(status)})"
+    return str(status)
+
+
+def _phases(problem, X, U, P):
+    """PhasePlans (knots in seconds, physical units) from the staged solution."""
+    n, AS, PS = problem.n, ocp.ACTUATOR_SCALE, ocp.POSE_SCALE
+    phases = []
+    for i, name in enumerate(("approach", "insertion")):
+        cols = slice(i * n, i * n + n + 1)
+        T = float(X[18 + i, 0])
+        x = X[:, cols]
+        phases.append(
+            PhasePlan(
+                name,
+                np.linspace(0.0, T, n + 1),
+                (P[:, cols] * PS[:, None]).T,
+                (x[0:6] * AS[:, None]).T,
+                (x[6:12] * AS[:, None]).T / T,
+                (x[12:18] * AS[:, None]).T / T**2,
+                (U[6:12, i * n : i * n + n] * AS[:, None]).T / T**3,
+            )
+        )
+    return phases
+
+
+class _quiet:
+    """Silence the C-level stdout/stderr of CasADi and the solvers (NaN-evaluation
+    warnings, banners) for the duration of a solve; verbose keeps them."""
+
+    def __init__(self, enabled=True):
+        self.enabled = enabled
+
+    def __enter__(self):
+        import os
+        import sys
+
+        if not self.enabled:
+            return self
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self.saved = [os.dup(1), os.dup(2)]
+        self.null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(self.null, 1)
+        os.dup2(self.null, 2)
+
+    def __exit__(self, *exc):
+        import os
+
+        if not self.enabled:
+            return False
+        os.dup2(self.saved[0], 1)
+        os.dup2(self.saved[1], 2)
+        for fd in (*self.saved, self.null):
+            os.close(fd)
+        return False
 
 
 def _slow_durations(kin, options, task, start_pose, x_entry, x_target):
@@ -158,75 +299,171 @@ def _slow_durations(kin, options, task, start_pose, x_entry, x_target):
     )
 
 
-def _read(sol, phase):
-    T = float(sol.value(phase.T))
-    t = np.linspace(0.0, T, phase.n + 1)
-    value = lambda x: np.atleast_2d(np.asarray(sol.value(x))).T  # noqa: E731
-    return PhasePlan(
-        phase.name,
-        t,
-        value(phase.X),
-        value(phase.Q),
-        value(phase.V),
-        value(phase.A),
-        value(phase.J),
-    )
-
-
-def plan(task, start=None, options=None, robot=None):
+def plan(task, start=None, options=None, robot=None, previous=None):
     """Plan the approach to the entry and the straight insertion to the target.
 
     task: ``Task(entry, target)`` (mm, {s}); start: actuators (6,) (default home);
-    options: ``PlanOptions``; robot: ``kinegen.robot.Robot`` (default geometry).
+    options: ``PlanOptions``; robot: ``kinegen.robot.Robot`` (default geometry);
+    previous: a ``Plan`` of the same robot and knots to warm-start from (re-planning
+    when the target moves: the static solve and the minimum-jerk step are skipped).
+    With ``options.refine`` the 1 kHz replay (NumPy FK) is checked for limits crossed
+    between knots, and a plan that crosses one is re-planned with twice the knots.
+    Raises ``PlanningError`` naming the binding limit when no plan exists, and
+    ``KinematicsError`` when the start configuration itself is invalid.
+    """
+    from dataclasses import replace
+
+    from .options import MAX_KNOTS
+    from .replay import between_knots
+
+    robot = robot or Robot.default()
+    options = options or PlanOptions()
+    result = _plan_once(task, start, options, robot, previous)
+    for _ in range(int(options.refine)):
+        check = between_knots(result, robot)
+        fast = max(check[f"{p.name}_max_velocity_ratio_1kHz"] for p in result.phases)
+        result.stats["between_knots"] = check
+        if not check["limit_violations_1kHz"] and fast <= 1 + 1e-6:
+            return result
+        knots = min(2 * int(result.options.knots), MAX_KNOTS)
+        if knots == result.options.knots:
+            break
+        result = _plan_once(task, start, replace(result.options, knots=knots), robot, None)
+    if options.refine:
+        check = between_knots(result, robot)
+        result.stats["between_knots"] = check
+        if check["limit_violations_1kHz"]:
+            raise PlanningError(
+                f"the plan crosses a limit between knots even at {result.options.knots} "
+                f"knots: {check['first_violation']}"
+            )
+    return result
+
+
+def _plan_once(task, start, options, robot, previous):
+    """Plan the approach to the entry and the straight insertion to the target.
+
+    task: ``Task(entry, target)`` (mm, {s}); start: actuators (6,) (default home);
+    options: ``PlanOptions``; robot: ``kinegen.robot.Robot`` (default geometry);
+    previous: a ``Plan`` of the same robot and knots to warm-start from (re-planning
+    when the target moves: the static solve and the minimum-jerk step are skipped).
     Raises ``PlanningError`` naming the binding limit when no plan exists, and
     ``KinematicsError`` when the start configuration itself is invalid.
     """
     t0 = time.perf_counter()
     robot = robot or Robot.default()
     options = options or PlanOptions()
+    if not isinstance(task, Task):
+        raise TypeError(f"task must be a kinegen.planning.Task, got {type(task).__name__}")
     module, f = casadi_functions(robot.geometry)
     start_q = np.asarray(module.HOME_ACTUATORS if start is None else start, dtype=float)
+    if start_q.shape != (6,) or not np.all(np.isfinite(start_q)):
+        raise ValueError(f"start needs 6 finite actuator values, got {np.ravel(start_q).tolist()}")
     start_pose = robot.fk(start_q)
     t_load = time.perf_counter()
-    x_entry, x_target, static_stats = _static(module, f, options, task, start_pose)
+    runs = []  # stats of every trajectory solve
+    phases = state = None
+    kind = "time" if options.durations is None else "jerk"
+    if previous is not None and previous.state.get(kind) is not None:
+        same = previous.options.knots == options.knots and previous.robot_hash == _hash(robot)
+        if same:
+            phases, stats = _trajectory(
+                robot,
+                module,
+                f,
+                options,
+                task,
+                start_pose,
+                start_q,
+                None,
+                options.durations,
+                warm=previous.state[kind],
+            )
+            runs.append(stats)
+            if phases is not None:
+                state = {kind: stats.pop("state")}
+                if options.objective == "jerk" and options.durations is None:
+                    phases = None  # the minimum-time plan only set the durations
     t_static = time.perf_counter()
-    durations = options.durations
-    args = (module, f, robot.kin, options, task, start_pose, x_entry, x_target)
-    runs = []  # stats of every trajectory solve (the minimum-time one warm-started)
-    if durations is None:
-        # Minimum time from a cold start wanders (T overshoots, then IPOPT creeps back
-        # with mu already tiny: 500+ iterations at 100 knots). From the minimum-jerk
-        # plan over durations the blend can surely run in, it is a short local descent.
-        slow = _slow_durations(robot.kin, options, task, start_pose, x_entry, x_target)
-        feasible, warm_stats = _trajectory(*args, slow)
-        fastest, stats = _trajectory(*args, None, warm=feasible)
-        runs.extend([warm_stats, stats])
-        phases = fastest
-        if options.objective == "jerk":
-            durations = tuple(MIN_JERK_STRETCH * p.duration for p in fastest)
-    if durations is not None:
-        phases, stats = _trajectory(*args, durations)
-        runs.append(stats)
+    static_stats = {}
+    if phases is None:
+        x_entry, x_target, static_stats = _static(module, f, options, task, start_pose)
+        t_static = time.perf_counter()
+        phases, state, more = _cold(
+            robot, module, f, options, task, start_pose, start_q, x_entry, x_target, state
+        )
+        runs.extend(more)
     phases[1].t += phases[0].t[-1]
     t_end = time.perf_counter()
+    last = runs[-1]
     return Plan(
         task,
         options,
         start_q,
         phases,
-        x_entry,
-        x_target,
+        phases[0].pose[-1],
+        phases[1].pose[-1],
         {
+            "solver": last["solver"],
+            "return_status": last["return_status"],
+            "iterations": last["iterations"],
+            "iterations_all": [r["iterations"] for r in runs],
+            "solvers_all": [r["solver"] for r in runs],
+            "fallbacks": [r["fallback_from"] for r in runs if "fallback_from" in r],
+            "warm_started": not static_stats,
             "load_seconds": t_load - t0,
-            "static_seconds": t_static - t_load,
+            "static_seconds": t_static - t_load if static_stats else 0.0,
             "trajectory_seconds": t_end - t_static,
             "total_seconds": t_end - t0,
-            # build: Opti calls and CasADi's NLP/IPOPT setup; solve: IPOPT's wall time
+            # build: problem set-up and CasADi's NLP/solver set-up; solve: the solver
             "build_seconds": sum(r["seconds"]["build"] for r in runs),
             "solve_seconds": sum(r["seconds"]["solve"] for r in runs),
             "trajectory_solves": len(runs),
-            "ipopt_iterations": int(stats.get("iter_count", -1)),
-            "ipopt_seconds": float(stats.get("t_wall_total", np.nan)),
             "static_iterations": int(static_stats.get("iter_count", -1)),
         },
+        state=state or {},
+        robot_hash=_hash(robot),
     )
+
+
+def _hash(robot):
+    from .. import render
+
+    return render.inputs_hash(robot.geometry)
+
+
+def _cold(robot, module, f, options, task, start_pose, start_q, x_entry, x_target, state):
+    """Minimum time from a cold start wanders (T overshoots, then the solver creeps back
+    with mu already tiny). From the minimum-jerk plan over durations the blend can
+    surely run in, it is a short local descent."""
+    state = dict(state or {})
+    runs = []
+    args = (robot, module, f, options, task, start_pose, start_q)
+    durations = options.durations
+    diag = (module, f, robot.kin, options, task, start_pose, x_entry, x_target)
+    if durations is None:
+        slow = _slow_durations(robot.kin, options, task, start_pose, x_entry, x_target)
+        feasible, stats = _trajectory(*args, (x_entry, x_target, slow), slow)
+        runs.append(stats)
+        if feasible is None:
+            _diagnose(*diag, slow, _failed(stats))
+        fastest, stats = _trajectory(*args, None, None, warm=stats["state"])
+        runs.append(stats)
+        if fastest is None:
+            _diagnose(*diag, None, _failed(stats))
+        state["time"] = stats.pop("state")
+        phases = fastest
+        if options.objective == "jerk":
+            durations = tuple(MIN_JERK_STRETCH * p.duration for p in fastest)
+    if durations is not None:
+        guess = (x_entry, x_target, durations)
+        phases, stats = _trajectory(*args, guess, durations)
+        runs.append(stats)
+        if phases is None:
+            _diagnose(*diag, durations, _failed(stats))
+        state["jerk"] = stats.pop("state")
+    return phases, state, runs
+
+
+def _failed(stats):
+    return f"{stats['solver']} failed ({stats['return_status']})"
