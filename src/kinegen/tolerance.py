@@ -135,8 +135,7 @@ def study(
 
     mc = np.full((n_mc, len(q)), np.nan)
     for s in range(n_mc):
-        xs, ok = model.solve(x, q, deltas[s])
-        ok &= model.same_mode(xs, x, q, deltas[s])
+        xs, ok = model.track(x, q, deltas[s])
         tips = model.tool(xs, q, deltas[s])[:, :3]
         mc[s, ok] = np.linalg.norm(tips[ok] - tip0[ok], axis=1)
     valid = np.isfinite(mc)
@@ -186,19 +185,22 @@ def plot_map(res, path):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
 
-    poses, val = res["poses"], res["p95_pose"]
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    order = np.argsort(res["p95_pose"])  # the worst poses drawn last, on top
+    poses, val = res["poses"][order], res["p95_pose"][order]
+    norm = LogNorm(vmin=max(val.min(), 1e-6), vmax=val.max())
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5), constrained_layout=True)
     panels = (
         (poses[:, 0], poses[:, 1], "p_x [mm]", "p_y [mm]"),
         (np.degrees(poses[:, 4]), np.degrees(poses[:, 5]), "psi_x [deg]", "psi_y [deg]"),
         (np.degrees(poses[:, 2]), poses[:, 3], "phi [deg]", "q_z [mm]"),
     )
     for a, (u, v, xl, yl) in zip(ax, panels, strict=True):
-        sc = a.scatter(u, v, c=val, s=12, cmap="viridis")
+        sc = a.scatter(u, v, c=val, s=12, cmap="viridis", norm=norm)
         a.set_xlabel(xl)
         a.set_ylabel(yl)
-    fig.colorbar(sc, ax=ax, label="tip error, 95th percentile [mm]")
+    fig.colorbar(sc, ax=ax, label="tip error, 95th percentile [mm] (log scale)")
     fig.suptitle("Needle-tip error over the workspace (linearised, per pose)")
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -286,6 +286,32 @@ class Model:
         res = np.concatenate([np.abs(F[:, :3]) / (2 * rho), np.abs(F[:, 3:])], axis=1).max(1)
         return x, (res < 1e-8) & np.isfinite(x).all(1)
 
+    def track(self, x_start, q, p, steps=8, agree=0.25):
+        """Predictor-corrector continuation from the nominal (p = 0, x_start) to p.
+
+        Each of ``steps`` equal steps predicts x with dx/dp (implicit differentiation)
+        and corrects it by Newton; a row is dropped (ok False) where the corrector fails,
+        changes the working mode, or lands farther from the prediction than ``agree``
+        times the predicted step (a jump past a fold to another assembly of the same
+        mode, which one Newton run from x_start cannot tell from a solution).
+        """
+        x = np.array(x_start, float)
+        p = np.asarray(p, float)
+        q = np.asarray(q, float)
+        ok = np.ones(len(x), bool)
+        for k in range(steps):
+            pa, pb = p * k / steps, p * (k + 1) / steps
+            a = self._args(x, q, pa)
+            dxdp = -np.linalg.solve(self._f["closures_x"](a), self._f["closures_p"](a) @ self.tie)
+            pred = x + dxdp @ (pb - pa)
+            xk, conv = self.solve(pred, q, pb)
+            off = np.abs(xk - pred).max(1)
+            good = conv & self.same_mode(xk, x, q, pb)
+            good &= off <= agree * np.abs(pred - x).max(1) + 1e-9
+            ok &= good
+            x = np.where(good[:, None], xk, x)
+        return x, ok
+
     def same_mode(self, x, x_ref, q, p):
         """Rows where x keeps x_ref's working mode: knee signs (top rule 1) and the rod
         sides along the rail (bottom rule 1) unchanged."""
