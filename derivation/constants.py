@@ -60,6 +60,12 @@ def solver_constants(geometry, desc):
     b_mean = float(np.mean([math.hypot(*b) for b in g.bottom.platform_joints]))
     return {
         "poly_degree": desc.info["poly_degree"] if desc.info else None,
+        "top_poly_degree": desc.info["top_poly_degree"] if desc.info else None,
+        "top_offset": float(top_offset()),
+        # Residual scale of D_ij [mm^2]: the squared span of a leg and the platform.
+        "top_residual_scale": float(
+            (g.top.base_radius + g.top.lower_link + g.top.upper_link + g.top.platform_radius) ** 2
+        ),
         "rod_sides": list(g.bottom.rod_sides),
         "stroke_min": [s[0] for s in g.bottom.stroke],
         "stroke_max": [s[1] for s in g.bottom.stroke],
@@ -120,6 +126,12 @@ def bottom_certificate_constants(g):
         # |v_i| <= 2 rho_i holds within r of a solution when (sqrt 2 + |b_i| / B) r <= rho_i
         "bottom_radius_cap": min(r / (2 + b / big_b) for b, r in zip(bs, rods, strict=True)),
     }
+
+
+def top_offset():
+    from .top import OFFSET
+
+    return OFFSET
 
 
 def _home_top_hessian(jacobian_kernel, theta1, pose, jac, h=1e-5):

@@ -225,6 +225,15 @@ def symbolic_kernels():
             [_port("parasitic", [qx.subs(psi_z, pz), qy.subs(psi_z, pz), pz], "q_x, q_y, psi_z")],
         )
     )
+    ks.append(
+        Kernel(
+            "top_parasitic_q",
+            "q_x, q_y of (q_z, psi_x, psi_y) and a given psi_z (Eqs. 13-14): the parasitic "
+            "shift of any assembly mode, psi_z on whichever branch.",
+            _inputs(POSE_T, ("yaw", (psi_z,), "psi_z [rad]")),
+            [_port("q", [qx, qy], "q_x, q_y [mm]")],
+        )
+    )
     legs = top.ik_leg_terms()
     unit = [(rho / sp.sqrt(rho**2 + h**2), h / sp.sqrt(rho**2 + h**2)) for rho, h, _, _ in legs]
     ks.append(
@@ -322,6 +331,7 @@ def symbolic_kernels():
             THETA_TRIG,
         )
     )
+    ks += _top_elimination_kernels()
     gx, gt = top.constraint_jacobians()
     jt, det_tx, det_tt = velocity.implicit_jacobian(gx, gt, "t")
     ks.append(
@@ -359,6 +369,44 @@ def symbolic_kernels():
     return ks
 
 
+def _top_elimination_kernels():
+    """The top FK's elimination (derivation/top.py): bilinear and biquadratic forms, R."""
+    legs = top.symmetric_legs()  # per-leg symbols -> this geometry file's symbols
+    forms = {p: M.xreplace(legs) for p, M in top.pair_forms(cos1, sin1).items()}
+    biq = top.biquadratic_forms(forms)
+    names = [f"{i + 1}{j + 1}" for i, j in top.PAIRS]
+    trig1 = JOINTS_TRIG[:2]
+    e12, e13, R = top.resultant_x1()
+    return [
+        Kernel(
+            "top_pair_forms",
+            "D_ij = v_i^T M_ij v_j, v = (1, cos, sin) of theta_i2, theta_j2 (Eqs. 21-23): "
+            "the back-substitution's linear equations.",
+            _inputs(*trig1),
+            [
+                _matrix_port(f"m{n}", forms[p], f"M_{n}")
+                for n, p in zip(names, top.PAIRS, strict=True)
+            ],
+        ),
+        Kernel(
+            "top_biquadratic",
+            "W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b, x = tan((theta_2 - OFFSET) / 2), "
+            "W = 1 + x^2.",
+            _inputs(*trig1),
+            [
+                _matrix_port(f"e{n}", biq[p], f"E_{n}")
+                for n, p in zip(names, top.PAIRS, strict=True)
+            ],
+        ),
+        Kernel(
+            "top_resultant_x1",
+            "R[m, n], the coefficient of x2^m x3^n of Res_x1(W_1 W_2 D_12, W_1 W_3 D_13).",
+            _inputs(("e12", tuple(e12), "E_12, row-major"), ("e13", tuple(e13), "E_13")),
+            [_matrix_port("R", R, "5x5 coefficients")],
+        ),
+    ]
+
+
 def _geometry_kernels(values):
     """Kernels that need the geometry's numbers before the derivation (Eqs. 6-9)."""
     uni = bottom.univariate_polynomial(values, t)
@@ -381,6 +429,22 @@ def _geometry_kernels(values):
     return [poly, back], uni
 
 
+def top_elimination_facts(values, cos_sin1=None):
+    """top.elimination for this geometry's legs at one theta_i1 (exact rationals).
+
+    cos_sin1 defaults to a fixed generic point (tan half-angles 1/3, -1/5, 2/7); the
+    degrees found there hold for almost every theta_i1 (the solvers use the bound 16).
+    """
+    legs = top.symmetric_legs()
+    exact = {k: sp.Rational(repr(float(v))) for k, v in values.items()}
+    names = {sp.Symbol(k, **_assumptions(k)): v for k, v in exact.items()}
+    per_leg = {x.name: sp.nsimplify(e).xreplace(names) for x, e in legs.items()}
+    if cos_sin1 is None:
+        ts = [sp.Rational(1, 3), sp.Rational(-1, 5), sp.Rational(2, 7)]
+        cos_sin1 = [((1 - t**2) / (1 + t**2), 2 * t / (1 + t**2)) for t in ts]
+    return top.elimination(per_leg, cos_sin1)
+
+
 def describe(geometry):
     """The full description of ``geometry`` (a kinegen.geometry.Geometry)."""
     import copy
@@ -401,6 +465,7 @@ def describe(geometry):
         "bottom_mode_terms_trig",
         "bottom_jacobian",
         "top_parasitic",
+        "top_parasitic_q",
         "top_ik_terms",
         "top_constraints",
         "top_pose_from_joints",
@@ -409,11 +474,18 @@ def describe(geometry):
         "top_ik_solution",
         "top_fk_terms",
         "top_constraints_trig",
+        "top_pair_forms",
+        "top_biquadratic",
+        "top_resultant_x1",
         "robot_transform",
         "robot_twist_map",
     ]
     kernels.sort(key=lambda k: order.index(k.name))
+    top_elim = top_elimination_facts(values)
     info = {
+        "top_poly_degree": top_elim["degree"],
+        "top_poly_raw_degree": top_elim["raw_degree"],
+        "top_poly_removed_isotropic": top_elim["isotropic"],
         "poly_degree": uni.degree,
         "poly_raw_degree": uni.raw_degree,
         "poly_removed_isotropic": uni.removed_isotropic,

@@ -240,3 +240,172 @@ def fk_check_terms():
         (rot.T * links.T).T,
         sp.cos(psi[0]) + sp.cos(psi[1]),
     )
+
+
+# ---------------------------------------------------------------- global FK (elimination)
+# x_i = tan((theta_i2 - OFFSET) / 2). With OFFSET = -pi/2, x = 0 is the upper link
+# pointing straight up, |x| < 1 exactly when the S joint is above its knee (ROBOT.md
+# rule 2, every working-mode root in (-1, 1)), and x = inf is the link pointing straight
+# down (theta_i2 = pi/2): that angle is real, so the solvers keep a slot for it.
+OFFSET = -sp.pi / 2
+
+
+def leg_symbols():
+    """Per-leg symbols of the elimination (ROBOT.md "per-leg geometry").
+
+    Per leg i: base radius r_b,i, links l_1,i and l_2,i; per pair (i, j):
+    k_ij = cos(alpha_i - alpha_j) (e_i . e_j, the leg planes' angle) and the squared
+    S-joint distance s_ij = |c_i - c_j|^2 on the platform. Nothing assumes equal legs.
+    """
+    rb = list(sp.symbols("r_b1 r_b2 r_b3", positive=True))
+    l1 = list(sp.symbols("l_11 l_12 l_13", positive=True))
+    l2 = list(sp.symbols("l_21 l_22 l_23", positive=True))
+    k = {p: sp.Symbol(f"k_{p[0] + 1}{p[1] + 1}", real=True) for p in PAIRS}
+    s = {p: sp.Symbol(f"s_{p[0] + 1}{p[1] + 1}", positive=True) for p in PAIRS}
+    return rb, l1, l2, k, s
+
+
+PAIRS = ((0, 1), (0, 2), (1, 2))
+
+
+def symmetric_legs():
+    """leg_symbols() -> this module's design symbols: equal legs at alpha_i, r_c's triangle."""
+    rb, l1, l2, k, s = leg_symbols()
+    sub = {rb[i]: r_b for i in range(3)} | {l1[i]: l_1 for i in range(3)}
+    sub |= {l2[i]: l_2 for i in range(3)}
+    for i, j in PAIRS:
+        sub[k[i, j]] = sp.nsimplify(sp.cos(alpha[i] - alpha[j]))
+        ci = rot_z(alpha[i]) * sp.Matrix([r_c, 0, 0])
+        cj = rot_z(alpha[j]) * sp.Matrix([r_c, 0, 0])
+        sub[s[i, j]] = sp.simplify((ci - cj).dot(ci - cj))
+    return sub
+
+
+def pair_forms(cos1, sin1):
+    """D_ij = v_i^T M_ij v_j with v = (1, cos(theta_2), sin(theta_2)) (Eqs. 21-23).
+
+    O_i3 = (r_b,i + l_1,i cos(theta_i1) + l_2,i cos(theta_i2)) e_i
+    - (l_1,i sin(theta_i1) + l_2,i sin(theta_i2)) z_b, so |O_i3 - O_j3|^2 - s_ij is,
+    after cos^2 + sin^2 = 1, bilinear in (1, cos, sin) of theta_i2 and theta_j2: each
+    D_ij is one linear equation in cos/sin(theta_j2) once theta_i2 is known (the
+    back-substitution). cos1, sin1: cos/sin(theta_i1) (symbols or numbers).
+    Returns {(i, j): 3x3 Matrix M_ij} over leg_symbols().
+    """
+    rb, l1, l2, k, s = leg_symbols()
+    c2 = sp.symbols("_c1:4")
+    s2 = sp.symbols("_s1:4")
+    out = {}
+    for i, j in PAIRS:
+        # In the plane spanned by e_i, e_j (angle with cos k_ij) and z_b.
+        ri = rb[i] + l1[i] * cos1[i] + l2[i] * c2[i]
+        rj = rb[j] + l1[j] * cos1[j] + l2[j] * c2[j]
+        hi = l1[i] * sin1[i] + l2[i] * s2[i]
+        hj = l1[j] * sin1[j] + l2[j] * s2[j]
+        dist2 = ri**2 + rj**2 - 2 * k[i, j] * ri * rj + (hi - hj) ** 2 - s[i, j]
+        unit = {s2[i] ** 2: 1 - c2[i] ** 2, s2[j] ** 2: 1 - c2[j] ** 2}
+        poly = sp.Poly(sp.expand(sp.expand(dist2).subs(unit)), c2[i], s2[i], c2[j], s2[j])
+        basis = [(0, 0), (1, 0), (0, 1)]  # 1, cos, sin
+        M = sp.zeros(3, 3)
+        for (ci, si, cj, sj), coeff in zip(poly.monoms(), poly.coeffs(), strict=True):
+            assert ci + si <= 1 and cj + sj <= 1, "D_ij is not bilinear"
+            M[basis.index((ci, si)), basis.index((cj, sj))] += coeff
+        out[i, j] = M
+    return out
+
+
+def half_angle_map():
+    """T with v W = T (1, x, x^2): v = (1, cos, sin) of theta = OFFSET + 2 atan(x), W = 1 + x^2."""
+    x = sp.Symbol("x")
+    w = 1 + x**2
+    c, s = (1 - x**2), 2 * x  # cos, sin of 2 atan(x), times W
+    co, so = sp.cos(OFFSET), sp.sin(OFFSET)
+    v = [w, co * c - so * s, so * c + co * s]
+    return sp.Matrix([[sp.Poly(e, x).coeff_monomial(x**n) for n in range(3)] for e in v])
+
+
+def biquadratic_forms(forms):
+    """E_ij = T^T M_ij T: W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b, biquadratic."""
+    T = half_angle_map()
+    return {p: sp.expand(T.T * M * T) for p, M in forms.items()}
+
+
+def resultant_x1():
+    """R(x2, x3) = Res_x1(W_1 W_2 D_12, W_1 W_3 D_13) over generic coefficients.
+
+    Two quadratics in x1 (a x1^2 + b x1 + c, d x1^2 + e x1 + f): the Sylvester
+    determinant, (a f - c d)^2 - (a e - b d)(b f - c e), degree <= 4 in x2 and in x3.
+    Returns (e12, e13, R): the 3x3 coefficient symbols and the 5x5 Matrix R[m, n] of
+    x2^m x3^n. The second elimination (x3) is left to the solvers: the 6x6 Sylvester
+    matrix of R and W_2 W_3 D_23 in x3 has degree 16 in x2 (2 rows of degree 4, 4 of
+    degree 2), the published bound for 3-RS mechanisms; its closed-form coefficients
+    would be thousands of terms, its values at 17 points are cheap.
+    """
+    x1, x2, x3 = sp.symbols("x1 x2 x3")
+    e12 = sp.Matrix(3, 3, lambda a, b: sp.Symbol(f"e12_{a}{b}"))
+    e13 = sp.Matrix(3, 3, lambda a, b: sp.Symbol(f"e13_{a}{b}"))
+    f = [sum(e12[a, b] * x2**b for b in range(3)) for a in range(3)]  # coeff of x1^a
+    g = [sum(e13[a, c] * x3**c for c in range(3)) for a in range(3)]
+    a, b, c = f[2], f[1], f[0]
+    d, e, ff = g[2], g[1], g[0]
+    res = sp.Poly((a * ff - c * d) ** 2 - (a * e - b * d) * (b * ff - c * e), x2, x3)
+    R = sp.zeros(5, 5)
+    for (m, n), coeff in zip(res.monoms(), res.coeffs(), strict=True):
+        R[m, n] = coeff
+    return e12, e13, R
+
+
+def elimination(values, cos_sin1):
+    """The univariate polynomial of one geometry at one theta_i1, on exact rationals.
+
+    values: leg_symbols() name -> number; cos_sin1: three (cos, sin) of theta_i1 as
+    Rationals. Eliminates x1 then x3 by resultants on sparse rings (STYLE.md), then
+    divides out (1 + x2^2)^k (isotropic roots) and the x2-free content.
+    With theta_i1 as numbers, the x2-free content is one number: a zero one would mean
+    a degenerate elimination (P identically 0), so it is reported as "content".
+    Returns dict(raw_degree, isotropic, content, degree, poly (monic ring element in
+    x2), r12 (R(x2, x3))).
+    """
+    from sympy.polys.rings import ring
+
+    rb, l1, l2, k, s = leg_symbols()
+    syms = rb + l1 + l2 + [k[p] for p in PAIRS] + [s[p] for p in PAIRS]
+    exact = {x: sp.Rational(values[x.name]) for x in syms}
+    forms = pair_forms([c for c, _ in cos_sin1], [s_ for _, s_ in cos_sin1])
+    E = {p: M.xreplace(exact) for p, M in biquadratic_forms(forms).items()}
+    Rg, y1, y2, y3 = ring("x1 x2 x3", sp.QQ)
+    X = (y1, y2, y3)
+
+    def biq(p):
+        i, j = p
+        return sum(
+            (
+                sp.QQ.from_sympy(sp.expand(E[p][a, b])) * X[i] ** a * X[j] ** b
+                for a in range(3)
+                for b in range(3)
+            ),
+            Rg.zero,
+        )
+
+    r12 = biq((0, 1)).resultant(biq((0, 2)))  # in x1 (first generator): ring (x2, x3)
+    Rs, z3, z2 = ring("x3 x2", sp.QQ)
+    P = r12.set_ring(Rs).resultant(biq((1, 2)).drop(0).set_ring(Rs))  # in x3: ring (x2,)
+    raw = P.degree()
+    Px, x = ring("x2", sp.QQ)
+    P = P.set_ring(Px) if P.ring != Px else P
+    w = 1 + x**2
+    iso = 0
+    while P != 0:
+        q, r = P.div([w])
+        if r != 0:
+            break
+        P, iso = q[0], iso + 1
+    content = P.LC
+    P = P.monic()
+    return {
+        "raw_degree": raw,
+        "isotropic": iso,
+        "content": content,
+        "degree": P.degree(),
+        "poly": P,
+        "r12": r12,
+    }

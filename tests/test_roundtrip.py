@@ -19,11 +19,35 @@ def test_ik_then_fk_recovers_10000_poses(robot, rng):
 
 
 def test_fk_with_previous_recovers_poses(robot, rng):
+    """fk(q, previous) is the mode nearest previous (ROBOT.md's metric) among all modes.
+
+    The pose itself is one mode; where another lies nearer the noisy previous state (two
+    modes closer than the noise, near a type-II singularity) that one is right. So: the
+    answer closes the loops of the independent model, is no farther from previous than
+    the pose, and is the pose in all but a few rows.
+    """
     pose = ref.sample_poses(robot, 2000, rng)
     q = robot.ik(pose)
     nearby = pose + rng.normal(scale=[1.0, 1.0, 0.01, 1.0, 0.01, 0.01], size=pose.shape)
     back = robot.fk(q, previous=nearby)
-    assert np.abs(back - pose).max() <= 1e-9
+    kin, g = robot.kin, robot.geometry
+
+    def dist(a, b):
+        return kin.bottom_distance(a[:, :3], b[:, :3]) + kin.top_distance(
+            kin._top_pose6(a[:, 3:]), kin._top_pose6(b[:, 3:])
+        )
+
+    assert (dist(back, nearby) <= dist(pose, nearby) + 1e-9).all()
+    same = np.abs(back - pose).max(-1) <= 1e-9
+    assert same.mean() > 0.99
+    for qi, bi in zip(q[~same], back[~same], strict=True):
+        # The answer's passive angles and six pose values (maybe outside the working
+        # mode, where the closed-form IK does not apply) close the independent model.
+        modes = kin.top_fk_modes(qi[3:])
+        k = np.nanargmin(np.abs(modes.poses - bi[3:]).max(-1))
+        legs = ref.leg_points(g, qi[3:], modes.theta2[k])
+        assert np.abs(legs - ref.platform_points(g, modes.pose6[k])).max() < 1e-8
+        assert np.abs(ref.bottom_residuals(g, qi[:3], bi[:3])).max() < 1e-9
 
 
 def test_ik_satisfies_the_independent_model(robot, rng):

@@ -323,6 +323,23 @@ def _numpy_cases(kin, x):
         r = kin.top_fk_joints(theta1, seed)
         return (r[1],), *r[2:]
 
+    # The C top FK is still Newton from a seed: compared with NumPy's same algorithm
+    # (top_fk6_local), not with NumPy's global solve (top_fk6).
+    def top_local(theta1, previous=None):
+        r = kin.top_fk6_local(theta1, previous)
+        return (r.value[..., 2:5],), r.status, r.leg, r.limit
+
+    def top6_local(theta1, previous=None):
+        r = kin.top_fk6_local(theta1, previous)
+        return (r.value,), r.status, r.leg, r.limit
+
+    def fk_local(q, previous=None):
+        rb = kin.bottom_fk(q[:, :3], None if previous is None else previous[:, :3])
+        rt = kin.top_fk6_local(q[:, 3:], None if previous is None else previous[:, 3:])
+        rt = kin.Result(rt.value[..., 2:5], rt.status, rt.leg, rt.limit)
+        r = kin._merge(rb, rt, np.concatenate([rb.value, rt.value], -1))
+        return (r.value,), r.status, r.leg, r.limit
+
     return {
         "bottom_ik": ((pose[:, :3],), res(kin.bottom_ik)),
         "bottom_fk": ((q[:, :3],), res(kin.bottom_fk)),
@@ -330,13 +347,13 @@ def _numpy_cases(kin, x):
         "top_ik": ((pose[:, 3:],), res(kin.top_ik)),
         "top_ik_full": ((pose[:, 3:],), res(kin.top_ik_full)),
         "top_fk_joints": ((q[:, 3:], None), joints),
-        "top_fk": ((q[:, 3:],), res(kin.top_fk)),
-        "top_fk_nearest": ((q[:, 3:], prev[:, 3:]), res(kin.top_fk)),
-        "top_fk6": ((q[:, 3:], None), res(kin.top_fk6)),
+        "top_fk": ((q[:, 3:],), top_local),
+        "top_fk_nearest": ((q[:, 3:], prev[:, 3:]), top_local),
+        "top_fk6": ((q[:, 3:], None), top6_local),
         "parasitic": ((pose[:, 3:],), plain(kin.parasitic)),
         "ik": ((pose,), res(kin.ik)),
-        "fk": ((q,), res(kin.fk)),
-        "fk_nearest": ((q, prev), res(kin.fk)),
+        "fk": ((q,), fk_local),
+        "fk_nearest": ((q, prev), fk_local),
         "transform": ((pose,), plain(kin.transform)),
         "needle_tip": ((pose,), plain(kin.needle_tip)),
         "jacobian": ((qp, pp), plain(kin.jacobian)),

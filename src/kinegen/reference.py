@@ -122,3 +122,88 @@ def scipy_top_fk(g, theta1, x0):
     from scipy.optimize import root
 
     return root(top_equations(g, theta1), x0, method="lm", tol=1e-14)
+
+
+def sample_top_workspace(robot, n, rng, region="uniform"):
+    """n top poses (q_z, psi_x, psi_y) the top IK accepts inside every limit (rejection).
+
+    region "uniform": uniform over q_z in (0, l_1 + l_2] and the tilt disk (psi_x, psi_y
+    with tilt <= the limit); "low": q_z within 50 mm of the lowest reachable q_z (found
+    from a uniform sample), the lower edge; "tilt": tilt within
+    0.5 deg of its limit; "cone": some S joint within 0.5 deg of its cone; "singular":
+    the 5 % of a uniform sample closest to the type-II singularity (largest condition
+    number of the top pose Jacobian). No singularity margin: every accepted pose is kept.
+    """
+    kin, g = robot.kin, robot.geometry
+    top_max = g.top.lower_link + g.top.upper_link
+    tilt_max = g.top.tilt_limit
+    floor = 0.0
+    if region == "low":
+        floor = max(0.0, sample_top_workspace(robot, 2000, rng)[:, 0].min() - 10.0)
+    out = []
+    for _ in range(200):  # bounded: a region this geometry cannot reach returns short
+        if sum(len(x) for x in out) >= n:
+            break
+        m = 20 * n
+        hi = floor + 60.0 if region == "low" else top_max
+        qz = rng.uniform(floor, hi, m)
+        if region == "tilt":
+            tilt = tilt_max - rng.uniform(0.0, np.radians(0.5), m)
+        else:
+            tilt = tilt_max * np.sqrt(rng.uniform(0.0, 1.0, m))
+        az = rng.uniform(-np.pi, np.pi, m)
+        # z_c = R_x(psi_x) R_y(psi_y) e_z = (s_y, -s_x c_y, c_x c_y): tilt and azimuth.
+        zc = np.stack([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)], -1)
+        psi_y = np.arcsin(zc[:, 0])
+        psi_x = np.arctan2(-zc[:, 1], zc[:, 2])
+        pose = np.stack([qz, psi_x, psi_y], -1)
+        r = kin.top_ik_full(pose)
+        ok = r.status == 0
+        if region == "cone":
+            *_, link_c, _ = kin.top_ik_solution(pose[ok])
+            cos_cone = (link_c * kin.HOME_LINK_C).sum(-1).min(-1)
+            margin = np.arccos(np.clip(cos_cone, -1, 1))
+            near = g.top.s_joint_cone - margin < np.radians(0.5)
+            ok[ok] = near
+        if region == "singular":
+            pose_ok = pose[ok]
+            jac = kin.top_jacobian(r.value[ok][:, :3], pose_ok)[0]  # as Robot.conditioning
+            scaled = jac * np.r_[1.0, kin.METRIC_R_C, kin.METRIC_R_C][:, None] / kin.L_1
+            cond = np.linalg.cond(scaled)
+            keep = np.zeros(len(pose_ok), bool)
+            keep[np.argsort(-cond)[: max(1, len(pose_ok) // 20)]] = True
+            ok[ok] = keep
+        out.append(pose[ok])
+    return np.concatenate(out)[:n]
+
+
+def top_distance_residuals(g, theta1, theta2):
+    """|O_i3 - O_j3| - |c_i - c_j| for the pairs (1,2), (1,3), (2,3) (mm), Eqs. 21-23."""
+    pts = leg_points(g, theta1, theta2)
+    rc = g.top.platform_radius
+    c = np.array([[rc * np.cos(a), rc * np.sin(a)] for a in ALPHA])
+    return np.array(
+        [
+            np.linalg.norm(pts[i] - pts[j]) - np.linalg.norm(c[i] - c[j])
+            for i, j in ((0, 1), (0, 2), (1, 2))
+        ]
+    )
+
+
+def scipy_top_modes(g, theta1, grid=6, tol=1e-7):
+    """Distinct passive-angle sets theta2 closing the three distances (Eqs. 21-23).
+
+    scipy.optimize.root (hybr) from a grid^3 of starts over the torus, each solution
+    wrapped to [-pi, pi) and deduplicated to ``tol`` rad.
+    """
+    from scipy.optimize import root
+
+    found = []
+    axis = -np.pi + (np.arange(grid) + 0.5) * 2 * np.pi / grid
+    for x0 in np.stack(np.meshgrid(axis, axis, axis), -1).reshape(-1, 3):
+        sol = root(lambda x: top_distance_residuals(g, theta1, x), x0, tol=1e-14)
+        if np.abs(top_distance_residuals(g, theta1, sol.x)).max() < 1e-9:
+            x = (sol.x + np.pi) % (2 * np.pi) - np.pi
+            if not any(np.abs((x - f + np.pi) % (2 * np.pi) - np.pi).max() < tol for f in found):
+                found.append(x)
+    return np.array(found).reshape(-1, 3)

@@ -32,10 +32,15 @@ def _hashed_sources():
         ("templates", paths.TEMPLATES),
         ("derivation", paths.DERIVATION),
         ("src/kinegen/backends", here / "backends"),
+        ("src/kinegen/plain", here / "plain"),
     ]
     for label, root in roots:
         for f in sorted(root.rglob("*")):
-            if f.is_file() and f.suffix in {".py", ".j2"} and "__pycache__" not in f.parts:
+            if (
+                f.is_file()
+                and f.suffix in {".py", ".j2", ".c", ".h"}
+                and "__pycache__" not in f.parts
+            ):
                 yield f"{label}/{f.relative_to(root).as_posix()}", f
     for name in ("render.py", "escape.py", "status.py", "geometry.py"):
         yield f"src/kinegen/{name}", here / name

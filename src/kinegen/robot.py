@@ -147,11 +147,21 @@ class Module:
         r = getattr(self._kin, f"{self._which}_fk")(actuators, previous)
         return _raise_on_failure(f"{self._which} FK", r) if check else r
 
-    def fk_all(self, d: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_], Any]:
-        """Bottom only: (poses (..., m, 3), valid (..., m), status) of every real mode."""
-        if self._which != "bottom":
-            raise AttributeError("fk_all: the top module's FK is Newton from a seed")
-        return self._kin.bottom_fk_all(d)
+    def fk_all(self, actuators: ArrayLike, details: bool = False) -> Any:
+        """(poses (..., m, 3), valid (..., m), status) of every real assembly mode.
+
+        Bottom: actuators d, poses (p_x, p_y, phi). Top: actuators theta_i1, poses
+        (q_z, psi_x, psi_y) with psi_z on its principal branch. details=True (top only)
+        returns the generated module's TopModes instead: also the six pose values, the
+        passive angles, docs/conventions.md's working-mode test, and each mode's residual and
+        first-order error after the final polish.
+        """
+        if self._which == "bottom":
+            if details:
+                raise ValueError("fk_all(details=True): only the top module has details")
+            return self._kin.bottom_fk_all(actuators)
+        modes = self._kin.top_fk_modes(actuators)
+        return modes if details else (modes.poses, modes.valid, modes.status)
 
 
 class Robot:

@@ -12,6 +12,7 @@ STATUS = [
     ("SINGULAR", "a Jacobian is singular (or an elimination degenerates)"),
     ("NO_CONVERGENCE", "Newton's method did not converge within its iteration bound"),
     ("WRONG_MODE", "no solution in the working mode (or Newton left it)"),
+    ("AMBIGUOUS", "more than one solution satisfies the working-mode rules"),
 ]
 
 LIMITS = [

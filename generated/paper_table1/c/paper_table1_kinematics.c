@@ -2612,8 +2612,8 @@ int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_p
 
 const char *paper_table1_status_name(int status)
 {
-    static const char *const names[] = { "OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE" };
-    return (status >= 0 && status < 7) ? names[status] : "?";
+    static const char *const names[] = { "OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE", "AMBIGUOUS" };
+    return (status >= 0 && status < 8) ? names[status] : "?";
 }
 
 const char *paper_table1_limit_name(int limit)

@@ -47,7 +47,8 @@ enum paper_table1_status {
     PAPER_TABLE1_JOINT_LIMIT = 3, /* a stroke, active-angle, S-joint cone or tilt limit is exceeded */
     PAPER_TABLE1_SINGULAR = 4, /* a Jacobian is singular (or an elimination degenerates) */
     PAPER_TABLE1_NO_CONVERGENCE = 5, /* Newton's method did not converge within its iteration bound */
-    PAPER_TABLE1_WRONG_MODE = 6 /* no solution in the working mode (or Newton left it) */
+    PAPER_TABLE1_WRONG_MODE = 6, /* no solution in the working mode (or Newton left it) */
+    PAPER_TABLE1_AMBIGUOUS = 7 /* more than one solution satisfies the working-mode rules */
 };
 
 /* What a JOINT_LIMIT or UNREACHABLE status refers to (fail->limit). */
@@ -294,6 +295,7 @@ int paper_table1_real_size(void);
  *   bottom_mode_terms_trig: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
  *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
+ *   top_parasitic_q: add/sub 4, mul 10, div 0, sqrt 0, pow 0 (as mul), trig 6 (sin 3, cos 3)
  *   top_ik_terms: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
  *   top_constraints: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
  *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
@@ -302,6 +304,9 @@ int paper_table1_real_size(void);
  *   top_ik_solution: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *   top_fk_terms: add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
  *   top_constraints_trig: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *   top_pair_forms: add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *   top_biquadratic: add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *   top_resultant_x1: add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
  *   robot_transform: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
  *   robot_twist_map: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
  */

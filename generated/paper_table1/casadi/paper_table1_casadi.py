@@ -14,10 +14,13 @@ Functions are saved next to this file as paper_table1_<function>.casadi
 The Functions are straight-line expression graphs: they return no status. Limits are
 the caller's to enforce (the planner makes them constraints; the quantities are in
 ``limit_terms``); ``fk`` returns its final residual so a caller can check convergence.
-The bottom FK here is Newton from a seed, not the polynomial root set: a planner or a
-controller always has the previous state, and the root set needs branching on the
-number of real roots, which an SX graph cannot express. The NumPy and C backends have
-the full root set. Units: mm and rad.
+The bottom and top FK here are Newton from a seed, not the polynomial root sets (the
+bottom's degree-4 polynomial in tan(phi/2), the top's degree-16
+resultant in tan(theta_22/2)): a planner or a controller always has the previous state,
+and a root set needs branching on the number of real roots, which an SX graph cannot
+express. So these FKs return the mode Newton reaches from the seed, which far from the
+seed need not be the working mode or the nearest one. The NumPy backend has the full
+root sets (bottom_fk_all, top_fk_all) and chooses among them. Units: mm and rad.
 """
 
 import casadi
@@ -31,7 +34,8 @@ JOINT_LIMIT = 3  # a stroke, active-angle, S-joint cone or tilt limit is exceede
 SINGULAR = 4  # a Jacobian is singular (or an elimination degenerates)
 NO_CONVERGENCE = 5  # Newton's method did not converge within its iteration bound
 WRONG_MODE = 6  # no solution in the working mode (or Newton left it)
-STATUS_NAMES = ("OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE", )
+AMBIGUOUS = 7  # more than one solution satisfies the working-mode rules
+STATUS_NAMES = ("OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE", "AMBIGUOUS", )
 
 # What a JOINT_LIMIT or UNREACHABLE status refers to.
 LIMIT_NONE = 0  # nothing
@@ -425,6 +429,28 @@ def top_parasitic(pose):
     w8 = w0*w1
     return (
         _array((3,), [-w2*w7 - w3*w5*w7 + 30.0*w4*w5*w6, 60.0*w0*w1*w3*w6 - 60.0*w5*w6*w8, casadi.atan2(-w8, w5)]),
+    )
+
+
+def top_parasitic_q(pose, yaw):
+    """q_x, q_y of (q_z, psi_x, psi_y) and a given psi_z (Eqs. 13-14): the parasitic shift of any assembly mode, psi_z on whichever branch.
+
+    pose: (3, 1) top pose q_z [mm], psi_x, psi_y [rad]
+    yaw: (1, 1) psi_z [rad]
+    Returns q (2, 1).
+    Operations: ADD 1, COS 3, MUL 10, NEG 1, SIN 3, SUB 2.
+    """
+    q_z = pose[0]
+    psi_x = pose[1]
+    psi_y = pose[2]
+    psi_z = yaw[0]
+    w0 = casadi.cos(psi_z)
+    w1 = 30.0*w0
+    w2 = casadi.cos(psi_x)
+    w3 = casadi.sin(psi_z)
+    w4 = casadi.sin(psi_x)*casadi.sin(psi_y)
+    return (
+        _array((2,), [-w1*w2 + w1*casadi.cos(psi_y) + 30.0*w3*w4, -60.0*w0*w4 - 60.0*w2*w3]),
     )
 
 
@@ -1086,6 +1112,226 @@ def top_constraints_trig(cos1, sin1, cos2, sin2):
     )
 
 
+def top_pair_forms(cos1, sin1):
+    """D_ij = v_i^T M_ij v_j, v = (1, cos, sin) of theta_i2, theta_j2 (Eqs. 21-23): the back-substitution's linear equations.
+
+    cos1: (3, 1) cos(theta_i1)
+    sin1: (3, 1) sin(theta_i1)
+    Returns m12 (3, 3), m13 (3, 3), m23 (3, 3).
+    Operations: ADD 26, MUL 24, NEG 4, POW 6, SUB 4.
+    """
+    cos_theta_11 = cos1[0]
+    cos_theta_21 = cos1[1]
+    cos_theta_31 = cos1[2]
+    sin_theta_11 = sin1[0]
+    sin_theta_21 = sin1[1]
+    sin_theta_31 = sin1[2]
+    w0 = 40000.0*cos_theta_11
+    w1 = 80000.0*sin_theta_21
+    w2 = 40000.0*cos_theta_11**2 + 33255.360000000002*cos_theta_11 + 40000.0*sin_theta_11**2 + 78415.991406080001
+    w3 = 40000.0*cos_theta_21**2 + 33255.360000000002*cos_theta_21 + 40000.0*sin_theta_21**2
+    w4 = 80000.0*cos_theta_21
+    w5 = w0 + 33255.360000000002
+    w6 = 80000.0*sin_theta_11
+    w7 = -w1 + w6
+    w8 = 40000.0*cos_theta_21
+    w9 = 80000.0*cos_theta_11 + 33255.360000000002
+    w10 = 40000.0*cos_theta_31**2 + 33255.360000000002*cos_theta_31 + 40000.0*sin_theta_31**2
+    w11 = 80000.0*cos_theta_31
+    w12 = -80000.0*sin_theta_31
+    w13 = w12 + w6
+    w14 = 40000.0*cos_theta_31
+    w15 = w1 + w12
+    return (
+        _array((3, 3,), [cos_theta_21*w0 - sin_theta_11*w1 + w2 + w3, w4 + w5, -w7, w8 + w9, 40000.000000000000, 0, w7, 0, -80000.000000000000]),
+        _array((3, 3,), [cos_theta_31*w0 - sin_theta_31*w6 + w10 + w2, w11 + w5, -w13, w14 + w9, 40000.000000000000, 0, w13, 0, -80000.000000000000]),
+        _array((3, 3,), [cos_theta_31*w8 - sin_theta_31*w1 + w10 + w3 + 78415.991406080001, w11 + w8 + 33255.360000000002, -w15, w14 + w4 + 33255.360000000002, 40000.000000000000, 0, w15, 0, -80000.000000000000]),
+    )
+
+
+def top_biquadratic(cos1, sin1):
+    """W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b, x = tan((theta_2 - OFFSET) / 2), W = 1 + x^2.
+
+    cos1: (3, 1) cos(theta_i1)
+    sin1: (3, 1) sin(theta_i1)
+    Returns e12 (3, 3), e13 (3, 3), e23 (3, 3).
+    Operations: ADD 38, MUL 28, NEG 3, POW 6, SUB 5.
+    """
+    cos_theta_11 = cos1[0]
+    cos_theta_21 = cos1[1]
+    cos_theta_31 = cos1[2]
+    sin_theta_11 = sin1[0]
+    sin_theta_21 = sin1[1]
+    sin_theta_31 = sin1[2]
+    w0 = 40000.0*cos_theta_11**2 + 33255.360000000002*cos_theta_11 + 40000.0*sin_theta_11**2
+    w1 = w0 - 1584.008593919999
+    w2 = 40000.0*cos_theta_11
+    w3 = 80000.0*sin_theta_11
+    w4 = 40000.0*cos_theta_21**2 + 33255.360000000002*cos_theta_21 + 40000.0*sin_theta_21**2
+    w5 = cos_theta_21*w2 - sin_theta_21*w3 + w4
+    w6 = w1 + w5
+    w7 = 160000.0*cos_theta_21
+    w8 = 80000.0*cos_theta_11 + 66510.720000000003
+    w9 = w7 + w8
+    w10 = 160000.0*sin_theta_21
+    w11 = 160000.0*sin_theta_11
+    w12 = -w11
+    w13 = w0 + 158415.99140608
+    w14 = w13 + w5
+    w15 = 80000.0*cos_theta_21
+    w16 = 160000.0*cos_theta_11 + 66510.720000000003
+    w17 = w15 + w16
+    w18 = -w10
+    w19 = 40000.0*cos_theta_31**2 + 33255.360000000002*cos_theta_31 + 40000.0*sin_theta_31**2
+    w20 = cos_theta_31*w2 - sin_theta_31*w3 + w19
+    w21 = w1 + w20
+    w22 = 160000.0*cos_theta_31
+    w23 = w22 + w8
+    w24 = 160000.0*sin_theta_31
+    w25 = w13 + w20
+    w26 = 80000.0*cos_theta_31
+    w27 = w16 + w26
+    w28 = -w24
+    w29 = 40000.0*cos_theta_21*cos_theta_31 - 80000.0*sin_theta_21*sin_theta_31 + w19 + w4
+    w30 = w29 - 1584.008593919999
+    w31 = w15 + w22 + 66510.720000000003
+    w32 = w29 + 158415.99140608
+    w33 = w26 + w7 + 66510.720000000003
+    return (
+        _array((3, 3,), [w6, w9, w10 + w12 + w14, w17, 160000.00000000000, w17, w11 + w14 + w18, w9, w6]),
+        _array((3, 3,), [w21, w23, w12 + w24 + w25, w27, 160000.00000000000, w27, w11 + w25 + w28, w23, w21]),
+        _array((3, 3,), [w30, w31, w18 + w24 + w32, w33, 160000.00000000000, w33, w10 + w28 + w32, w31, w30]),
+    )
+
+
+def top_resultant_x1(e12, e13):
+    """R[m, n], the coefficient of x2^m x3^n of Res_x1(W_1 W_2 D_12, W_1 W_3 D_13).
+
+    e12: (9, 1) E_12, row-major
+    e13: (9, 1) E_13
+    Returns R (5, 5).
+    Operations: ADD 155, MUL 806, POW 18, SUB 243.
+    """
+    e12_00 = e12[0]
+    e12_01 = e12[1]
+    e12_02 = e12[2]
+    e12_10 = e12[3]
+    e12_11 = e12[4]
+    e12_12 = e12[5]
+    e12_20 = e12[6]
+    e12_21 = e12[7]
+    e12_22 = e12[8]
+    e13_00 = e13[0]
+    e13_01 = e13[1]
+    e13_02 = e13[2]
+    e13_10 = e13[3]
+    e13_11 = e13[4]
+    e13_12 = e13[5]
+    e13_20 = e13[6]
+    e13_21 = e13[7]
+    e13_22 = e13[8]
+    w0 = e12_00**2
+    w1 = e13_20**2
+    w2 = e12_20**2
+    w3 = e13_00**2
+    w4 = e13_10**2
+    w5 = e12_00*e12_20
+    w6 = e12_10**2
+    w7 = e13_00*w6
+    w8 = e12_10*e13_10
+    w9 = e12_00*e13_20
+    w10 = e12_20*e13_00
+    w11 = 2*e13_00
+    w12 = w11*w5
+    w13 = e12_00*w8
+    w14 = e12_10*e13_11
+    w15 = e12_20*e13_01
+    w16 = 2*e13_20
+    w17 = w16*w5
+    w18 = e13_21**2
+    w19 = e13_01**2
+    w20 = e13_11**2
+    w21 = e13_02*w6
+    w22 = e12_00*w14
+    w23 = e12_10*e13_12
+    w24 = e12_20*e13_02
+    w25 = 2*e13_01
+    w26 = w25*w5
+    w27 = 2*w5
+    w28 = e12_00*w23
+    w29 = 2*e13_02*e13_21
+    w30 = e13_22**2
+    w31 = e13_02**2
+    w32 = e13_12**2
+    w33 = e13_02*e13_22
+    w34 = e12_11*e13_10
+    w35 = e12_01*w8
+    w36 = e12_21*e13_00
+    w37 = e12_00*e12_21
+    w38 = e13_20*w11
+    w39 = e12_01*e12_20
+    w40 = e12_00*w34
+    w41 = e12_11*e13_11
+    w42 = e12_01*w14
+    w43 = e12_21*e13_01
+    w44 = e13_21*w11
+    w45 = e13_01*w16
+    w46 = e12_00*w41
+    w47 = e12_11*e13_12
+    w48 = e12_01*w23
+    w49 = e12_21*e13_02
+    w50 = e13_22*w11
+    w51 = e13_21*w25
+    w52 = e13_02*w16
+    w53 = e12_00*w47
+    w54 = e13_22*w25
+    w55 = 2*w33
+    w56 = e12_01**2
+    w57 = e12_21**2
+    w58 = e12_00*e12_22
+    w59 = e12_01*e12_21
+    w60 = e12_02*e12_20
+    w61 = e12_11**2
+    w62 = 2*e12_00*e12_02
+    w63 = 2*e12_20*e12_22
+    w64 = e12_12*e13_10
+    w65 = e12_01*w34
+    w66 = e12_02*w8
+    w67 = e12_22*e13_00
+    w68 = e12_10*e12_12
+    w69 = e12_00*w64
+    w70 = e12_12*e13_11
+    w71 = e12_01*w41
+    w72 = e12_02*w14
+    w73 = e12_22*e13_01
+    w74 = e12_00*w70
+    w75 = e12_12*e13_12
+    w76 = e12_01*w47
+    w77 = e12_02*w23
+    w78 = e12_22*e13_02
+    w79 = e12_00*w75
+    w80 = e12_01*w64
+    w81 = e12_02*w34
+    w82 = e12_01*e12_22
+    w83 = e12_02*e12_21
+    w84 = e12_01*w70
+    w85 = e12_02*w41
+    w86 = e12_01*w75
+    w87 = e12_02*w47
+    w88 = e12_02**2
+    w89 = e12_22**2
+    w90 = e12_02*e12_22
+    w91 = e12_12**2
+    w92 = e13_00*w91
+    w93 = e12_02*w64
+    w94 = e12_02*w70
+    w95 = e13_02*w91
+    w96 = e12_02*w75
+    return (
+        _array((5, 5,), [-e13_20*w12 + e13_20*w7 + w0*w1 - w10*w8 + w2*w3 + w4*w5 - w8*w9, 2*e12_00*e12_20*e13_10*e13_11 + 2*e13_00*e13_01*w2 + e13_00*e13_21*w6 + e13_01*e13_20*w6 - e13_01*w17 + 2*e13_20*e13_21*w0 - e13_21*w12 - e13_21*w13 - w10*w14 - w14*w9 - w15*w8, e13_01*e13_21*w6 + e13_02*w11*w2 - e13_02*w17 + e13_10*e13_12*w27 + e13_20*w21 - e13_21*w22 - e13_21*w26 + e13_22*w0*w16 - e13_22*w12 - e13_22*w13 + e13_22*w7 + w0*w18 - w10*w23 - w14*w15 + w19*w2 + w20*w5 - w23*w9 - w24*w8, 2*e12_00*e12_20*e13_11*e13_12 + 2*e13_01*e13_02*w2 + e13_01*e13_22*w6 + e13_02*e13_21*w6 + 2*e13_21*e13_22*w0 - e13_21*w28 - e13_22*w22 - e13_22*w26 - w14*w24 - w15*w23 - w29*w5, e13_22*w21 - e13_22*w28 + w0*w30 + w2*w31 - w23*w24 - w27*w33 + w32*w5, 2*e12_00*e12_01*w1 + e12_00*e12_21*w4 + e12_01*e12_20*w4 + 2*e12_10*e12_11*e13_00*e13_20 + 2*e12_20*e12_21*w3 - e13_20*w35 - w10*w34 - w34*w9 - w36*w8 - w37*w38 - w38*w39, 4*e12_00*e12_01*e13_20*e13_21 + 2*e12_00*e12_21*e13_10*e13_11 + 2*e12_01*e12_20*e13_10*e13_11 + 2*e12_10*e12_11*e13_00*e13_21 + 2*e12_10*e12_11*e13_01*e13_20 + 4*e12_20*e12_21*e13_00*e13_01 - e13_20*w42 - e13_21*w35 - e13_21*w40 - w10*w41 - w14*w36 - w15*w34 - w37*w44 - w37*w45 - w39*w44 - w39*w45 - w41*w9 - w43*w8, 4*e12_00*e12_01*e13_20*e13_22 + 2*e12_00*e12_01*w18 + 2*e12_00*e12_21*e13_10*e13_12 + e12_00*e12_21*w20 + 2*e12_01*e12_20*e13_10*e13_12 + e12_01*e12_20*w20 + 2*e12_10*e12_11*e13_00*e13_22 + 2*e12_10*e12_11*e13_01*e13_21 + 2*e12_10*e12_11*e13_02*e13_20 + 4*e12_20*e12_21*e13_00*e13_02 + 2*e12_20*e12_21*w19 - e13_20*w48 - e13_21*w42 - e13_21*w46 - e13_22*w35 - e13_22*w40 - w10*w47 - w14*w43 - w15*w41 - w23*w36 - w24*w34 - w37*w50 - w37*w51 - w37*w52 - w39*w50 - w39*w51 - w39*w52 - w47*w9 - w49*w8, 4*e12_00*e12_01*e13_21*e13_22 + 2*e12_00*e12_21*e13_11*e13_12 + 2*e12_01*e12_20*e13_11*e13_12 + 2*e12_10*e12_11*e13_01*e13_22 + 2*e12_10*e12_11*e13_02*e13_21 + 4*e12_20*e12_21*e13_01*e13_02 - e13_21*w48 - e13_21*w53 - e13_22*w42 - e13_22*w46 - w14*w49 - w15*w47 - w23*w43 - w24*w41 - w29*w37 - w29*w39 - w37*w54 - w39*w54, 2*e12_00*e12_01*w30 + e12_00*e12_21*w32 + e12_01*e12_20*w32 + 2*e12_10*e12_11*e13_02*e13_22 + 2*e12_20*e12_21*w31 - e13_22*w48 - e13_22*w53 - w23*w49 - w24*w47 - w37*w55 - w39*w55, e13_00*e13_20*w61 - e13_20*w65 - e13_20*w66 + w1*w56 + w1*w62 - w10*w64 + w3*w57 + w3*w63 - w34*w36 - w38*w58 - w38*w59 - w38*w60 + w38*w68 + w4*w58 + w4*w59 + w4*w60 - w64*w9 - w67*w8, 4*e12_00*e12_02*e13_20*e13_21 + 2*e12_00*e12_22*e13_10*e13_11 + 2*e12_01*e12_21*e13_10*e13_11 + 2*e12_02*e12_20*e13_10*e13_11 + 2*e12_10*e12_12*e13_00*e13_21 + 2*e12_10*e12_12*e13_01*e13_20 + 4*e12_20*e12_22*e13_00*e13_01 + 2*e13_00*e13_01*w57 + e13_00*e13_21*w61 + e13_01*e13_20*w61 + 2*e13_20*e13_21*w56 - e13_20*w71 - e13_20*w72 - e13_21*w65 - e13_21*w66 - e13_21*w69 - w10*w70 - w14*w67 - w15*w64 - w34*w43 - w36*w41 - w44*w58 - w44*w59 - w44*w60 - w45*w58 - w45*w59 - w45*w60 - w70*w9 - w73*w8, 4*e12_00*e12_02*e13_20*e13_22 + 2*e12_00*e12_02*w18 + 2*e12_00*e12_22*e13_10*e13_12 + e12_00*e12_22*w20 + 2*e12_01*e12_21*e13_10*e13_12 + e12_01*e12_21*w20 + 2*e12_02*e12_20*e13_10*e13_12 + e12_02*e12_20*w20 + 2*e12_10*e12_12*e13_00*e13_22 + 2*e12_10*e12_12*e13_01*e13_21 + 2*e12_10*e12_12*e13_02*e13_20 + 4*e12_20*e12_22*e13_00*e13_02 + 2*e12_20*e12_22*w19 + 2*e13_00*e13_02*w57 + e13_00*e13_22*w61 + e13_01*e13_21*w61 + e13_02*e13_20*w61 + 2*e13_20*e13_22*w56 - e13_20*w76 - e13_20*w77 - e13_21*w71 - e13_21*w72 - e13_21*w74 - e13_22*w65 - e13_22*w66 - e13_22*w69 - w10*w75 - w14*w73 - w15*w70 + w18*w56 + w19*w57 - w23*w67 - w24*w64 - w34*w49 - w36*w47 - w41*w43 - w50*w58 - w50*w59 - w50*w60 - w51*w58 - w51*w59 - w51*w60 - w52*w58 - w52*w59 - w52*w60 - w75*w9 - w78*w8, 4*e12_00*e12_02*e13_21*e13_22 + 2*e12_00*e12_22*e13_11*e13_12 + 2*e12_01*e12_21*e13_11*e13_12 + 2*e12_02*e12_20*e13_11*e13_12 + 2*e12_10*e12_12*e13_01*e13_22 + 2*e12_10*e12_12*e13_02*e13_21 + 4*e12_20*e12_22*e13_01*e13_02 + 2*e13_01*e13_02*w57 + e13_01*e13_22*w61 + e13_02*e13_21*w61 + 2*e13_21*e13_22*w56 - e13_21*w76 - e13_21*w77 - e13_21*w79 - e13_22*w71 - e13_22*w72 - e13_22*w74 - w14*w78 - w15*w75 - w23*w73 - w24*w70 - w29*w58 - w29*w59 - w29*w60 - w41*w49 - w43*w47 - w54*w58 - w54*w59 - w54*w60, e13_02*e13_22*w61 - e13_22*w76 - e13_22*w77 - e13_22*w79 - w23*w78 - w24*w75 + w30*w56 + w30*w62 + w31*w57 + w31*w63 + w32*w58 + w32*w59 + w32*w60 - w47*w49 - w55*w58 - w55*w59 - w55*w60 + w55*w68, 2*e12_01*e12_02*w1 + e12_01*e12_22*w4 + e12_02*e12_21*w4 + 2*e12_11*e12_12*e13_00*e13_20 + 2*e12_21*e12_22*w3 - e13_20*w80 - e13_20*w81 - w34*w67 - w36*w64 - w38*w82 - w38*w83, 4*e12_01*e12_02*e13_20*e13_21 + 2*e12_01*e12_22*e13_10*e13_11 + 2*e12_02*e12_21*e13_10*e13_11 + 2*e12_11*e12_12*e13_00*e13_21 + 2*e12_11*e12_12*e13_01*e13_20 + 4*e12_21*e12_22*e13_00*e13_01 - e13_20*w84 - e13_20*w85 - e13_21*w80 - e13_21*w81 - w34*w73 - w36*w70 - w41*w67 - w43*w64 - w44*w82 - w44*w83 - w45*w82 - w45*w83, 4*e12_01*e12_02*e13_20*e13_22 + 2*e12_01*e12_02*w18 + 2*e12_01*e12_22*e13_10*e13_12 + e12_01*e12_22*w20 + 2*e12_02*e12_21*e13_10*e13_12 + e12_02*e12_21*w20 + 2*e12_11*e12_12*e13_00*e13_22 + 2*e12_11*e12_12*e13_01*e13_21 + 2*e12_11*e12_12*e13_02*e13_20 + 4*e12_21*e12_22*e13_00*e13_02 + 2*e12_21*e12_22*w19 - e13_20*w86 - e13_20*w87 - e13_21*w84 - e13_21*w85 - e13_22*w80 - e13_22*w81 - w34*w78 - w36*w75 - w41*w73 - w43*w70 - w47*w67 - w49*w64 - w50*w82 - w50*w83 - w51*w82 - w51*w83 - w52*w82 - w52*w83, 4*e12_01*e12_02*e13_21*e13_22 + 2*e12_01*e12_22*e13_11*e13_12 + 2*e12_02*e12_21*e13_11*e13_12 + 2*e12_11*e12_12*e13_01*e13_22 + 2*e12_11*e12_12*e13_02*e13_21 + 4*e12_21*e12_22*e13_01*e13_02 - e13_21*w86 - e13_21*w87 - e13_22*w84 - e13_22*w85 - w29*w82 - w29*w83 - w41*w78 - w43*w75 - w47*w73 - w49*w70 - w54*w82 - w54*w83, 2*e12_01*e12_02*w30 + e12_01*e12_22*w32 + e12_02*e12_21*w32 + 2*e12_11*e12_12*e13_02*e13_22 + 2*e12_21*e12_22*w31 - e13_22*w86 - e13_22*w87 - w47*w78 - w49*w75 - w55*w82 - w55*w83, e13_20*w92 - e13_20*w93 + w1*w88 + w3*w89 - w38*w90 + w4*w90 - w64*w67, 2*e12_02*e12_22*e13_10*e13_11 + 2*e13_00*e13_01*w89 + e13_00*e13_21*w91 + e13_01*e13_20*w91 + 2*e13_20*e13_21*w88 - e13_20*w94 - e13_21*w93 - w44*w90 - w45*w90 - w64*w73 - w67*w70, e13_01*e13_21*w91 + e13_02*w11*w89 + 2*e13_10*e13_12*w90 + e13_20*w95 - e13_20*w96 - e13_21*w94 + e13_22*w16*w88 + e13_22*w92 - e13_22*w93 + w18*w88 + w19*w89 + w20*w90 - w50*w90 - w51*w90 - w52*w90 - w64*w78 - w67*w75 - w70*w73, 2*e12_02*e12_22*e13_11*e13_12 + 2*e13_01*e13_02*w89 + e13_01*e13_22*w91 + e13_02*e13_21*w91 + 2*e13_21*e13_22*w88 - e13_21*w96 - e13_22*w94 - w29*w90 - w54*w90 - w70*w78 - w73*w75, e13_22*w95 - e13_22*w96 + w30*w88 + w31*w89 + w32*w90 - w55*w90 - w75*w78]),
+    )
+
+
 def robot_transform(pose):
     """T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
 
@@ -1270,7 +1516,11 @@ def bottom_fk_expr(d, seed):
 
 
 def top_fk_expr(theta1, theta2_seed):
-    """Newton on Eq. 25 (D(theta1, theta2) = 0) from the seed passive angles."""
+    """Newton on Eq. 25 (D(theta1, theta2) = 0) from the seed passive angles.
+
+    Local: the mode Newton reaches from the seed (not the global root set of NumPy's
+    top_fk_all); the seed must lie near the wanted mode, as a previous state does.
+    """
     theta2 = theta2_seed
     for _ in range(TOP_NEWTON_STEPS):
         D, D_theta2, _ = top_constraints(theta1, theta2)
@@ -1403,6 +1653,13 @@ def kernel_functions():
     out["top_parasitic"] = _function("top_parasitic", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "pose": _sym("pose", 3),
+        "yaw": _sym("yaw", 1),
+    }
+    outs = top_parasitic_q(*ins.values())
+    names = ["q", ]
+    out["top_parasitic_q"] = _function("top_parasitic_q", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "pose": _sym("pose", 3),
     }
     outs = top_ik_terms(*ins.values())
     names = ["k1", "k2", "elev", "cos_elev", "sin_elev", ]
@@ -1460,6 +1717,27 @@ def kernel_functions():
     outs = top_constraints_trig(*ins.values())
     names = ["D", "D_theta2", "det", ]
     out["top_constraints_trig"] = _function("top_constraints_trig", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "cos1": _sym("cos1", 3),
+        "sin1": _sym("sin1", 3),
+    }
+    outs = top_pair_forms(*ins.values())
+    names = ["m12", "m13", "m23", ]
+    out["top_pair_forms"] = _function("top_pair_forms", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "cos1": _sym("cos1", 3),
+        "sin1": _sym("sin1", 3),
+    }
+    outs = top_biquadratic(*ins.values())
+    names = ["e12", "e13", "e23", ]
+    out["top_biquadratic"] = _function("top_biquadratic", ins, dict(zip(names, outs, strict=True)))
+    ins = {
+        "e12": _sym("e12", 9),
+        "e13": _sym("e13", 9),
+    }
+    outs = top_resultant_x1(*ins.values())
+    names = ["R", ]
+    out["top_resultant_x1"] = _function("top_resultant_x1", ins, dict(zip(names, outs, strict=True)))
     ins = {
         "pose": _sym("pose", 6),
     }

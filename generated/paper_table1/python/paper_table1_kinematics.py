@@ -25,7 +25,8 @@ JOINT_LIMIT = 3  # a stroke, active-angle, S-joint cone or tilt limit is exceede
 SINGULAR = 4  # a Jacobian is singular (or an elimination degenerates)
 NO_CONVERGENCE = 5  # Newton's method did not converge within its iteration bound
 WRONG_MODE = 6  # no solution in the working mode (or Newton left it)
-STATUS_NAMES = ("OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE", )
+AMBIGUOUS = 7  # more than one solution satisfies the working-mode rules
+STATUS_NAMES = ("OK", "BAD_INPUT", "UNREACHABLE", "JOINT_LIMIT", "SINGULAR", "NO_CONVERGENCE", "WRONG_MODE", "AMBIGUOUS", )
 
 # What a JOINT_LIMIT or UNREACHABLE status refers to.
 LIMIT_NONE = 0  # nothing
@@ -39,6 +40,9 @@ LIMIT_NAMES = ("nothing", "slider stroke d_i", "active angle theta_i1", "S-joint
 
 # Geometry constants: limits and the working mode of the home pose (docs/conventions.md).
 POLY_DEGREE = 4
+TOP_POLY_DEGREE = 16  # P(x2) after Res_x1, Res_x3 (derived)
+TOP_OFFSET = -1.5707963267948966  # x_i = tan((theta_i2 - TOP_OFFSET) / 2)
+TOP_RESIDUAL_SCALE = 265663.54913536005  # mm^2
 ROD_SIDES = numpy.array([1, -1, 1], dtype=float)
 STROKE_MIN = numpy.array([-400.0, -400.0, -400.0])
 STROKE_MAX = numpy.array([400.0, 400.0, 400.0])
@@ -92,6 +96,18 @@ BOTTOM_RADIUS_CAP = 66.66666666666667
 ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
 RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last step
 SINGULAR_TOL = 1e-12  # relative determinant
+TOP_RESIDUAL_TOL = 1e-10 * TOP_RESIDUAL_SCALE  # mm^2 of D_ij after the final polish
+TOP_DEDUPE_TOL = 1e-7  # rad: two polished modes closer than this are one
+TOP_MODES = TOP_POLY_DEGREE + 1  # mode slots of top_fk_all (the last: x2 = inf)
+# Near-real roots of P are kept generously: two modes sharing nearly one theta_22 make a
+# near-double root that rounding can turn complex; a spurious candidate costs a Newton
+# solve and then fails the residual test or repeats a mode (deduplicated).
+TOP_ROOT_IMAG_TOL = 1e-2
+# Newton from a real root converges in 3-6 steps; a start that has not converged within
+# this many is a spurious one (it would fail the residual test anyway).
+TOP_POLISH_MAX_ITER = 24
+TOP_ACCURACY_TOL = 1e-9  # rad: |J^-1 D| after the polish; a larger one has not converged
+TOP_PAIR_TOL = 1e-2  # back-substituted pairs kept with |D_13| below this x the scale
 
 
 class Result(NamedTuple):
@@ -481,6 +497,31 @@ def top_parasitic(pose):
     w8 = w0*w1
     return (
         _stack(batch, (3,), [-w2*w7 - w3*w5*w7 + 30.0*w4*w5*w6, 60.0*w0*w1*w3*w6 - 60.0*w5*w6*w8, numpy.arctan2(-w8, w5)]),
+    )
+
+
+def top_parasitic_q(pose, yaw):
+    """q_x, q_y of (q_z, psi_x, psi_y) and a given psi_z (Eqs. 13-14): the parasitic shift of any assembly mode, psi_z on whichever branch.
+
+    pose: (..., 3) top pose q_z [mm], psi_x, psi_y [rad]
+    yaw: (..., 1) psi_z [rad]
+    Returns q (..., 2).
+    Operations: ADD 1, COS 3, MUL 10, NEG 1, SIN 3, SUB 2.
+    """
+    pose = numpy.asarray(pose, dtype=float)
+    q_z = pose[..., 0]
+    psi_x = pose[..., 1]
+    psi_y = pose[..., 2]
+    yaw = numpy.asarray(yaw, dtype=float)
+    psi_z = yaw[..., 0]
+    batch = numpy.broadcast_shapes(pose.shape[:-1], yaw.shape[:-1], )
+    w0 = numpy.cos(psi_z)
+    w1 = 30.0*w0
+    w2 = numpy.cos(psi_x)
+    w3 = numpy.sin(psi_z)
+    w4 = numpy.sin(psi_x)*numpy.sin(psi_y)
+    return (
+        _stack(batch, (2,), [-w1*w2 + w1*numpy.cos(psi_y) + 30.0*w3*w4, -60.0*w0*w4 - 60.0*w2*w3]),
     )
 
 
@@ -1169,6 +1210,235 @@ def top_constraints_trig(cos1, sin1, cos2, sin2):
     )
 
 
+def top_pair_forms(cos1, sin1):
+    """D_ij = v_i^T M_ij v_j, v = (1, cos, sin) of theta_i2, theta_j2 (Eqs. 21-23): the back-substitution's linear equations.
+
+    cos1: (..., 3) cos(theta_i1)
+    sin1: (..., 3) sin(theta_i1)
+    Returns m12 (..., 3, 3), m13 (..., 3, 3), m23 (..., 3, 3).
+    Operations: ADD 26, MUL 24, NEG 4, POW 6, SUB 4.
+    """
+    cos1 = numpy.asarray(cos1, dtype=float)
+    cos_theta_11 = cos1[..., 0]
+    cos_theta_21 = cos1[..., 1]
+    cos_theta_31 = cos1[..., 2]
+    sin1 = numpy.asarray(sin1, dtype=float)
+    sin_theta_11 = sin1[..., 0]
+    sin_theta_21 = sin1[..., 1]
+    sin_theta_31 = sin1[..., 2]
+    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], )
+    w0 = 40000.0*cos_theta_11
+    w1 = 80000.0*sin_theta_21
+    w2 = 40000.0*cos_theta_11**2 + 33255.360000000002*cos_theta_11 + 40000.0*sin_theta_11**2 + 78415.991406080001
+    w3 = 40000.0*cos_theta_21**2 + 33255.360000000002*cos_theta_21 + 40000.0*sin_theta_21**2
+    w4 = 80000.0*cos_theta_21
+    w5 = w0 + 33255.360000000002
+    w6 = 80000.0*sin_theta_11
+    w7 = -w1 + w6
+    w8 = 40000.0*cos_theta_21
+    w9 = 80000.0*cos_theta_11 + 33255.360000000002
+    w10 = 40000.0*cos_theta_31**2 + 33255.360000000002*cos_theta_31 + 40000.0*sin_theta_31**2
+    w11 = 80000.0*cos_theta_31
+    w12 = -80000.0*sin_theta_31
+    w13 = w12 + w6
+    w14 = 40000.0*cos_theta_31
+    w15 = w1 + w12
+    return (
+        _stack(batch, (3, 3,), [cos_theta_21*w0 - sin_theta_11*w1 + w2 + w3, w4 + w5, -w7, w8 + w9, 40000.000000000000, 0, w7, 0, -80000.000000000000]),
+        _stack(batch, (3, 3,), [cos_theta_31*w0 - sin_theta_31*w6 + w10 + w2, w11 + w5, -w13, w14 + w9, 40000.000000000000, 0, w13, 0, -80000.000000000000]),
+        _stack(batch, (3, 3,), [cos_theta_31*w8 - sin_theta_31*w1 + w10 + w3 + 78415.991406080001, w11 + w8 + 33255.360000000002, -w15, w14 + w4 + 33255.360000000002, 40000.000000000000, 0, w15, 0, -80000.000000000000]),
+    )
+
+
+def top_biquadratic(cos1, sin1):
+    """W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b, x = tan((theta_2 - OFFSET) / 2), W = 1 + x^2.
+
+    cos1: (..., 3) cos(theta_i1)
+    sin1: (..., 3) sin(theta_i1)
+    Returns e12 (..., 3, 3), e13 (..., 3, 3), e23 (..., 3, 3).
+    Operations: ADD 38, MUL 28, NEG 3, POW 6, SUB 5.
+    """
+    cos1 = numpy.asarray(cos1, dtype=float)
+    cos_theta_11 = cos1[..., 0]
+    cos_theta_21 = cos1[..., 1]
+    cos_theta_31 = cos1[..., 2]
+    sin1 = numpy.asarray(sin1, dtype=float)
+    sin_theta_11 = sin1[..., 0]
+    sin_theta_21 = sin1[..., 1]
+    sin_theta_31 = sin1[..., 2]
+    batch = numpy.broadcast_shapes(cos1.shape[:-1], sin1.shape[:-1], )
+    w0 = 40000.0*cos_theta_11**2 + 33255.360000000002*cos_theta_11 + 40000.0*sin_theta_11**2
+    w1 = w0 - 1584.008593919999
+    w2 = 40000.0*cos_theta_11
+    w3 = 80000.0*sin_theta_11
+    w4 = 40000.0*cos_theta_21**2 + 33255.360000000002*cos_theta_21 + 40000.0*sin_theta_21**2
+    w5 = cos_theta_21*w2 - sin_theta_21*w3 + w4
+    w6 = w1 + w5
+    w7 = 160000.0*cos_theta_21
+    w8 = 80000.0*cos_theta_11 + 66510.720000000003
+    w9 = w7 + w8
+    w10 = 160000.0*sin_theta_21
+    w11 = 160000.0*sin_theta_11
+    w12 = -w11
+    w13 = w0 + 158415.99140608
+    w14 = w13 + w5
+    w15 = 80000.0*cos_theta_21
+    w16 = 160000.0*cos_theta_11 + 66510.720000000003
+    w17 = w15 + w16
+    w18 = -w10
+    w19 = 40000.0*cos_theta_31**2 + 33255.360000000002*cos_theta_31 + 40000.0*sin_theta_31**2
+    w20 = cos_theta_31*w2 - sin_theta_31*w3 + w19
+    w21 = w1 + w20
+    w22 = 160000.0*cos_theta_31
+    w23 = w22 + w8
+    w24 = 160000.0*sin_theta_31
+    w25 = w13 + w20
+    w26 = 80000.0*cos_theta_31
+    w27 = w16 + w26
+    w28 = -w24
+    w29 = 40000.0*cos_theta_21*cos_theta_31 - 80000.0*sin_theta_21*sin_theta_31 + w19 + w4
+    w30 = w29 - 1584.008593919999
+    w31 = w15 + w22 + 66510.720000000003
+    w32 = w29 + 158415.99140608
+    w33 = w26 + w7 + 66510.720000000003
+    return (
+        _stack(batch, (3, 3,), [w6, w9, w10 + w12 + w14, w17, 160000.00000000000, w17, w11 + w14 + w18, w9, w6]),
+        _stack(batch, (3, 3,), [w21, w23, w12 + w24 + w25, w27, 160000.00000000000, w27, w11 + w25 + w28, w23, w21]),
+        _stack(batch, (3, 3,), [w30, w31, w18 + w24 + w32, w33, 160000.00000000000, w33, w10 + w28 + w32, w31, w30]),
+    )
+
+
+def top_resultant_x1(e12, e13):
+    """R[m, n], the coefficient of x2^m x3^n of Res_x1(W_1 W_2 D_12, W_1 W_3 D_13).
+
+    e12: (..., 9) E_12, row-major
+    e13: (..., 9) E_13
+    Returns R (..., 5, 5).
+    Operations: ADD 155, MUL 806, POW 18, SUB 243.
+    """
+    e12 = numpy.asarray(e12, dtype=float)
+    e12_00 = e12[..., 0]
+    e12_01 = e12[..., 1]
+    e12_02 = e12[..., 2]
+    e12_10 = e12[..., 3]
+    e12_11 = e12[..., 4]
+    e12_12 = e12[..., 5]
+    e12_20 = e12[..., 6]
+    e12_21 = e12[..., 7]
+    e12_22 = e12[..., 8]
+    e13 = numpy.asarray(e13, dtype=float)
+    e13_00 = e13[..., 0]
+    e13_01 = e13[..., 1]
+    e13_02 = e13[..., 2]
+    e13_10 = e13[..., 3]
+    e13_11 = e13[..., 4]
+    e13_12 = e13[..., 5]
+    e13_20 = e13[..., 6]
+    e13_21 = e13[..., 7]
+    e13_22 = e13[..., 8]
+    batch = numpy.broadcast_shapes(e12.shape[:-1], e13.shape[:-1], )
+    w0 = e12_00**2
+    w1 = e13_20**2
+    w2 = e12_20**2
+    w3 = e13_00**2
+    w4 = e13_10**2
+    w5 = e12_00*e12_20
+    w6 = e12_10**2
+    w7 = e13_00*w6
+    w8 = e12_10*e13_10
+    w9 = e12_00*e13_20
+    w10 = e12_20*e13_00
+    w11 = 2*e13_00
+    w12 = w11*w5
+    w13 = e12_00*w8
+    w14 = e12_10*e13_11
+    w15 = e12_20*e13_01
+    w16 = 2*e13_20
+    w17 = w16*w5
+    w18 = e13_21**2
+    w19 = e13_01**2
+    w20 = e13_11**2
+    w21 = e13_02*w6
+    w22 = e12_00*w14
+    w23 = e12_10*e13_12
+    w24 = e12_20*e13_02
+    w25 = 2*e13_01
+    w26 = w25*w5
+    w27 = 2*w5
+    w28 = e12_00*w23
+    w29 = 2*e13_02*e13_21
+    w30 = e13_22**2
+    w31 = e13_02**2
+    w32 = e13_12**2
+    w33 = e13_02*e13_22
+    w34 = e12_11*e13_10
+    w35 = e12_01*w8
+    w36 = e12_21*e13_00
+    w37 = e12_00*e12_21
+    w38 = e13_20*w11
+    w39 = e12_01*e12_20
+    w40 = e12_00*w34
+    w41 = e12_11*e13_11
+    w42 = e12_01*w14
+    w43 = e12_21*e13_01
+    w44 = e13_21*w11
+    w45 = e13_01*w16
+    w46 = e12_00*w41
+    w47 = e12_11*e13_12
+    w48 = e12_01*w23
+    w49 = e12_21*e13_02
+    w50 = e13_22*w11
+    w51 = e13_21*w25
+    w52 = e13_02*w16
+    w53 = e12_00*w47
+    w54 = e13_22*w25
+    w55 = 2*w33
+    w56 = e12_01**2
+    w57 = e12_21**2
+    w58 = e12_00*e12_22
+    w59 = e12_01*e12_21
+    w60 = e12_02*e12_20
+    w61 = e12_11**2
+    w62 = 2*e12_00*e12_02
+    w63 = 2*e12_20*e12_22
+    w64 = e12_12*e13_10
+    w65 = e12_01*w34
+    w66 = e12_02*w8
+    w67 = e12_22*e13_00
+    w68 = e12_10*e12_12
+    w69 = e12_00*w64
+    w70 = e12_12*e13_11
+    w71 = e12_01*w41
+    w72 = e12_02*w14
+    w73 = e12_22*e13_01
+    w74 = e12_00*w70
+    w75 = e12_12*e13_12
+    w76 = e12_01*w47
+    w77 = e12_02*w23
+    w78 = e12_22*e13_02
+    w79 = e12_00*w75
+    w80 = e12_01*w64
+    w81 = e12_02*w34
+    w82 = e12_01*e12_22
+    w83 = e12_02*e12_21
+    w84 = e12_01*w70
+    w85 = e12_02*w41
+    w86 = e12_01*w75
+    w87 = e12_02*w47
+    w88 = e12_02**2
+    w89 = e12_22**2
+    w90 = e12_02*e12_22
+    w91 = e12_12**2
+    w92 = e13_00*w91
+    w93 = e12_02*w64
+    w94 = e12_02*w70
+    w95 = e13_02*w91
+    w96 = e12_02*w75
+    return (
+        _stack(batch, (5, 5,), [-e13_20*w12 + e13_20*w7 + w0*w1 - w10*w8 + w2*w3 + w4*w5 - w8*w9, 2*e12_00*e12_20*e13_10*e13_11 + 2*e13_00*e13_01*w2 + e13_00*e13_21*w6 + e13_01*e13_20*w6 - e13_01*w17 + 2*e13_20*e13_21*w0 - e13_21*w12 - e13_21*w13 - w10*w14 - w14*w9 - w15*w8, e13_01*e13_21*w6 + e13_02*w11*w2 - e13_02*w17 + e13_10*e13_12*w27 + e13_20*w21 - e13_21*w22 - e13_21*w26 + e13_22*w0*w16 - e13_22*w12 - e13_22*w13 + e13_22*w7 + w0*w18 - w10*w23 - w14*w15 + w19*w2 + w20*w5 - w23*w9 - w24*w8, 2*e12_00*e12_20*e13_11*e13_12 + 2*e13_01*e13_02*w2 + e13_01*e13_22*w6 + e13_02*e13_21*w6 + 2*e13_21*e13_22*w0 - e13_21*w28 - e13_22*w22 - e13_22*w26 - w14*w24 - w15*w23 - w29*w5, e13_22*w21 - e13_22*w28 + w0*w30 + w2*w31 - w23*w24 - w27*w33 + w32*w5, 2*e12_00*e12_01*w1 + e12_00*e12_21*w4 + e12_01*e12_20*w4 + 2*e12_10*e12_11*e13_00*e13_20 + 2*e12_20*e12_21*w3 - e13_20*w35 - w10*w34 - w34*w9 - w36*w8 - w37*w38 - w38*w39, 4*e12_00*e12_01*e13_20*e13_21 + 2*e12_00*e12_21*e13_10*e13_11 + 2*e12_01*e12_20*e13_10*e13_11 + 2*e12_10*e12_11*e13_00*e13_21 + 2*e12_10*e12_11*e13_01*e13_20 + 4*e12_20*e12_21*e13_00*e13_01 - e13_20*w42 - e13_21*w35 - e13_21*w40 - w10*w41 - w14*w36 - w15*w34 - w37*w44 - w37*w45 - w39*w44 - w39*w45 - w41*w9 - w43*w8, 4*e12_00*e12_01*e13_20*e13_22 + 2*e12_00*e12_01*w18 + 2*e12_00*e12_21*e13_10*e13_12 + e12_00*e12_21*w20 + 2*e12_01*e12_20*e13_10*e13_12 + e12_01*e12_20*w20 + 2*e12_10*e12_11*e13_00*e13_22 + 2*e12_10*e12_11*e13_01*e13_21 + 2*e12_10*e12_11*e13_02*e13_20 + 4*e12_20*e12_21*e13_00*e13_02 + 2*e12_20*e12_21*w19 - e13_20*w48 - e13_21*w42 - e13_21*w46 - e13_22*w35 - e13_22*w40 - w10*w47 - w14*w43 - w15*w41 - w23*w36 - w24*w34 - w37*w50 - w37*w51 - w37*w52 - w39*w50 - w39*w51 - w39*w52 - w47*w9 - w49*w8, 4*e12_00*e12_01*e13_21*e13_22 + 2*e12_00*e12_21*e13_11*e13_12 + 2*e12_01*e12_20*e13_11*e13_12 + 2*e12_10*e12_11*e13_01*e13_22 + 2*e12_10*e12_11*e13_02*e13_21 + 4*e12_20*e12_21*e13_01*e13_02 - e13_21*w48 - e13_21*w53 - e13_22*w42 - e13_22*w46 - w14*w49 - w15*w47 - w23*w43 - w24*w41 - w29*w37 - w29*w39 - w37*w54 - w39*w54, 2*e12_00*e12_01*w30 + e12_00*e12_21*w32 + e12_01*e12_20*w32 + 2*e12_10*e12_11*e13_02*e13_22 + 2*e12_20*e12_21*w31 - e13_22*w48 - e13_22*w53 - w23*w49 - w24*w47 - w37*w55 - w39*w55, e13_00*e13_20*w61 - e13_20*w65 - e13_20*w66 + w1*w56 + w1*w62 - w10*w64 + w3*w57 + w3*w63 - w34*w36 - w38*w58 - w38*w59 - w38*w60 + w38*w68 + w4*w58 + w4*w59 + w4*w60 - w64*w9 - w67*w8, 4*e12_00*e12_02*e13_20*e13_21 + 2*e12_00*e12_22*e13_10*e13_11 + 2*e12_01*e12_21*e13_10*e13_11 + 2*e12_02*e12_20*e13_10*e13_11 + 2*e12_10*e12_12*e13_00*e13_21 + 2*e12_10*e12_12*e13_01*e13_20 + 4*e12_20*e12_22*e13_00*e13_01 + 2*e13_00*e13_01*w57 + e13_00*e13_21*w61 + e13_01*e13_20*w61 + 2*e13_20*e13_21*w56 - e13_20*w71 - e13_20*w72 - e13_21*w65 - e13_21*w66 - e13_21*w69 - w10*w70 - w14*w67 - w15*w64 - w34*w43 - w36*w41 - w44*w58 - w44*w59 - w44*w60 - w45*w58 - w45*w59 - w45*w60 - w70*w9 - w73*w8, 4*e12_00*e12_02*e13_20*e13_22 + 2*e12_00*e12_02*w18 + 2*e12_00*e12_22*e13_10*e13_12 + e12_00*e12_22*w20 + 2*e12_01*e12_21*e13_10*e13_12 + e12_01*e12_21*w20 + 2*e12_02*e12_20*e13_10*e13_12 + e12_02*e12_20*w20 + 2*e12_10*e12_12*e13_00*e13_22 + 2*e12_10*e12_12*e13_01*e13_21 + 2*e12_10*e12_12*e13_02*e13_20 + 4*e12_20*e12_22*e13_00*e13_02 + 2*e12_20*e12_22*w19 + 2*e13_00*e13_02*w57 + e13_00*e13_22*w61 + e13_01*e13_21*w61 + e13_02*e13_20*w61 + 2*e13_20*e13_22*w56 - e13_20*w76 - e13_20*w77 - e13_21*w71 - e13_21*w72 - e13_21*w74 - e13_22*w65 - e13_22*w66 - e13_22*w69 - w10*w75 - w14*w73 - w15*w70 + w18*w56 + w19*w57 - w23*w67 - w24*w64 - w34*w49 - w36*w47 - w41*w43 - w50*w58 - w50*w59 - w50*w60 - w51*w58 - w51*w59 - w51*w60 - w52*w58 - w52*w59 - w52*w60 - w75*w9 - w78*w8, 4*e12_00*e12_02*e13_21*e13_22 + 2*e12_00*e12_22*e13_11*e13_12 + 2*e12_01*e12_21*e13_11*e13_12 + 2*e12_02*e12_20*e13_11*e13_12 + 2*e12_10*e12_12*e13_01*e13_22 + 2*e12_10*e12_12*e13_02*e13_21 + 4*e12_20*e12_22*e13_01*e13_02 + 2*e13_01*e13_02*w57 + e13_01*e13_22*w61 + e13_02*e13_21*w61 + 2*e13_21*e13_22*w56 - e13_21*w76 - e13_21*w77 - e13_21*w79 - e13_22*w71 - e13_22*w72 - e13_22*w74 - w14*w78 - w15*w75 - w23*w73 - w24*w70 - w29*w58 - w29*w59 - w29*w60 - w41*w49 - w43*w47 - w54*w58 - w54*w59 - w54*w60, e13_02*e13_22*w61 - e13_22*w76 - e13_22*w77 - e13_22*w79 - w23*w78 - w24*w75 + w30*w56 + w30*w62 + w31*w57 + w31*w63 + w32*w58 + w32*w59 + w32*w60 - w47*w49 - w55*w58 - w55*w59 - w55*w60 + w55*w68, 2*e12_01*e12_02*w1 + e12_01*e12_22*w4 + e12_02*e12_21*w4 + 2*e12_11*e12_12*e13_00*e13_20 + 2*e12_21*e12_22*w3 - e13_20*w80 - e13_20*w81 - w34*w67 - w36*w64 - w38*w82 - w38*w83, 4*e12_01*e12_02*e13_20*e13_21 + 2*e12_01*e12_22*e13_10*e13_11 + 2*e12_02*e12_21*e13_10*e13_11 + 2*e12_11*e12_12*e13_00*e13_21 + 2*e12_11*e12_12*e13_01*e13_20 + 4*e12_21*e12_22*e13_00*e13_01 - e13_20*w84 - e13_20*w85 - e13_21*w80 - e13_21*w81 - w34*w73 - w36*w70 - w41*w67 - w43*w64 - w44*w82 - w44*w83 - w45*w82 - w45*w83, 4*e12_01*e12_02*e13_20*e13_22 + 2*e12_01*e12_02*w18 + 2*e12_01*e12_22*e13_10*e13_12 + e12_01*e12_22*w20 + 2*e12_02*e12_21*e13_10*e13_12 + e12_02*e12_21*w20 + 2*e12_11*e12_12*e13_00*e13_22 + 2*e12_11*e12_12*e13_01*e13_21 + 2*e12_11*e12_12*e13_02*e13_20 + 4*e12_21*e12_22*e13_00*e13_02 + 2*e12_21*e12_22*w19 - e13_20*w86 - e13_20*w87 - e13_21*w84 - e13_21*w85 - e13_22*w80 - e13_22*w81 - w34*w78 - w36*w75 - w41*w73 - w43*w70 - w47*w67 - w49*w64 - w50*w82 - w50*w83 - w51*w82 - w51*w83 - w52*w82 - w52*w83, 4*e12_01*e12_02*e13_21*e13_22 + 2*e12_01*e12_22*e13_11*e13_12 + 2*e12_02*e12_21*e13_11*e13_12 + 2*e12_11*e12_12*e13_01*e13_22 + 2*e12_11*e12_12*e13_02*e13_21 + 4*e12_21*e12_22*e13_01*e13_02 - e13_21*w86 - e13_21*w87 - e13_22*w84 - e13_22*w85 - w29*w82 - w29*w83 - w41*w78 - w43*w75 - w47*w73 - w49*w70 - w54*w82 - w54*w83, 2*e12_01*e12_02*w30 + e12_01*e12_22*w32 + e12_02*e12_21*w32 + 2*e12_11*e12_12*e13_02*e13_22 + 2*e12_21*e12_22*w31 - e13_22*w86 - e13_22*w87 - w47*w78 - w49*w75 - w55*w82 - w55*w83, e13_20*w92 - e13_20*w93 + w1*w88 + w3*w89 - w38*w90 + w4*w90 - w64*w67, 2*e12_02*e12_22*e13_10*e13_11 + 2*e13_00*e13_01*w89 + e13_00*e13_21*w91 + e13_01*e13_20*w91 + 2*e13_20*e13_21*w88 - e13_20*w94 - e13_21*w93 - w44*w90 - w45*w90 - w64*w73 - w67*w70, e13_01*e13_21*w91 + e13_02*w11*w89 + 2*e13_10*e13_12*w90 + e13_20*w95 - e13_20*w96 - e13_21*w94 + e13_22*w16*w88 + e13_22*w92 - e13_22*w93 + w18*w88 + w19*w89 + w20*w90 - w50*w90 - w51*w90 - w52*w90 - w64*w78 - w67*w75 - w70*w73, 2*e12_02*e12_22*e13_11*e13_12 + 2*e13_01*e13_02*w89 + e13_01*e13_22*w91 + e13_02*e13_21*w91 + 2*e13_21*e13_22*w88 - e13_21*w96 - e13_22*w94 - w29*w90 - w54*w90 - w70*w78 - w73*w75, e13_22*w95 - e13_22*w96 + w30*w88 + w31*w89 + w32*w90 - w55*w90 - w75*w78]),
+    )
+
+
 def robot_transform(pose):
     """T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
 
@@ -1420,29 +1690,35 @@ def _check_sliders(d):
     return status, leg, limit
 
 
-def _real_roots(coeffs):
+def _real_roots(coeffs, imag_tol=ROOT_IMAG_TOL, split_pairs=False):
     """Real roots (..., n) of polynomials (..., n + 1), NaN-padded.
 
     Eigenvalues of the batched companion matrix (what numpy.roots does per row);
     rows whose leading coefficient vanishes fall back to numpy.roots on the trimmed
     polynomial, and a vanishing leading coefficient means a root at t = inf (phi = pi).
+    split_pairs: a near-real pair a +- ib is returned as a + b and a - b (a near-double
+    real pair a +- d rounds to a +- i d' with d' ~ d: one Newton start per root).
     """
     n = coeffs.shape[-1] - 1
     flat = coeffs.reshape(-1, n + 1)
     roots = numpy.full((flat.shape[0], n + 1), numpy.nan)  # slot n: the root at infinity
     scale = numpy.abs(flat).max(-1)
     regular = numpy.abs(flat[:, 0]) > 1e-12 * scale
+
+    def pick(ev):
+        real = numpy.abs(ev.imag) <= imag_tol * (1.0 + numpy.abs(ev.real))
+        value = ev.real + ev.imag if split_pairs else ev.real
+        return numpy.where(real, value, numpy.nan)
+
     if regular.any():
         c = flat[regular]
         comp = numpy.zeros((c.shape[0], n, n))
         comp[:, 0, :] = -c[:, 1:] / c[:, :1]
         comp[:, numpy.arange(1, n), numpy.arange(n - 1)] = 1.0
-        ev = numpy.linalg.eigvals(comp)
-        real = numpy.abs(ev.imag) <= ROOT_IMAG_TOL * (1.0 + numpy.abs(ev.real))
-        roots[regular, :n] = numpy.where(real, ev.real, numpy.nan)
+        roots[regular, :n] = pick(numpy.linalg.eigvals(comp))
     for r in numpy.flatnonzero(~regular & (scale > 0)):
-        ev = numpy.roots(flat[r])
-        ev = ev[numpy.abs(ev.imag) <= ROOT_IMAG_TOL * (1.0 + numpy.abs(ev.real))].real
+        ev = pick(numpy.roots(flat[r]).astype(complex))
+        ev = ev[numpy.isfinite(ev)]
         roots[r, : ev.size] = ev
         roots[r, n] = numpy.inf
     return roots.reshape(coeffs.shape[:-1] + (n + 1,))
@@ -1649,10 +1925,146 @@ def _bottom_global(d, ref, tracked):
     return _finish(pose, status, leg, limit)
 
 
+# ---------------------------------------------------------------- top global FK numerics
+# Inlined from src/kinegen/plain/top_global.py (plain, geometry-independent source).
+"""Global forward kinematics of the top 3-RRS module: the numerics around the kernels.
+
+The derivation (derivation/top.py) gives, per theta_i1, the biquadratics
+W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b in x_i = tan((theta_i2 - OFFSET) / 2) and
+R(x2, x3) = Res_x1(D_12, D_13) as a 5x5 coefficient array. What is left here is plain
+numerics: the second resultant P(x2) = Res_x3(R, D_23) from its values at the 17th
+roots of unity (6x6 complex Sylvester determinants, conjugate symmetry, one DFT: well
+conditioned where the roots lie, near the unit circle), the back-substitution of the
+other two angles from the bilinear forms D_ij = v_i^T M_ij v_j, v = (1, cos, sin), and
+deduplication. Inlined into the generated NumPy module; imports only math and numpy.
+"""
+
+
+
+TOP_POINTS = 17  # degree 16 + 1: the 6x6 Sylvester matrix has degree <= 16 in x2
+
+
+def top_resultant_coefficients(R, Q, n=TOP_POINTS):
+    """Coefficients (..., n), highest power first, of P(x) = Res_y(R(x, y), Q(x, y)).
+
+    R: (..., 5, 5), R[m, k] the coefficient of x^m y^k (degree 4 in y); Q: (..., 3, 3),
+    Q[b, c] of x^b y^c (degree 2 in y). P has degree <= 2 * 4 + 4 * 2 = 16 < n, so its
+    values at the n-th roots of unity determine it exactly (no aliasing). Only the first
+    n // 2 + 1 points are evaluated: P has real coefficients, P(conj z) = conj P(z).
+    Each input is scaled by its largest entry first (the roots do not change).
+    """
+    R = R / numpy.abs(R).max((-1, -2), keepdims=True)
+    Q = Q / numpy.abs(Q).max((-1, -2), keepdims=True)
+    half = n // 2 + 1
+    z = numpy.exp(2j * math.pi * numpy.arange(half) / n)
+    r = numpy.einsum("...mk,hm->...hk", R, z[:, None] ** numpy.arange(5))
+    q = numpy.einsum("...bc,hb->...hc", Q, z[:, None] ** numpy.arange(3))
+    syl = numpy.zeros(r.shape[:-1] + (6, 6), dtype=complex)
+    for i in range(2):  # deg_y Q = 2 shifted rows of R, highest power of y first
+        syl[..., i, i : i + 5] = r[..., ::-1]
+    for i in range(4):  # deg_y R = 4 shifted rows of Q
+        syl[..., 2 + i, i : i + 3] = q[..., ::-1]
+    vals = numpy.linalg.det(syl)
+    full = numpy.concatenate([vals, numpy.conj(vals[..., 1 : n - half + 1][..., ::-1])], -1)
+    coeffs = numpy.fft.fft(full, axis=-1).real / n  # vals_k = sum_m c_m z_k^m
+    return coeffs[..., ::-1]
+
+
+def top_linear_trig_roots(a, b, c):
+    """Both angles theta with a cos(theta) + b sin(theta) + c = 0, (..., 2).
+
+    atan2(b, a) -/+ acos(-c / hypot(a, b)); the argument is clipped to [-1, 1] (a real
+    root of P makes it so up to rounding; a tangency gives the double angle twice).
+    """
+    base = numpy.arctan2(b, a)
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        arg = numpy.clip(-c / numpy.hypot(a, b), -1.0, 1.0)
+    half = numpy.arccos(numpy.where(numpy.isfinite(arg), arg, 1.0))
+    return numpy.stack([base - half, base + half], -1)
+
+
+def top_trig_vector(theta):
+    """v = (1, cos(theta), sin(theta)), (..., 3)."""
+    return numpy.stack([numpy.ones_like(theta), numpy.cos(theta), numpy.sin(theta)], -1)
+
+
+def top_back_substitute(theta22, M12, M13, M23):
+    """(theta_12, theta_22, theta_32) candidates (..., 4, 3) and their |D_13| (..., 4).
+
+    D_23 = (v_2^T M_23) v_3 = 0 gives two theta_32, D_12 = (M_12 v_2) . v_1 = 0 two
+    theta_12: the four pairs, each with |D_13| = |v_1^T M_13 v_3|. For a simple real
+    root of P one pair closes D_13; where two modes share (nearly) one theta_22, P has
+    a (nearly) double root and two pairs do, so the caller keeps every pair whose
+    |D_13| is small. Matrices broadcast against theta22 with two trailing axes.
+    """
+    v2 = top_trig_vector(theta22)
+    row = numpy.einsum("...i,...ij->...j", v2, M23)
+    col = numpy.einsum("...ij,...j->...i", M12, v2)
+    th3 = top_linear_trig_roots(row[..., 1], row[..., 2], row[..., 0])  # (..., 2)
+    th1 = top_linear_trig_roots(col[..., 1], col[..., 2], col[..., 0])
+    v1, v3 = top_trig_vector(th1), top_trig_vector(th3)  # (..., 2, 3)
+    d13 = numpy.einsum("...ai,...ij,...bj->...ab", v1, M13, v3)  # (..., 2, 2)
+    t1 = numpy.repeat(th1, 2, -1)  # pairs (0, 0), (0, 1), (1, 0), (1, 1)
+    t3 = numpy.tile(th3, 2)
+    t2 = numpy.broadcast_to(theta22[..., None], t1.shape)
+    flat = numpy.abs(d13).reshape(d13.shape[:-2] + (4,))
+    return numpy.stack([t1, t2, t3], -1), numpy.where(numpy.isfinite(flat), flat, numpy.inf)
+
+
+def top_dedupe(theta2, valid, tol, window=4):
+    """valid with the repeats of a mode cleared: (..., K, 3) angles, (..., K) valid.
+
+    Sorted by theta_12 (invalid slots last), copies of one mode (all within tol, wrapped)
+    are neighbours; each valid slot equal to one of the ``window`` valid slots before it
+    is a repeat. K log K per row instead of K^2 pairs; distinct modes whose theta_12
+    agree within tol would need more than ``window`` to interleave with the copies.
+    """
+    key = numpy.where(valid, theta2[..., 0], numpy.inf)
+    order = numpy.argsort(key, axis=-1, kind="stable")
+    th = numpy.take_along_axis(theta2, order[..., None], -2)
+    ok = numpy.take_along_axis(valid, order, -1)
+    repeat = numpy.zeros_like(ok)
+    for w in range(1, min(window, th.shape[-2] - 1) + 1):
+        diff = (th[..., w:, :] - th[..., :-w, :] + math.pi) % (2 * math.pi) - math.pi
+        same = (numpy.abs(diff) < tol).all(-1) & ok[..., :-w] & ok[..., w:]
+        repeat[..., w:] |= same
+    out = numpy.empty_like(valid)
+    numpy.put_along_axis(out, order, ok & ~repeat, -1)
+    return out
+
+
+def top_principal_branch(pose6):
+    """(q, psi) with psi_z on its principal branch |psi_z| <= pi/2 (docs/conventions.md rule 3).
+
+    R_x(a + pi) R_y(pi - b) R_z(c + pi) = R_x(a) R_y(b) R_z(c): where |psi_z| > pi/2
+    the other Euler triple of the same rotation is returned, angles wrapped.
+    """
+    out = numpy.array(pose6, dtype=float, copy=True)
+    flip = numpy.abs(out[..., 5]) > math.pi / 2
+    alt = out[..., 3:] + numpy.array([math.pi, 0.0, math.pi])
+    alt[..., 1] = math.pi - out[..., 4]
+    alt = (alt + math.pi) % (2 * math.pi) - math.pi
+    out[..., 3:] = numpy.where(flip[..., None], alt, out[..., 3:])
+    return out
+
+
 # ---------------------------------------------------------------- top module
 def _top_pose6(pose):
     q_x, q_y, psi_z = numpy.moveaxis(top_parasitic(pose)[0], -1, 0)
     return numpy.stack([q_x, q_y, pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
+
+
+def _top_pose6_principal(pose):
+    """(q_x, q_y, q_z, psi_x, psi_y, psi_z) of top poses with psi_z = atan(...), the
+    principal branch of Eq. 15 (docs/conventions.md rule 3) whatever the sign of cos psi_x + cos
+    psi_y: the form top_fk_all returns every mode in. Equal to _top_pose6 where that sum
+    is positive (the working mode)."""
+    sx, cx, sy, cy = (f(pose[..., k]) for k in (1, 2) for f in (numpy.sin, numpy.cos))
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        psi_z = numpy.arctan(-sx * sy / (cx + cy))
+    psi_z = numpy.where(numpy.isfinite(psi_z), psi_z, math.pi / 2)
+    q = top_parasitic_q(pose, psi_z[..., None])[0]
+    return numpy.stack([q[..., 0], q[..., 1], pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
 
 
 def _flag_top_limits(status, leg, limit, cos_tilt, link_c):
@@ -1835,12 +2247,127 @@ def top_fk_joints(theta1, seed=None):
 def top_fk(theta1, previous=None):
     """Top pose (..., 3) = (q_z, psi_x, psi_y) of active angles theta_i1 (..., 3).
 
-    Newton from the passive angles of ``previous`` (a top pose, via IK) or from the
-    level-platform seed; the result must satisfy docs/conventions.md's working-mode rules, else
-    WRONG_MODE. ``top_fk6`` returns all six (q_x, q_y, q_z, psi_x, psi_y, psi_z).
+    Every real assembly mode from the univariate polynomial (top_fk_modes), then:
+    previous None: the one mode satisfying docs/conventions.md's top rules 1-4 (WRONG_MODE if
+    none does, AMBIGUOUS if two do); previous (..., 3), a top pose: the mode nearest
+    it by docs/conventions.md's metric. ``top_fk6`` returns all six (q_x, q_y, q_z, psi_x, psi_y,
+    psi_z).
     """
     r = top_fk6(_rows(theta1, "theta1", 3, "top_fk"), _rows(previous, "previous", 3, "top_fk", optional=True))
     return Result(r.value[..., 2:5], r.status, r.leg, r.limit)
+
+
+class TopModes(NamedTuple):
+    """Every real assembly mode of the top module for some theta_i1 (..., 3).
+
+    M = TOP_POLY_DEGREE + 1 slots (the last for the root x2 = inf, theta_22 = pi/2).
+    poses (..., M, 3): (q_z, psi_x, psi_y) with psi_z on its principal branch;
+    valid (..., M); status (...); pose6 (..., M, 6); theta2 (..., M, 3) passive angles;
+    in_mode (..., M): docs/conventions.md's top rules 1-4; residual (..., M): max |D_ij| [mm^2]
+    after the final polish; accuracy (..., M): max |J^-1 D| [rad], the first-order
+    error of theta2 left after it. Invalid slots hold NaN.
+    """
+
+    poses: numpy.ndarray
+    valid: numpy.ndarray
+    status: numpy.ndarray
+    pose6: numpy.ndarray
+    theta2: numpy.ndarray
+    in_mode: numpy.ndarray
+    residual: numpy.ndarray
+    accuracy: numpy.ndarray
+
+
+def top_fk_all(theta1):
+    """Every real assembly mode: (poses (..., M, 3), valid (..., M), status (...)).
+
+    The shape of bottom_fk_all's answer; unfiltered by the tilt and cone limits (the
+    active-angle range is checked, as the stroke is in bottom_fk_all). See TopModes
+    and top_fk_modes for the passive angles and the per-mode accuracy.
+    """
+    m = top_fk_modes(theta1)
+    return m.poses, m.valid, m.status
+
+
+def top_fk_modes(theta1):
+    """All real modes with their passive angles and accuracy (TopModes)."""
+    m = _top_candidates(numpy.asarray(theta1, dtype=float))
+    return m[0]
+
+
+def _compact(valid, width, *arrays):
+    """The slots with valid first (stable), the last axis cut to ``width`` slots."""
+    order = numpy.argsort(~valid, axis=-1, kind="stable")[..., :width]
+
+    def take(a):
+        idx = order.reshape(order.shape + (1,) * (a.ndim - order.ndim))
+        return numpy.take_along_axis(a, idx, order.ndim - 1)
+
+    return tuple(take(a) for a in arrays)
+
+
+def _top_candidates(theta1):
+    batch = theta1.shape[:-1]
+    status, leg, limit = _new_status(batch)
+    _flag(status, leg, limit, ~numpy.isfinite(theta1).all(-1), BAD_INPUT)
+    out = (theta1 < THETA_MIN) | (theta1 > THETA_MAX)
+    _flag_legs(status, leg, limit, out, JOINT_LIMIT, LIMIT_ACTIVE_ANGLE)
+    safe = numpy.where(numpy.isfinite(theta1), theta1, HOME_ACTUATORS[3:])
+    c1, s1 = numpy.cos(safe), numpy.sin(safe)
+    e12, e13, e23 = top_biquadratic(c1, s1)
+    m12, m13, m23 = top_pair_forms(c1, s1)
+    R = top_resultant_x1(e12.reshape(batch + (9,)), e13.reshape(batch + (9,)))[0]
+    coeffs = top_resultant_coefficients(R, e23)
+    degenerate = ~numpy.isfinite(coeffs).all(-1) | (numpy.abs(coeffs).max(-1) < SINGULAR_TOL)
+    _flag(status, leg, limit, degenerate, SINGULAR)
+    x2 = _real_roots(numpy.where(degenerate[..., None], 1.0, coeffs), TOP_ROOT_IMAG_TOL, True)
+    real = (numpy.isfinite(x2) | numpy.isinf(x2)) & (status == OK)[..., None]  # (..., M)
+    theta22 = TOP_OFFSET + 2.0 * numpy.arctan(numpy.where(real, x2, 0.0))  # atan(inf) = pi/2
+    cand, d13 = top_back_substitute(
+        theta22, m12[..., None, :, :], m13[..., None, :, :], m23[..., None, :, :]
+    )  # (..., M, 4, 3), (..., M, 4)
+    keep = real[..., None] & (
+        (d13 <= d13.min(-1, keepdims=True)) | (d13 <= TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)
+    )
+    cand = cand.reshape(cand.shape[:-3] + (-1, 3))  # (..., 4 M, 3)
+    keep = keep.reshape(keep.shape[:-2] + (-1,))
+    # Newton (Eq. 25) on the original D from each kept pair, then the residual test.
+    th1 = numpy.broadcast_to(safe[..., None, :], cand.shape)[keep]
+    start = cand[keep]
+    good = numpy.isfinite(start).all(-1)
+    start = numpy.where(good[:, None], start, HOME_THETA2)
+    polished = _newton_top(th1, start, TOP_POLISH_MAX_ITER)[0]
+    D, J, _ = top_constraints(th1, polished)
+    step = _solve3(J, D)
+    residual = numpy.abs(D).max(-1)
+    accuracy = numpy.abs(step).max(-1)
+    # Accepted after the final polish: closed to the residual tolerance and converged
+    # (the next Newton step, the first-order error left, below TOP_ACCURACY_TOL).
+    good &= (residual <= TOP_RESIDUAL_TOL) & (accuracy <= TOP_ACCURACY_TOL)
+    theta2 = numpy.full(cand.shape, numpy.nan)
+    theta2[keep] = _wrap(polished)
+    valid = keep.copy()
+    valid[keep] = good
+    res = numpy.full(keep.shape, numpy.nan)
+    acc = numpy.full(keep.shape, numpy.nan)
+    res[keep], acc[keep] = residual, accuracy
+    # Compact the valid candidates to the front, deduplicate, compact to TOP_MODES slots.
+    width = max(int(valid.sum(-1).max(initial=0)), TOP_MODES)
+    theta2, valid, res, acc = _compact(valid, width, theta2, valid, res, acc)
+    valid = top_dedupe(numpy.where(valid[..., None], theta2, 0.0), valid, TOP_DEDUPE_TOL)
+    # More distinct modes than the bound: the elimination has degenerated (never seen).
+    _flag(status, leg, limit, valid.sum(-1) > TOP_MODES, SINGULAR)
+    theta2, valid, res, acc = _compact(valid, TOP_MODES, theta2, valid, res, acc)
+    _flag(status, leg, limit, ~valid.any(-1), UNREACHABLE)
+    safe2 = numpy.where(valid[..., None], theta2, HOME_THETA2)
+    th1m = numpy.broadcast_to(safe[..., None, :], safe2.shape)
+    pose6, in_mode, cos_tilt, link_c = _top_terms(th1m, safe2)
+    pose6 = top_principal_branch(pose6)
+    in_mode &= valid
+    nan = ~valid
+    pose6[nan], theta2[nan], res[nan], acc[nan] = numpy.nan, numpy.nan, numpy.nan, numpy.nan
+    modes = TopModes(pose6[..., 2:5], valid, status, pose6, theta2, in_mode, res, acc)
+    return modes, leg, limit, cos_tilt, link_c
 
 
 def top_working_mode(theta1, theta2, pose6):
@@ -1854,9 +2381,46 @@ def top_working_mode(theta1, theta2, pose6):
     return mode & (det * HOME_DET_TOP_SIGN > 0.0)
 
 
-def top_fk6(theta1, previous=None):
+def top_fk6(theta1, previous=None, limits=True):
+    """top_fk with all six pose values; limits=False skips the tilt and cone tests (the
+    chosen mode is returned wherever it lies, e.g. to follow a mode beyond them)."""
     theta1 = _rows(theta1, "theta1", 3, "top_fk6")
     previous = _rows(previous, "previous", 3, "top_fk6", optional=True)
+    modes, leg, limit, cos_tilt, link_c = _top_candidates(theta1)
+    status = modes.status
+    if previous is None:
+        count = modes.in_mode.sum(-1)
+        _flag(status, leg, limit, count == 0, WRONG_MODE)
+        _flag(status, leg, limit, count > 1, AMBIGUOUS)
+        score = numpy.where(modes.in_mode, 0.0, numpy.inf)
+    else:
+        bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX, PREVIOUS_ANGLE_MAX)
+        prev6 = _top_pose6_principal(numpy.where(bad[..., None], HOME_POSE[3:], previous))
+        status = numpy.broadcast_to(status, numpy.broadcast_shapes(status.shape, bad.shape))
+        status, leg, limit = status.copy(), numpy.broadcast_to(leg, status.shape).copy(), (
+            numpy.broadcast_to(limit, status.shape).copy())
+        _flag(status, leg, limit, bad, BAD_INPUT)
+        dist = top_distance(numpy.where(modes.valid[..., None], modes.pose6, 0.0),
+                            prev6[..., None, :])
+        score = numpy.where(modes.valid, dist, numpy.inf)
+    best = numpy.argmin(score, axis=-1)
+    pick = numpy.take_along_axis(modes.pose6, best[..., None, None], -2)[..., 0, :]
+    tilt = numpy.take_along_axis(cos_tilt, best[..., None, None], -2)[..., 0, :]
+    link = numpy.take_along_axis(link_c, best[..., None, None, None], -3)[..., 0, :, :]
+    if limits:
+        _flag_top_limits(status, leg, limit, tilt, link)
+    return _finish(pick, status, leg, limit)
+
+
+def top_fk6_local(theta1, previous=None):
+    """Newton from a seed (the previous state's passive angles, else estimate_seed with a
+    continuation from home): the mode Newton reaches, checked against docs/conventions.md's rules.
+
+    The generated C's top FK is this algorithm until its global solve lands; kinegen's C
+    check compares the two. Not the module's FK: top_fk6 solves globally.
+    """
+    theta1 = _rows(theta1, "theta1", 3, "top_fk6_local")
+    previous = _rows(previous, "previous", 3, "top_fk6_local", optional=True)
     seed = None
     if previous is not None:
         # A bad previous state: a NaN seed, BAD_INPUT after theta1's own checks (as C).

@@ -171,6 +171,10 @@ UNUSED_KERNELS = (
     "top_mode_terms",
     "bottom_residual",
     "top_constraints",
+    "top_pair_forms",
+    "top_biquadratic",
+    "top_resultant_x1",
+    "top_parasitic_q",
 )
 
 

@@ -16,4 +16,8 @@ class KinegenNumPyPrinter(NumPyPrinter):
 
 
 def context(desc):
-    return base_context(desc, KinegenNumPyPrinter())
+    from ..plain import python_source
+
+    ctx = base_context(desc, KinegenNumPyPrinter())
+    ctx["plain_top_global"] = python_source("top_global")
+    return ctx
