@@ -55,6 +55,13 @@ def bench_throughput(n):
         (f"bottom FK batch of {n} [poses/s]", n / best_of(lambda: kin.bottom_fk(q[:, :3]))),
         (f"top FK batch of {n} [poses/s]", n / best_of(lambda: kin.top_fk(q[:, 3:]))),
     ]
+    # The whole top workspace inside every limit (not a box around home).
+    whole = ref.sample_top_workspace(robot, n, np.random.default_rng(2))
+    th1 = kin.top_ik(whole).value
+    rows += [
+        (f"top FK (global), whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk(th1))),
+        (f"top_fk_all, whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk_all(th1))),
+    ]
     single = 200
     t_ik = best_of(lambda: [kin.ik(p) for p in pose[:single]]) / single
     t_fk = best_of(lambda: [kin.fk(x) for x in q[:single]]) / single
