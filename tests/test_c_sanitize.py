@@ -89,6 +89,12 @@ def _run_driver(exe, rows):
     return out
 
 
+def _fk_local(kin, q, prev=None):
+    rb = kin.bottom_fk(q[:, :3], None if prev is None else prev[:, :3])
+    rt = kin.top_fk6_local(q[:, 3:], None if prev is None else prev[:, 3:])
+    return kin._merge(rb, rt, np.concatenate([rb.value, rt.value[:, 2:5]], -1))
+
+
 def _numpy_statuses(kin, rows):
     """The NumPy backend's status for each entry of CALLS that has one (None: no status)."""
     pose, q, prev, seed = rows[:, 0:6], rows[:, 6:12], rows[:, 12:18], rows[:, 18:21]
@@ -101,12 +107,14 @@ def _numpy_statuses(kin, rows):
         "top_ik_full": kin.top_ik_full(pose[:, 3:]).status,
         ("top_fk_joints", None): kin.top_fk_joints(q[:, 3:])[2],
         ("top_fk_joints", "seed"): kin.top_fk_joints(q[:, 3:], seed)[2],
-        "top_fk": kin.top_fk(q[:, 3:]).status,
-        "top_fk_nearest": kin.top_fk(q[:, 3:], prev[:, 3:]).status,
-        "top_fk6": kin.top_fk6(q[:, 3:], prev[:, 3:]).status,
+        # The C top FK is still Newton from a seed: NumPy's same algorithm is
+        # top_fk6_local (its top_fk6 solves globally), as in cbuild's comparison.
+        "top_fk": kin.top_fk6_local(q[:, 3:]).status,
+        "top_fk_nearest": kin.top_fk6_local(q[:, 3:], prev[:, 3:]).status,
+        "top_fk6": kin.top_fk6_local(q[:, 3:], prev[:, 3:]).status,
         "ik": kin.ik(pose).status,
-        "fk": kin.fk(q).status,
-        "fk_nearest": kin.fk(q, prev).status,
+        "fk": _fk_local(kin, q).status,
+        "fk_nearest": _fk_local(kin, q, prev).status,
     }
 
 
