@@ -40,7 +40,7 @@ NAME_MAX = 32  # characters: file names {name}_kinematics.* and C identifiers st
 # symbol (``a`` + ``bottom_ik`` and ``a_bottom`` + ``ik`` would), because ``n1_f1`` equal
 # to ``n2_f2`` with n2 longer needs n2 = n1 + "_" + (the first words of f1).
 RESERVED_WORDS = frozenset(
-    "bad bottom fail fk ik jacobian joint kinematics limit needle newton no ok parasitic "
+    "ambiguous bad bottom fail fk ik jacobian joint kinematics limit needle newton no ok parasitic "
     "real singular singularity status top transform unreachable wrong".split()
 )
 MAX_FILE_BYTES = 1 << 20  # a geometry file is ~1.5 kB; anything this large is not one
