@@ -156,7 +156,9 @@ def test_fatrop_and_ipopt_agree(robot):
         for s in ("fatrop", "ipopt")
     ]
     costs = [_jerk_cost(p) for p in plans]
-    assert costs[0] == pytest.approx(costs[1], rel=1e-4)  # both stop at tolerance 1e-6
+    # Both stop at a KKT tolerance of 1e-6 on a flat optimum, which leaves the costs
+    # about 1e-4 apart (1.7e-4 measured after a 1e-13 change of the start pose).
+    assert costs[0] == pytest.approx(costs[1], rel=1e-3)
     # The cost is flat in the roll about the needle axis and nearly so in how the
     # slow insertion spreads its advance (tips 0.16 mm apart at equal cost), so the
     # trajectories are compared through the independent replay, not to each other.
