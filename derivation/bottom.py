@@ -1,6 +1,6 @@
 """Bottom 3-PRR sliding-rail module: the paper's Section III-A (Eqs. 1-9).
 
-Frames and signs follow ROBOT.md: slider i sits at s_i = a_i + d_i u, the platform
+Frames and signs follow docs/conventions.md: slider i sits at s_i = a_i + d_i u, the platform
 joint at B_i = p + R(phi) b_i, and the rod c_i = B_i - s_i has fixed length rho_i.
 Everything here is symbolic in the geometry except ``univariate_polynomial``, which
 eliminates p_x, p_y on exact rationals for one geometry (fast on sparse rings, and
@@ -24,7 +24,7 @@ def platform_joint(i, pose=POSE):
 
 
 def slider_joint(i):
-    """s_i = a_i + d_i u: the slider on its rail (Eq. 1 with d_ix = 0, ROBOT.md)."""
+    """s_i = a_i + d_i u: the slider on its rail (Eq. 1 with d_ix = 0, docs/conventions.md)."""
     return a[i] + d[i] * u_vec()
 
 
@@ -44,7 +44,7 @@ def inverse_kinematics_terms():
     With w_i = B_i - a_i, F_i = 0 is the quadratic d^2 - 2 d (w.u) + |w|^2 - rho^2 = 0,
     so d_i = w.u -/+ sqrt(rho_i^2 - (w x u)^2). The rod's side along the rail is
     (B_i - s_i).u = w.u - d_i = sigma_i sqrt(disc_i): choosing sigma_i = +1 or -1 is
-    choosing ROBOT.md's working-mode rule 1 for that leg. Returns (proj, disc).
+    choosing docs/conventions.md's working-mode rule 1 for that leg. Returns (proj, disc).
     """
     proj, disc = [], []
     for i in range(3):
@@ -55,12 +55,12 @@ def inverse_kinematics_terms():
 
 
 def rod_sides():
-    """(B_i - s_i).u for each leg: the sign is ROBOT.md's working-mode rule 1."""
+    """(B_i - s_i).u for each leg: the sign is docs/conventions.md's working-mode rule 1."""
     return [rod(i).dot(u_vec()) for i in range(3)]
 
 
 def type2_matrix():
-    """A with rows [c_i, (R b_i) x c_i]: ROBOT.md's rule-2 matrix, dF/dpose = 2 A."""
+    """A with rows [c_i, (R b_i) x c_i]: docs/conventions.md's rule-2 matrix, dF/dpose = 2 A."""
     rows = []
     for i in range(3):
         c = rod(i)
@@ -82,7 +82,7 @@ def constraint_jacobians():
 def rail_offsets():
     """Signed distance across the rails, n.(B_i) with n = u rotated by -90 deg.
 
-    ROBOT.md's rule 3 asks each platform joint to lie strictly between the outermost
+    docs/conventions.md's rule 3 asks each platform joint to lie strictly between the outermost
     rail lines; the rail lines' own offsets n.a_i are geometry constants.
     """
     n = sp.Matrix([u_vec()[1], -u_vec()[0]])

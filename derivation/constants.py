@@ -1,6 +1,6 @@
 """Numbers the solvers need besides the kernels: limits, and the working mode at home.
 
-ROBOT.md defines the working mode as the mode of the home pose, so the signs the
+docs/conventions.md defines the working mode as the mode of the home pose, so the signs the
 solvers must keep (det A, det dD/dtheta_i2) and the S joints' home directions are
 evaluated here, once, from the lowered kernels at the home pose.
 """
@@ -44,7 +44,7 @@ def solver_constants(geometry, desc):
     det_top = top_c["det"]
     rows = np.linalg.norm(top_c["D_theta2"], axis=1)
     rel = abs(det_top[0]) / np.prod(rows) if np.all(rows > 0) else 0.0
-    if not rel >= HOME_MARGIN:  # the loader checks the rest of ROBOT.md's working mode
+    if not rel >= HOME_MARGIN:  # the loader checks the rest of docs/conventions.md's working mode
         raise GeometryError(
             g.source,
             "home",

@@ -177,7 +177,7 @@ def symbolic_kernels():
     )
     mode_terms = Kernel(
         "bottom_mode_terms",
-        "ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.",
+        "docs/conventions.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.",
         _inputs(SLIDERS, POSE_B),
         [
             _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
@@ -275,7 +275,7 @@ def symbolic_kernels():
     ks.append(
         Kernel(
             "top_mode_terms",
-            "ROBOT.md's top working-mode and limit quantities for a solved leg set.",
+            "docs/conventions.md's top working-mode and limit quantities for a solved leg set.",
             _inputs(ACTIVE, PASSIVE, ("psi", (psi_x, psi_y, psi_z), "psi_x, psi_y, psi_z")),
             [
                 _port("knee", top.knee_signs(), "sin(theta_i1 - theta_i2), > 0: outward"),

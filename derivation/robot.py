@@ -1,6 +1,6 @@
 """The whole robot: T_sc = T_sb T_bc, the needle tip, the twist of the end effector.
 
-ROBOT.md: the end-effector pose is T_sb(p_x, p_y, phi) T_bc(q, R_bc); the needle's
+docs/conventions.md: the end-effector pose is T_sb(p_x, p_y, phi) T_bc(q, R_bc); the needle's
 axis is +z_c and its tip is at (0, 0, needle_length) in {c}.
 """
 

@@ -6,7 +6,7 @@ numbers substitute by name. Variables are the inputs of the generated functions.
 
 import sympy as sp
 
-# Bottom 3-PRR geometry (ROBOT.md): rail direction u, slider references a_i,
+# Bottom 3-PRR geometry (docs/conventions.md): rail direction u, slider references a_i,
 # platform joints b_i (in {b}), rod lengths rho_i = ||c_i||.
 u_x, u_y = sp.symbols("u_x u_y", real=True)
 a = [sp.Matrix(sp.symbols(f"a{i}_x a{i}_y", real=True)) for i in (1, 2, 3)]

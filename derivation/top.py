@@ -2,7 +2,7 @@
 
 Leg i lies in the vertical plane through z_b and e_i = (cos alpha_i, sin alpha_i, 0).
 A link of length l at angle theta is l (cos(theta) e_i - sin(theta) z_b) (Eq. 24,
-ROBOT.md), so the spherical joint is O_i3 = (r_b + l_1 c1 + l_2 c2) e_i
+docs/conventions.md), so the spherical joint is O_i3 = (r_b + l_1 c1 + l_2 c2) e_i
 - (l_1 s1 + l_2 s2) z_b. The platform carries c_i = R_bc R_z(alpha_i) (r_c, 0, 0).
 """
 
@@ -76,7 +76,7 @@ def parasitic_motion():
     """q_x, q_y, psi_z from the leg-plane constraints (our Eqs. 13-15).
 
     Leg 1 gives q_y directly. Legs 2 and 3, added and subtracted, give q_x and the
-    condition on psi_z; solved in the principal branch of ROBOT.md (rule 3).
+    condition on psi_z; solved in the principal branch of docs/conventions.md (rule 3).
     Returns (q_x, q_y, psi_z) with q_x, q_y as functions of psi_x, psi_y, psi_z.
     """
     eqs = leg_plane_constraints()
@@ -103,7 +103,7 @@ def ik_leg_terms():
     In leg i's plane the spherical joint sits at radial offset rho_i = O_i3.e_i - r_b
     and height h_i = O_i3.z. Eliminating theta_i2 from Eqs. 17-19 leaves
     2 l_1 rho cos(theta) - 2 l_1 h sin(theta) = rho^2 + h^2 + l_1^2 - l_2^2, whose
-    knee-outward root (ROBOT.md rule 1) is theta_i1 = acos(k_1) - atan2(h, rho), and then
+    knee-outward root (docs/conventions.md rule 1) is theta_i1 = acos(k_1) - atan2(h, rho), and then
     theta_i2 = -acos(k_2) - atan2(h, rho), with the law-of-cosines arguments k_1, k_2.
     Returns per leg (rho, h, k_1, k_2), in terms of (q_z, psi_x, psi_y).
     """
@@ -151,19 +151,19 @@ def pose_from_joints():
 
 
 def knee_signs():
-    """sin(theta_i1 - theta_i2): positive when the knee points outward (ROBOT.md rule 1)."""
+    """sin(theta_i1 - theta_i2): knee outward when positive (top rule 1)."""
     return [sp.sin(theta1[i] - theta2[i]) for i in range(3)]
 
 
 def s_joint_heights():
-    """Height of O_i3 above the knee O_i2, -l_2 sin(theta_i2) (ROBOT.md rule 2)."""
+    """Height of O_i3 above the knee O_i2, -l_2 sin(theta_i2) (docs/conventions.md rule 2)."""
     return [-l_2 * sp.sin(theta2[i]) for i in range(3)]
 
 
 def upper_links_in_platform():
     """Rows r_i2 / l_2 seen in {c}: R_bc^T times the upper link's unit vector.
 
-    The S-joint cone limit is the angle between this and its value at home (ROBOT.md).
+    The S-joint cone limit is the angle between this and its value at home (docs/conventions.md).
     """
     rot = rotation()
     rows = [(rot.T * link(1, theta2[i], i)).T for i in range(3)]
@@ -225,7 +225,7 @@ def fk_check_terms():
     """Pose and mode/limit quantities of solved joints, from R_bc of the joint triangle.
 
     Returns (pose6, knee, s_above, cos_tilt, link_c, cos_sum) with cos_sum =
-    cos(psi_x) + cos(psi_y) (ROBOT.md top rule); the rotation comes straight from the
+    cos(psi_x) + cos(psi_y) (docs/conventions.md top rule); the rotation comes straight from the
     spherical joints, so no sin/cos of the recovered angles is needed.
     """
     q, rot, psi = pose_from_joints()
@@ -244,14 +244,14 @@ def fk_check_terms():
 
 # ---------------------------------------------------------------- global FK (elimination)
 # x_i = tan((theta_i2 - OFFSET) / 2). With OFFSET = -pi/2, x = 0 is the upper link
-# pointing straight up, |x| < 1 exactly when the S joint is above its knee (ROBOT.md
+# pointing straight up, |x| < 1 exactly when the S joint is above its knee (docs/conventions.md
 # rule 2, every working-mode root in (-1, 1)), and x = inf is the link pointing straight
 # down (theta_i2 = pi/2): that angle is real, so the solvers keep a slot for it.
 OFFSET = -sp.pi / 2
 
 
 def leg_symbols():
-    """Per-leg symbols of the elimination (ROBOT.md "per-leg geometry").
+    """Per-leg symbols of the elimination (docs/conventions.md "per-leg geometry").
 
     Per leg i: base radius r_b,i, links l_1,i and l_2,i; per pair (i, j):
     k_ij = cos(alpha_i - alpha_j) (e_i . e_j, the leg planes' angle) and the squared

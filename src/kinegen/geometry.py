@@ -1,7 +1,7 @@
 """Robot geometry: the TOML format, its loader and the loader's home-pose assembly check.
 
 Lengths are millimetres. Angles are degrees in the file (keys ending ``_deg``) and
-radians everywhere in Python. See ``docs/geometry.md`` and ``/work/shared/ROBOT.md``.
+radians everywhere in Python. See ``docs/geometry.md`` and ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ LENGTH_RATIO_MIN = 1e-6  # every part length at least this fraction of the scale
 # _check_home_margins): 1e-3 is ~0.06 deg of a joint angle or 1e-3 of the scale.
 HOME_MARGIN = 1e-3
 _RAIL_WIDTH_RTOL = 1e-6
-# ROBOT.md: sign((B_i - s_i) . u) at home for the default geometry, legs 1, 2, 3.
+# docs/conventions.md: sign((B_i - s_i) . u) at home for the default geometry, legs 1, 2, 3.
 DEFAULT_HOME_SIDES = (1, -1, 1)
 
 Pair = tuple[float, float]
@@ -468,7 +468,7 @@ def load_geometry(path: str | os.PathLike) -> Geometry:
 
 
 def default_geometry() -> Geometry:
-    """The packaged default: the paper's Table I plus ROBOT.md (``paper_table1.toml``)."""
+    """The packaged default: the paper's Table I plus docs/conventions.md (paper_table1.toml)."""
     raw = resources.files("kinegen").joinpath(_DEFAULT_RESOURCE).read_bytes()
     return _from_bytes(raw, DEFAULT_SOURCE)
 
@@ -580,7 +580,7 @@ def _check_home_assembly(g: Geometry) -> None:
 def _check_home_margins(g: Geometry) -> None:
     """Home in the working mode, inside every limit, HOME_MARGIN away from singularity.
 
-    Relative measures (ROBOT.md's working mode rules and limits): per bottom leg
+    Relative measures (docs/conventions.md's working mode rules and limits): per bottom leg
     |c_i . u| / |c_i| (0: the rod is perpendicular to its rail, a type I singularity);
     det A with its rows divided by |c_i| and its phi column by |b| (type II); each B_i
     inside the rails by HOME_MARGIN x scale; per top leg sin(theta_i1 - theta_i2) (0: a
@@ -623,7 +623,7 @@ def _check_home_margins(g: Geometry) -> None:
                 src,
                 "home",
                 f"leg {i + 1}: the platform joint B_{i + 1} is not inside the rails at home "
-                "(ROBOT.md working mode rule 3)",
+                "(docs/conventions.md working mode rule 3)",
             )
     b_mean = sum(math.hypot(*p) for p in b.platform_joints) / 3
     (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = rows
@@ -641,7 +641,7 @@ def _check_home_margins(g: Geometry) -> None:
         )
     psi_z, tilt, _ = _top_home_rotation(g.home[4], g.home[5])
     if not math.cos(g.home[4]) + math.cos(g.home[5]) > m:
-        raise GeometryError(src, "home", "cos psi_x + cos psi_y must be > 0 (ROBOT.md top rule 3)")
+        raise GeometryError(src, "home", "cos psi_x + cos psi_y must be > 0 (top rule 3)")
     if not tilt <= t.tilt_limit - m:
         raise GeometryError(
             src,
@@ -676,7 +676,7 @@ def _check_home_margins(g: Geometry) -> None:
                 src,
                 "home",
                 f"top leg {i + 1}: the S joint is not above its knee and the base at home "
-                "(ROBOT.md top rule 2)",
+                "(docs/conventions.md top rule 2)",
             )
     del psi_z
 
@@ -687,7 +687,7 @@ def home_actuators(
     """Actuator values at the home pose: (d_1, d_2, d_3, theta_11, theta_21, theta_31).
 
     ``sides[i]`` picks the bottom root: the one with sign((B_i - s_i) . u) == sides[i]
-    (ROBOT.md's home sides, (+1, -1, +1) for the default geometry). theta_i1 is in
+    (docs/conventions.md's home sides, (+1, -1, +1) for the default geometry). theta_i1 is in
     radians with the paper's sign (knee outward). Uses the loader's own home math.
     """
     sides = geometry.bottom.rod_sides if sides is None else sides

@@ -277,7 +277,7 @@ static void paper_table1_k_bottom_residual_trig(const kg_real d[3], const kg_rea
 }
 
 
-/* ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
+/* docs/conventions.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
  * Operations: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[3])
 {

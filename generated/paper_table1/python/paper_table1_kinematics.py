@@ -329,7 +329,7 @@ def bottom_residual_trig(d, pose_cs):
 
 
 def bottom_mode_terms(d, pose):
-    """ROBOT.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
+    """docs/conventions.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
 
     d: (..., 3) slider displacements d_1..d_3 [mm]
     pose: (..., 3) bottom pose p_x, p_y [mm], phi [rad]
@@ -704,7 +704,7 @@ def top_pose_from_joints(theta1, theta2):
 
 
 def top_mode_terms(theta1, theta2, psi):
-    """ROBOT.md's top working-mode and limit quantities for a solved leg set.
+    """docs/conventions.md's top working-mode and limit quantities for a solved leg set.
 
     theta1: (..., 3) active angles theta_11..theta_31 [rad]
     theta2: (..., 3) passive angles theta_12..theta_32 [rad]
