@@ -21,7 +21,7 @@ from kinegen.calibration import (
     suggest_poses,
     write_measurements,
 )
-from kinegen.calibration.fit import pose_jacobians
+from kinegen.calibration.fit import calibrate, pose_jacobians
 from kinegen.cli import EXIT_OUTPUT, EXIT_USAGE, main
 from kinegen.geometry import load_geometry
 from kinegen.reference import sample_poses
@@ -297,3 +297,27 @@ def test_bad_inputs_name_the_problem(tmp_path, capsys):
     t.write_text("length_mm = -1\nangle_deg = 0.05\n")
     with pytest.raises(ToleranceError, match="length_mm: must be >= 0"):
         read_tolerances(t)
+
+
+def test_a_pose_past_a_fold_is_left_out_not_fitted(robot, model):
+    """30 whole-workspace poses of which one (row 20) sits at a closure condition number
+    of 1.6e6, near a fold of the FK: the perturbed robot's assembly there is not the one
+    the candidate geometries reach from the nominal, so every trial step toward the truth
+    failed and the fit stalled at 0.37 mm RMS (1.28 mm max). Now the row is named as left
+    out and the rest reach the noise level, checked against the independent model."""
+    rng = np.random.default_rng(13)
+    g_true, zeros, thz = cs.perturb(robot.geometry, rng)
+    q = robot.ik(sample_poses(robot, 40, rng))
+    tips, _, ok = cs.measure(robot, g_true, zeros, thz, q)
+    q, tips_true = q[ok][:30], tips[:30]
+    noisy = tips_true + rng.normal(0, NOISE, tips_true.shape)
+    cal = calibrate(model, robot, q, noisy)
+    assert 1 <= cal.dropped_rows.size <= 2, cal.dropped_rows
+    assert np.isnan(cal.per_pose_after[cal.dropped_rows]).all()
+    assert cal.errors["fit_after"]["rms_mm"] < 2.5 * NOISE, cal.errors
+    # the identified geometry against the truth, through the independent model
+    kept = np.setdiff1d(np.arange(len(q)), cal.dropped_rows)
+    p = cal.theta[: model.n]
+    x = model.fk(model.start(robot, q[kept]), q[kept], p)
+    pred = model.tool(x, q[kept], p)[:, :3]
+    assert np.sqrt(np.mean(np.sum((pred - tips_true[kept]) ** 2, 1))) < NOISE

@@ -121,6 +121,11 @@ def _metrics(m):
     return {k: m[k] for k in ("rows", "parameters", "rank", "condition_number", "O1", "O4")}
 
 
+def _json_numbers(a):
+    """A float array as a JSON list: null where a row has no value (NaN is not JSON)."""
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, float)]
+
+
 def write_report(cal, report_dir, extra):
     """report.txt, report.json and residuals.png in report_dir."""
     d = Path(report_dir)
@@ -138,8 +143,9 @@ def write_report(cal, report_dir, extra):
         "parameters": rows,
         "fit_rows": (cal.fit_rows + 1).tolist(),
         "holdout_rows": (cal.holdout_rows + 1).tolist(),
-        "per_pose_error_before_mm": cal.per_pose_before.tolist(),
-        "per_pose_error_after_mm": cal.per_pose_after.tolist(),
+        "dropped_rows": (cal.dropped_rows + 1).tolist(),
+        "per_pose_error_before_mm": _json_numbers(cal.per_pose_before),
+        "per_pose_error_after_mm": _json_numbers(cal.per_pose_after),
         "least_squares": {"nfev": cal.nfev, "message": cal.message},
     }
     (d / "report.json").write_text(json.dumps(data, indent=2) + "\n")
@@ -160,6 +166,12 @@ def format_report(data):
         "",
         "tool tip error [mm]        RMS        max",
     ]
+    if data.get("dropped_rows"):
+        lines[2:2] = [
+            f"left out: rows {', '.join(map(str, data['dropped_rows']))} (the fitted geometry "
+            "has no assembly there near the nominal one: a pose measured past a fold of the "
+            "FK, or a wrong row)",
+        ]
     for key, label in (
         ("fit_before", "fitted, before"),
         ("fit_after", "fitted, after"),
@@ -285,7 +297,11 @@ def run_calibration(
         data["tracker_to_s"] = {"rotation": r.tolist(), "translation_mm": t.tolist()}
     if check:
         progress.say("regenerating the calibrated robot to check it")
-        diff = check_regenerated(calibrated, model, p, q, model.start(robot, q), regen_root)
+        kept = np.setdiff1d(np.arange(len(q)), cal.dropped_rows)  # rows the fit could assemble
+        q_kept = q[kept]
+        diff = check_regenerated(
+            calibrated, model, p, q_kept, model.start(robot, q_kept), regen_root
+        )
         data["regenerated_check_mm"] = diff
         if not diff < CHECK_TOL_MM:
             raise CheckFailed(
@@ -314,6 +330,7 @@ def _report_fields(cal):
         "parameters": parameter_rows(cal),
         "fit_rows": cal.fit_rows.tolist(),
         "holdout_rows": cal.holdout_rows.tolist(),
+        "dropped_rows": (cal.dropped_rows + 1).tolist(),
     }
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .identify import RCOND, describe_null, svd_metrics
-from .model import L_C, CalibrationError, Model
+from .model import L_C, CalibrationError, CalibrationFailure, Model
 
 TRACKER_NAMES = ("tracker_rx", "tracker_ry", "tracker_rz", "tracker_x", "tracker_y", "tracker_z")
 
@@ -67,6 +67,8 @@ class Problem:
     tracker: bool
     r0: np.ndarray = field(default_factory=lambda: np.eye(3))
     t0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # rows (indices into this problem) whose FK failed at some trial parameters
+    failed_rows: set = field(default_factory=set)
 
     @property
     def n(self):
@@ -109,9 +111,10 @@ class Problem:
         the candidate's FK does not converge (so a trial step there is rejected)."""
         try:
             _, rt, ra = self.residual_parts(theta)
-        except CalibrationError:
+        except CalibrationFailure as e:
             if failed is None:
                 raise
+            self.failed_rows.update(e.rows)
             return np.full(len(self.q) * (3 if self.axis is None else 6), failed)
         return np.concatenate([rt.ravel(), [] if ra is None else ra.ravel()])
 
@@ -159,9 +162,62 @@ class Calibration:
     per_pose_after: np.ndarray
     fit_rows: np.ndarray
     holdout_rows: np.ndarray
+    dropped_rows: np.ndarray  # rows the fitted geometry cannot assemble: left out
     errors: dict
     nfev: int
     message: str
+
+
+MAX_REFITS = 3  # rounds of leaving out rows that break the fit (each costs two fits)
+
+
+@dataclass
+class _Fit:
+    start: dict  # SVD metrics at nominal
+    basis: np.ndarray  # (n, rank) identifiable subspace, scaled units
+    sol: object  # scipy's OptimizeResult
+    theta: np.ndarray
+
+
+def _fit(pr, theta_start, rcond):
+    """Least squares of ``pr`` inside its identifiable subspace (at nominal), from theta_start."""
+    from scipy.optimize import least_squares
+
+    scales = pr.scales
+    start = svd_metrics(pr.jacobian(np.zeros(pr.n)) * scales, rcond)
+    rank = start["rank"]
+    n_res = len(pr.q) * (3 if pr.axis is None else 6)
+    if n_res < rank or rank == 0:
+        raise CalibrationError(
+            f"{len(pr.q)} fitted poses give {n_res} residuals, fewer than the "
+            f"{rank} identifiable parameters"
+        )
+    basis = start["identifiable_basis"]
+
+    def theta_of(z):
+        return scales * (basis @ z)
+
+    sol = least_squares(
+        lambda z: pr.residual(theta_of(z), failed=1e6),
+        basis.T @ (theta_start / scales),
+        jac=lambda z: pr.jacobian(theta_of(z)) * scales @ basis,
+        method="trf",
+        x_scale=1.0,
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=200,
+    )
+    return _Fit(start, basis, sol, theta_of(sol.x))
+
+
+def _failing(pr, theta):
+    """Rows (indices into pr) whose FK fails at parameters theta."""
+    try:
+        pr.residual_parts(theta)
+    except CalibrationFailure as e:
+        return set(e.rows)
+    return set()
 
 
 def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdout=None):
@@ -169,10 +225,9 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
 
     holdout: indices of rows kept out of the fit and only evaluated. Returns a
     :class:`Calibration`; the parameter vector ``theta`` holds the changes from nominal
-    (mm, rad) in the order of ``problem.names``.
+    (mm, rad) in the order of ``problem.names``. Rows the fitted geometry cannot
+    assemble (``dropped_rows``) are left out and reported, not fitted.
     """
-    from scipy.optimize import least_squares
-
     q = np.asarray(q, float)
     n_rows = len(q)
     hold = np.zeros(n_rows, bool)
@@ -194,38 +249,36 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
         )
 
     pr = problem(fit_rows)
-    n_res = len(fit_rows) * (3 if axis is None else 6)
     if tracker:
         if len(fit_rows) < 3:
             raise CalibrationError("--tracker-frame needs at least 3 fitted poses")
         nominal_tip = model.tool(pr.x_nom, pr.q, np.zeros(model.n))[:, :3]
         pr.r0, pr.t0 = kabsch(pr.tip, nominal_tip)
-    theta0 = np.zeros(pr.n)
-    scales = pr.scales
-    start = svd_metrics(pr.jacobian(theta0) * scales, rcond)
+    theta, dropped = np.zeros(pr.n), np.zeros(0, int)
+    fit = _fit(pr, theta, rcond)
+    for _ in range(MAX_REFITS):
+        if not pr.failed_rows:
+            break
+        # Rows that broke a trial step: fit without them; keep out the ones the other
+        # rows' best geometry cannot assemble (their measured assembly lies past a fold
+        # of the FK), re-admit the rest and refit all from there.
+        active = fit_rows
+        suspects = active[sorted(pr.failed_rows)]
+        rest = np.setdiff1d(active, suspects)
+        rest_fit = _fit(problem(rest, pr.r0, pr.t0), fit.theta, rcond)
+        lost = suspects[sorted(_failing(problem(suspects, pr.r0, pr.t0), rest_fit.theta))]
+        dropped = np.union1d(dropped, lost)
+        fit_rows = np.setdiff1d(active, lost)
+        pr = problem(fit_rows, pr.r0, pr.t0)
+        fit = _fit(pr, rest_fit.theta, rcond)
+    start, basis, sol, theta = fit.start, fit.basis, fit.sol, fit.theta
+    n_res = len(fit_rows) * (3 if axis is None else 6)
     rank = start["rank"]
-    if n_res < rank or rank == 0:
-        raise CalibrationError(
-            f"{len(fit_rows)} fitted poses give {n_res} residuals, fewer than the "
-            f"{rank} identifiable parameters"
-        )
-    basis = start["identifiable_basis"]  # (n, rank), scaled units
-
-    def theta_of(z):
-        return theta0 + scales * (basis @ z)
-
-    sol = least_squares(
-        lambda z: pr.residual(theta_of(z), failed=1e6),
-        np.zeros(rank),
-        jac=lambda z: pr.jacobian(theta_of(z)) * scales @ basis,
-        method="trf",
-        x_scale=1.0,
-        xtol=1e-12,
-        ftol=1e-12,
-        gtol=1e-12,
-        max_nfev=200,
-    )
-    theta = theta_of(sol.x)
+    scales = pr.scales
+    theta0 = np.zeros(pr.n)
+    if hold_rows.size:  # held-out rows the fitted geometry cannot assemble: reported too
+        lost = hold_rows[sorted(_failing(problem(hold_rows, pr.r0, pr.t0), theta))]
+        dropped, hold_rows = np.union1d(dropped, lost), np.setdiff1d(hold_rows, lost)
     final = svd_metrics(pr.jacobian(theta) * scales, rcond)
     # the held subspace is the start's; the uncertainty is inside the fitted subspace
     js = pr.jacobian(theta) * scales @ basis
@@ -238,8 +291,8 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
     _, rt0, _ = pr.residual_parts(theta0)
     _, rt1, _ = pr.residual_parts(theta)
     errors = {"fit_before": _errors(rt0), "fit_after": _errors(rt1)}
-    before = np.zeros(n_rows)
-    after = np.zeros(n_rows)
+    before = np.full(n_rows, np.nan)
+    after = np.full(n_rows, np.nan)
     before[fit_rows] = np.linalg.norm(rt0, axis=1)
     after[fit_rows] = np.linalg.norm(rt1, axis=1)
     if hold_rows.size:
@@ -261,6 +314,7 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
         per_pose_after=after,
         fit_rows=fit_rows,
         holdout_rows=hold_rows,
+        dropped_rows=dropped.astype(int),
         errors=errors,
         nfev=int(sol.nfev),
         message=str(sol.message),

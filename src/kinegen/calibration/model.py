@@ -31,7 +31,14 @@ class CalibrationError(ValueError):
 
 
 class CalibrationFailure(CalibrationError):
-    """The kinematics failed: a pose the model cannot solve (the CLI's exit status 1)."""
+    """The kinematics failed: a pose the model cannot solve (the CLI's exit status 1).
+
+    ``rows``: the indices (into the arrays passed) of the rows that failed, where known.
+    """
+
+    def __init__(self, message: str, rows=()):
+        super().__init__(message)
+        self.rows = tuple(int(r) for r in rows)
 
 
 class CheckFailed(CalibrationError):
@@ -286,14 +293,16 @@ class Model:
         res = np.concatenate([np.abs(F[:, :3]) / (2 * rho), np.abs(F[:, 3:])], axis=1).max(1)
         return x, (res < 1e-8) & np.isfinite(x).all(1)
 
-    def track(self, x_start, q, p, steps=8, agree=0.25):
+    def track(self, x_start, q, p, steps=8, agree=0.25, keep_mode=True):
         """Predictor-corrector continuation from the nominal (p = 0, x_start) to p.
 
         Each of ``steps`` equal steps predicts x with dx/dp (implicit differentiation)
         and corrects it by Newton; a row is dropped (ok False) where the corrector fails,
-        changes the working mode, or lands farther from the prediction than ``agree``
-        times the predicted step (a jump past a fold to another assembly of the same
-        mode, which one Newton run from x_start cannot tell from a solution).
+        lands farther from the prediction than ``agree`` times the predicted step (a jump
+        past a fold to another assembly, which one Newton run from x_start cannot tell
+        from a solution) or, with ``keep_mode``, changes the working mode. Without it a
+        knee may straighten and fold the other way along the path: the assembly is the
+        same one, followed continuously (a calibrated robot measured there did so).
         """
         x = np.array(x_start, float)
         p = np.asarray(p, float)
@@ -306,7 +315,7 @@ class Model:
             pred = x + dxdp @ (pb - pa)
             xk, conv = self.solve(pred, q, pb)
             off = np.abs(xk - pred).max(1)
-            good = conv & self.same_mode(xk, x, q, pb)
+            good = conv & (self.same_mode(xk, x, q, pb) if keep_mode else True)
             good &= off <= agree * np.abs(pred - x).max(1) + 1e-9
             ok &= good
             x = np.where(good[:, None], xk, x)
@@ -336,15 +345,23 @@ class Model:
     def fk(self, x_start, q, p):
         """Unknowns of the candidate geometry p at readings q, warm-started at x_start.
 
-        Raises CalibrationError naming the first row whose Newton run does not close
-        the loops or lands in another working mode (a knee flipped).
+        Rows where one Newton run from x_start does not close the loops or lands in
+        another working mode (a knee flipped) are followed from x_start by continuation
+        in the parameters instead (``track``): near a knee's stretched or folded line the
+        candidate geometry's assembly may legitimately lie across it, and one jump cannot
+        tell that from another assembly. Raises CalibrationError naming the first row
+        that neither reaches.
         """
         x, ok = self.solve(x_start, q, p)
         bad = np.flatnonzero(~(ok & self.same_mode(x, x_start, q, p)))
         if bad.size:
+            x[bad], tracked = self.track(x_start[bad], q[bad], p, keep_mode=False)
+            bad = bad[~tracked]
+        if bad.size:
             raise CalibrationFailure(
                 f"row {bad[0] + 1}: the FK of the candidate geometry does not converge in the "
-                f"nominal working mode ({bad.size} row(s)); the geometry has moved too far"
+                f"nominal working mode ({bad.size} row(s)); the geometry has moved too far",
+                rows=bad,
             )
         return x
 
