@@ -35,18 +35,23 @@ import numpy as np
 
 from . import __version__
 from . import progress as _progress
-from .geometry import Geometry, GeometryError, default_geometry, load_geometry
+from .geometry import Geometry, GeometryError, geometry_or_default
+from .names import (  # noqa: F401  (the exit statuses are part of the CLI's interface)
+    ACTUATOR_NAMES,
+    EXIT_CHECK_FAILED,
+    EXIT_GEOMETRY,
+    EXIT_INTERRUPTED,
+    EXIT_KINEMATICS,
+    EXIT_OK,
+    EXIT_OUTPUT,
+    EXIT_USAGE,
+    PARASITIC_NAMES,
+    POSE_NAMES,
+)
 
 if TYPE_CHECKING:
     from .robot import KinematicsError, Robot
 
-EXIT_OK = 0
-EXIT_KINEMATICS = 1
-EXIT_GEOMETRY = 2
-EXIT_CHECK_FAILED = 3
-EXIT_OUTPUT = 4
-EXIT_USAGE = 64  # sysexits.h EX_USAGE: argparse's own 2 would collide with EXIT_GEOMETRY
-EXIT_INTERRUPTED = 130
 
 EXTERNAL = {
     "plan": ("kinegen.planning", "plan a needle approach and insertion with CasADi"),
@@ -56,9 +61,6 @@ EXTERNAL = {
     "tolerance": ("kinegen.tolerance", "needle-tip error budget from parameter tolerances"),
 }
 
-POSE_NAMES = ("p_x", "p_y", "phi", "q_z", "psi_x", "psi_y")
-ACTUATOR_NAMES = ("d_1", "d_2", "d_3", "theta_11", "theta_21", "theta_31")
-PARASITIC = ("q_x", "q_y", "psi_z")
 # The backends' names (kinegen.backends.ORDER), without importing their printers (SymPy).
 BACKEND_NAMES = ("python", "c", "casadi")
 TIP = ("tip_x", "tip_y", "tip_z")
@@ -81,7 +83,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _geometry(args: argparse.Namespace) -> Geometry:
-    return load_geometry(args.geometry) if args.geometry else default_geometry()
+    return geometry_or_default(args.geometry)
 
 
 def _say(text: str) -> None:
@@ -358,10 +360,10 @@ def cmd_fk(args: argparse.Namespace) -> int:
         rows = []
         for i in range(len(qs)):
             row = dict(zip(POSE_NAMES, map(float, value[i]), strict=True))
-            row |= dict(zip(PARASITIC, map(float, par[i]), strict=True))
+            row |= dict(zip(PARASITIC_NAMES, map(float, par[i]), strict=True))
             row |= dict(zip(TIP, map(float, tip[i]), strict=True))
             rows.append(row | cells[i])
-        columns = [*POSE_NAMES, *PARASITIC, *TIP, "status", "leg", "message"]
+        columns = [*POSE_NAMES, *PARASITIC_NAMES, *TIP, "status", "leg", "message"]
         _write_rows(sys.stdout, args.format, columns, rows)
         return EXIT_OK if ok.all() else EXIT_KINEMATICS
     q = _floats(args.actuators, 6, "--actuators (d_1 d_2 d_3 theta_11 theta_21 theta_31)")
@@ -375,7 +377,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
         "actuators": q.tolist(),
         "pose": pose.tolist(),
         "names": list(POSE_NAMES),
-        "parasitic": dict(zip(PARASITIC, robot.parasitic(pose).tolist(), strict=True)),
+        "parasitic": dict(zip(PARASITIC_NAMES, robot.parasitic(pose).tolist(), strict=True)),
         "needle_tip": robot.needle_tip(pose).tolist(),
     }
     print(json.dumps(out, indent=2))
@@ -464,7 +466,7 @@ def _not_loaded(args: argparse.Namespace) -> int:  # pragma: no cover - never ch
 def _default_out(args: argparse.Namespace) -> None:
     """simulate/workspace/plan without --out write to out/<command>/<geometry name>."""
     if args.command in EXTERNAL and getattr(args, "out", "") is None:
-        name = load_geometry(args.geometry).name if args.geometry else default_geometry().name
+        name = geometry_or_default(args.geometry).name
         args.out = os.path.join("out", args.command, name)
 
 

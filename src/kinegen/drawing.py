@@ -187,7 +187,7 @@ def tracking_figure(traj, exact, encoder, names, path, title="", tip=False):
     exact, encoder: run_trajectory results (noise-free actuators, encoder readings).
     The error panel shows the running max over 20 ms windows.
     """
-    from .simulate import POSE_NAMES
+    from .names import POSE_NAMES
 
     rows = len(names) + (1 if tip else 0) + 1
     fig, axes = plt.subplots(rows, 1, figsize=(9, 1.9 * rows + 1.6), sharex=True)

@@ -53,8 +53,6 @@ LENGTH_RATIO_MIN = 1e-6  # every part length at least this fraction of the scale
 # _check_home_margins): 1e-3 is ~0.06 deg of a joint angle or 1e-3 of the scale.
 HOME_MARGIN = 1e-3
 _RAIL_WIDTH_RTOL = 1e-6
-# docs/conventions.md: sign((B_i - s_i) . u) at home for the default geometry, legs 1, 2, 3.
-DEFAULT_HOME_SIDES = (1, -1, 1)
 
 Pair = tuple[float, float]
 Triple = tuple[float, float, float]
@@ -465,6 +463,11 @@ def load_geometry(path: str | os.PathLike) -> Geometry:
     if isinstance(source, bytes):
         source = os.fsdecode(source)
     return _from_bytes(_read_bounded(source), source)
+
+
+def geometry_or_default(path: str | os.PathLike | None) -> Geometry:
+    """The geometry file at ``path``, or the packaged default where none is given."""
+    return load_geometry(path) if path else default_geometry()
 
 
 def default_geometry() -> Geometry:

@@ -20,13 +20,13 @@ from scipy.optimize import brentq
 
 from . import trajectories as tr
 from .encoders import POSE_UNITS, EncoderModel, workspace_sensitivity
+from .names import POSE_NAMES
 from .status import CODE, STATUS
 
 STATUS_NAMES = [name for name, _ in STATUS]
 
 # The paper's mean tracking errors (Sec. IV): mm for lengths, deg for angles.
 PAPER = {"p_x": 0.322, "p_y": 0.187, "phi": 0.393, "q_z": 0.0024, "psi_x": 0.008, "psi_y": 0.0046}
-POSE_NAMES = ("p_x", "p_y", "phi", "q_z", "psi_x", "psi_y")
 ANGLES = np.array([False, False, True, False, True, True])
 OK = CODE["OK"]
 SINGULAR_PHI = math.radians(-45.0)  # default geometry: det A = 0 crosses y = 0 at x = -52 mm
@@ -387,13 +387,19 @@ def add_arguments(parser):
 
 
 def run(args):
-    from .cli import _geometry
+    from .geometry import geometry_or_default
     from .robot import Robot
 
     if not args.rate > 0:
         raise ValueError(f"--rate must be positive, got {args.rate}")
     encoder = EncoderModel(args.linear_um * 1e-3, 2**args.rotary_bits, args.noise, args.seed)
-    summary = report(Robot(_geometry(args)), args.out, args.rate, encoder, plots=not args.no_plots)
+    summary = report(
+        Robot(geometry_or_default(args.geometry)),
+        args.out,
+        args.rate,
+        encoder,
+        plots=not args.no_plots,
+    )
     print(summary["text"])
     print(f"written to {args.out}/ in {summary['seconds']} s")
     return 1 if summary["failed"] else 0

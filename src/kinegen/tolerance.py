@@ -244,7 +244,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from .cli import _geometry
+    from .geometry import geometry_or_default
     from .robot import Robot
 
     for k in ("poses", "samples", "mc"):
@@ -254,7 +254,7 @@ def run(args):
 
     t0 = time.time()
     progress.say("loading the robot and the calibration model")
-    robot = Robot(_geometry(args))
+    robot = Robot(geometry_or_default(args.geometry))
     model = Model(robot.geometry)
     tol, dist = read_tolerances(args.tolerances, model.parameters)
     progress.say(f"tolerance study: {args.poses} poses, {args.mc} Monte Carlo sets")

@@ -287,12 +287,18 @@ def add_arguments(parser):
 
 
 def run(args):
-    from .cli import _geometry
+    from .geometry import geometry_or_default
     from .robot import Robot
 
     if not (args.step_mm > 0 and args.step_deg > 0):
         raise ValueError("--step-mm and --step-deg must be positive")
-    s = report(Robot(_geometry(args)), args.out, args.step_mm, args.step_deg, not args.no_plots)
+    s = report(
+        Robot(geometry_or_default(args.geometry)),
+        args.out,
+        args.step_mm,
+        args.step_deg,
+        not args.no_plots,
+    )
     print(format_summary(s))
     print(f"written to {args.out}/ in {s['seconds']} s")
     return 0

@@ -368,10 +368,10 @@ def add_arguments(parser):
 
 
 def run(args):
-    from kinegen.cli import _geometry
+    from kinegen.geometry import geometry_or_default
     from kinegen.robot import Robot
 
-    geometry = _geometry(args)
+    geometry = geometry_or_default(args.geometry)
     if args.suggest_poses is not None:
         if args.measurements:
             raise CalibrationError("--suggest-poses and --measurements exclude each other")
@@ -392,7 +392,7 @@ def run(args):
         return 0
     if not args.measurements:
         raise CalibrationError("kinegen calibrate needs --measurements (or --suggest-poses N)")
-    from kinegen.cli import EXIT_CHECK_FAILED, EXIT_KINEMATICS
+    from kinegen.names import EXIT_CHECK_FAILED, EXIT_KINEMATICS
 
     try:
         data = _run_from_args(geometry, args)
