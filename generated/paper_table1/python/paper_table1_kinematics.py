@@ -106,6 +106,7 @@ TOP_ROOT_IMAG_TOL = 1e-2
 # Newton from a real root converges in 3-6 steps; a start that has not converged within
 # this many is a spurious one (it would fail the residual test anyway).
 TOP_POLISH_MAX_ITER = 24
+TOP_STEP_MAX = 0.1  # rad: a longer Newton step is shortened to this (see top_polish)
 TOP_ACCURACY_TOL = 1e-9  # rad: |J^-1 D| after the polish; a larger one has not converged
 TOP_PAIR_TOL = 1e-2  # back-substituted pairs kept with |D_13| below this x the scale
 
@@ -1957,17 +1958,40 @@ def top_resultant_coefficients(R, Q, n=TOP_POINTS):
     Q = Q / numpy.abs(Q).max((-1, -2), keepdims=True)
     half = n // 2 + 1
     z = numpy.exp(2j * math.pi * numpy.arange(half) / n)
-    r = numpy.einsum("...mk,hm->...hk", R, z[:, None] ** numpy.arange(5))
-    q = numpy.einsum("...bc,hb->...hc", Q, z[:, None] ** numpy.arange(3))
-    syl = numpy.zeros(r.shape[:-1] + (6, 6), dtype=complex)
-    for i in range(2):  # deg_y Q = 2 shifted rows of R, highest power of y first
-        syl[..., i, i : i + 5] = r[..., ::-1]
-    for i in range(4):  # deg_y R = 4 shifted rows of Q
-        syl[..., 2 + i, i : i + 3] = q[..., ::-1]
-    vals = numpy.linalg.det(syl)
+    # r[..., h, k] = sum_m R[m, k] z_h^m: real matmuls with the real and imaginary parts.
+    zr, zq = z[:, None] ** numpy.arange(5), z[:, None] ** numpy.arange(3)
+    r = numpy.matmul(zr.real, R) + 1j * numpy.matmul(zr.imag, R)
+    q = numpy.matmul(zq.real, Q) + 1j * numpy.matmul(zq.imag, Q)
+    vals = top_sylvester_quartic_quadratic(numpy.moveaxis(r, -1, 0), numpy.moveaxis(q, -1, 0))
     full = numpy.concatenate([vals, numpy.conj(vals[..., 1 : n - half + 1][..., ::-1])], -1)
     coeffs = numpy.fft.fft(full, axis=-1).real / n  # vals_k = sum_m c_m z_k^m
     return coeffs[..., ::-1]
+
+
+def top_sylvester_quartic_quadratic(r, q):
+    """Res_y(r_0 + ... + r_4 y^4, q_0 + q_1 y + q_2 y^2): r (5, ...), q (3, ...).
+
+    The 6x6 Sylvester determinant expanded (SymPy's resultant), a quadratic form in r
+    with coefficients homogeneous of degree 4 in q: every term is bounded by
+    4 |r|^2 |q|^4, so the absolute error is a few ulps of that scale, as an LU
+    determinant's; no pivot, no division, a fifth of the LAPACK cost on 6x6 batches.
+    """
+    r0, r1, r2, r3, r4 = r
+    p, s, t = q  # q_0, q_1, q_2
+    pt, s2 = p * t, s * s
+    u = 2.0 * pt - s2
+    v = s * (3.0 * pt - s2)
+    t2, p2 = t * t, p * p
+    # Grouped by powers of p and t: (t^2 r_0 - ...)(...) would need the roots of q.
+    a = (
+        t2 * (t2 * r0 - s * t * r1 - u * r2)
+        + t * v * r3
+        + (2.0 * pt * pt - 4.0 * s2 * pt + s2 * s2) * r4
+    )
+    b = p * (t2 * (t * r1 - s * r2) - t * u * r3 + v * r4)
+    c = p2 * (t2 * r2 - s * t * r3 - u * r4)
+    d = p2 * p * (t * r3 - s * r4)
+    return r0 * a + r1 * b + r2 * c + r3 * d + p2 * p2 * r4 * r4
 
 
 def top_linear_trig_roots(a, b, c):
@@ -1983,11 +2007,6 @@ def top_linear_trig_roots(a, b, c):
     return numpy.stack([base - half, base + half], -1)
 
 
-def top_trig_vector(theta):
-    """v = (1, cos(theta), sin(theta)), (..., 3)."""
-    return numpy.stack([numpy.ones_like(theta), numpy.cos(theta), numpy.sin(theta)], -1)
-
-
 def top_back_substitute(theta22, M12, M13, M23):
     """(theta_12, theta_22, theta_32) candidates (..., 4, 3) and their |D_13| (..., 4).
 
@@ -1997,13 +2016,17 @@ def top_back_substitute(theta22, M12, M13, M23):
     a (nearly) double root and two pairs do, so the caller keeps every pair whose
     |D_13| is small. Matrices broadcast against theta22 with two trailing axes.
     """
-    v2 = top_trig_vector(theta22)
-    row = numpy.einsum("...i,...ij->...j", v2, M23)
-    col = numpy.einsum("...ij,...j->...i", M12, v2)
+    c2, s2 = numpy.cos(theta22)[..., None], numpy.sin(theta22)[..., None]
+    row = M23[..., 0, :] + c2 * M23[..., 1, :] + s2 * M23[..., 2, :]  # v_2^T M_23
+    col = M12[..., :, 0] + c2 * M12[..., :, 1] + s2 * M12[..., :, 2]  # M_12 v_2
     th3 = top_linear_trig_roots(row[..., 1], row[..., 2], row[..., 0])  # (..., 2)
     th1 = top_linear_trig_roots(col[..., 1], col[..., 2], col[..., 0])
-    v1, v3 = top_trig_vector(th1), top_trig_vector(th3)  # (..., 2, 3)
-    d13 = numpy.einsum("...ai,...ij,...bj->...ab", v1, M13, v3)  # (..., 2, 2)
+    c3, s3 = numpy.cos(th3)[..., None], numpy.sin(th3)[..., None]  # (..., 2, 1)
+    M = M13[..., None, :, :]
+    u = M[..., :, 0] + c3 * M[..., :, 1] + s3 * M[..., :, 2]  # M_13 v_3: (..., 2 [b], 3)
+    c1, s1 = numpy.cos(th1)[..., :, None], numpy.sin(th1)[..., :, None]  # (..., 2 [a], 1)
+    u = u[..., None, :, :]
+    d13 = u[..., 0] + c1 * u[..., 1] + s1 * u[..., 2]  # (..., 2 [a], 2 [b])
     t1 = numpy.repeat(th1, 2, -1)  # pairs (0, 0), (0, 1), (1, 0), (1, 1)
     t3 = numpy.tile(th3, 2)
     t2 = numpy.broadcast_to(theta22[..., None], t1.shape)
@@ -2011,26 +2034,111 @@ def top_back_substitute(theta22, M12, M13, M23):
     return numpy.stack([t1, t2, t3], -1), numpy.where(numpy.isfinite(flat), flat, numpy.inf)
 
 
-def top_dedupe(theta2, valid, tol, window=4):
-    """valid with the repeats of a mode cleared: (..., K, 3) angles, (..., K) valid.
+def top_solve3(J, b, det):
+    """x = J^-1 b, max |x| and max |b| for (K, 3, 3) J with determinant det (K,).
 
-    Sorted by theta_12 (invalid slots last), copies of one mode (all within tol, wrapped)
-    are neighbours; each valid slot equal to one of the ``window`` valid slots before it
-    is a repeat. K log K per row instead of K^2 pairs; distinct modes whose theta_12
-    agree within tol would need more than ``window`` to interleave with the copies.
+    Cramer's rule on the columns; where J has the loop closures' zero pattern (D_ij
+    involves legs i and j only: J[0, 2] = J[1, 1] = J[2, 0] = 0) the cofactors shrink
+    to products. inf or NaN where det = 0 (the caller's tests then fail).
     """
-    key = numpy.where(valid, theta2[..., 0], numpy.inf)
-    order = numpy.argsort(key, axis=-1, kind="stable")
-    th = numpy.take_along_axis(theta2, order[..., None], -2)
-    ok = numpy.take_along_axis(valid, order, -1)
-    repeat = numpy.zeros_like(ok)
-    for w in range(1, min(window, th.shape[-2] - 1) + 1):
-        diff = (th[..., w:, :] - th[..., :-w, :] + math.pi) % (2 * math.pi) - math.pi
-        same = (numpy.abs(diff) < tol).all(-1) & ok[..., :-w] & ok[..., w:]
-        repeat[..., w:] |= same
-    out = numpy.empty_like(valid)
-    numpy.put_along_axis(out, order, ok & ~repeat, -1)
-    return out
+    j = [[J[:, r, c] for c in range(3)] for r in range(3)]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    if not (j[0][2].any() or j[1][1].any() or j[2][0].any()):
+        a, bb, c, d, e, f = j[0][0], j[0][1], j[1][0], j[1][2], j[2][1], j[2][2]
+        x0 = bb * (d * b2 - f * b1) - d * e * b0
+        x1 = a * (f * b1 - d * b2) - c * f * b0
+        x2 = c * (e * b0 - bb * b2) - a * e * b1
+    else:
+        m = [[j[(r + 1) % 3][(c + 1) % 3] * j[(r + 2) % 3][(c + 2) % 3]
+              - j[(r + 1) % 3][(c + 2) % 3] * j[(r + 2) % 3][(c + 1) % 3] for c in range(3)]
+             for r in range(3)]  # fmt: skip
+        x0 = m[0][0] * b0 + m[1][0] * b1 + m[2][0] * b2
+        x1 = m[0][1] * b0 + m[1][1] * b1 + m[2][1] * b2
+        x2 = m[0][2] * b0 + m[1][2] * b1 + m[2][2] * b2
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        x0, x1, x2 = x0 * inv, x1 * inv, x2 * inv
+        size = numpy.maximum(numpy.maximum(numpy.abs(x0), numpy.abs(x1)), numpy.abs(x2))
+    res = numpy.maximum(numpy.maximum(numpy.abs(b0), numpy.abs(b1)), numpy.abs(b2))
+    return numpy.stack([x0, x1, x2], -1), size, res
+
+
+def top_polish(constraints, cos1, sin1, theta2, max_evals, residual_tol, accuracy_tol, max_step):
+    """Newton on D(theta2) = 0 from K starts (K, 3): (theta2, residual, accuracy, ok).
+
+    constraints(cos1, sin1, cos2, sin2) -> (D (K, 3), J (K, 3, 3), det (K, 1)), the
+    derived kernel. At each iterate: residual = max |D|, accuracy = max |J^-1 D| (the
+    step, the first-order error of the iterate). A start is accepted at the first
+    iterate with residual <= residual_tol and accuracy <= accuracy_tol, and the step is
+    taken (its residual and accuracy, of the iterate before it, overstate the error of
+    what is returned). A step longer than max_step (rad) is shortened to it: near a
+    fold of the back-substitution (a start where two theta_12 or theta_32 branches
+    meet, from a root in a tight cluster) J is nearly singular and the full step would
+    leave for another mode. A start whose step is not finite is dropped, as are those
+    still open after max_evals evaluations. Only open starts are evaluated: the
+    cost follows the starts still iterating (most take 2-4).
+    """
+    k = theta2.shape[0]
+    out = numpy.array(theta2, dtype=float, copy=True)
+    residual = numpy.full(k, numpy.inf)
+    accuracy = numpy.full(k, numpy.inf)
+    ok = numpy.zeros(k, dtype=bool)
+    idx = numpy.arange(k)
+    x, c1, s1 = out.copy(), cos1, sin1
+    for _ in range(max_evals):
+        if idx.size == 0:
+            break
+        D, J, det = constraints(c1, s1, numpy.cos(x), numpy.sin(x))
+        step, acc, res = top_solve3(J, D, det[:, 0])
+        with numpy.errstate(invalid="ignore", divide="ignore"):
+            done = (res <= residual_tol) & (acc <= accuracy_tol)
+            stay = ~done & (acc < numpy.inf)  # NaN and inf: dropped
+            x = x - step * numpy.minimum(1.0, max_step / acc)[:, None]
+        if done.any():
+            hit = idx[done]
+            out[hit], residual[hit], accuracy[hit], ok[hit] = x[done], res[done], acc[done], True
+        if not stay.all():
+            idx, x, c1, s1 = idx[stay], x[stay], c1[stay], s1[stay]
+    return out, residual, accuracy, ok
+
+
+def top_dedupe_rows(row, theta2, tol):
+    """(K,) bool: the first of each set of repeats among candidates, per row.
+
+    row (K,) the row of each candidate, theta2 (K, 3) wrapped to [-pi, pi). Sorted by
+    (row, theta_12), the candidates whose theta_12 agree within tol with a given one
+    are its neighbours, cyclically (theta_12 = +-pi): pairs are compared at distance
+    w = 1, 2, ... until no pair at that distance agrees in theta_12, the later of two
+    equal candidates (all three angles within tol, wrapped) being the repeat, so the
+    first of a row is always kept. K log K for the sort; a mode's copies may be
+    interleaved with another mode's of nearly equal theta_12.
+    """
+    order = numpy.lexsort((theta2[:, 0], row))
+    r, th = row[order], theta2[order]
+    k = r.size
+    pos = numpy.arange(k)
+    start = numpy.searchsorted(r, r, "left")
+    count = numpy.searchsorted(r, r, "right") - start
+    repeat = numpy.zeros(k, dtype=bool)
+
+    def mark(a, b):  # of pairs (a, b) whose theta_12 agree, b repeats a if all agree
+        d = numpy.abs(th[a] - th[b])
+        same = ((d < tol) | (d > 2.0 * math.pi - tol)).all(-1)
+        repeat[b[same]] = True
+
+    for w in range(1, k):  # pairs at distance w agree in theta_12 only if at w - 1 some do
+        later = pos[w:]
+        near = (r[w:] == r[:-w]) & (th[w:, 0] - th[:-w, 0] < tol)  # sorted: >= 0
+        mark(later[near] - w, later[near])
+        first = pos[(pos - start < w) & (count > w)]
+        partner = first - w + count[first]
+        wrap = th[first, 0] - th[partner, 0] + 2.0 * math.pi < tol
+        mark(first[wrap], partner[wrap])
+        if not (near.any() or wrap.any()):
+            break
+    keep = numpy.ones(k, dtype=bool)
+    keep[order[repeat]] = False
+    return keep
 
 
 def top_principal_branch(pose6):
@@ -2285,89 +2393,76 @@ def top_fk_all(theta1):
     active-angle range is checked, as the stroke is in bottom_fk_all). See TopModes
     and top_fk_modes for the passive angles and the per-mode accuracy.
     """
-    m = top_fk_modes(theta1)
+    m = _top_candidates(_rows(theta1, "theta1", 3, "top_fk_all"))[0]
     return m.poses, m.valid, m.status
 
 
 def top_fk_modes(theta1):
     """All real modes with their passive angles and accuracy (TopModes)."""
-    m = _top_candidates(numpy.asarray(theta1, dtype=float))
-    return m[0]
-
-
-def _compact(valid, width, *arrays):
-    """The slots with valid first (stable), the last axis cut to ``width`` slots."""
-    order = numpy.argsort(~valid, axis=-1, kind="stable")[..., :width]
-
-    def take(a):
-        idx = order.reshape(order.shape + (1,) * (a.ndim - order.ndim))
-        return numpy.take_along_axis(a, idx, order.ndim - 1)
-
-    return tuple(take(a) for a in arrays)
+    return _top_candidates(_rows(theta1, "theta1", 3, "top_fk_modes"))[0]
 
 
 def _top_candidates(theta1):
+    """TopModes of theta1 (..., 3), and leg, limit, cos_tilt, link_c per mode slot.
+
+    Flat over the real roots: the polynomial's roots for every row, then only real
+    roots, their kept back-substituted pairs and the polished modes go on, as flat
+    (K, ...) arrays with the row of each; they fill the (..., M) slots at the end.
+    """
     batch = theta1.shape[:-1]
-    status, leg, limit = _new_status(batch)
+    theta1 = theta1.reshape(-1, 3)
+    status, leg, limit = _new_status(theta1.shape[:-1])
     _flag(status, leg, limit, ~numpy.isfinite(theta1).all(-1), BAD_INPUT)
     out = (theta1 < THETA_MIN) | (theta1 > THETA_MAX)
     _flag_legs(status, leg, limit, out, JOINT_LIMIT, LIMIT_ACTIVE_ANGLE)
     safe = numpy.where(numpy.isfinite(theta1), theta1, HOME_ACTUATORS[3:])
     c1, s1 = numpy.cos(safe), numpy.sin(safe)
     e12, e13, e23 = top_biquadratic(c1, s1)
-    m12, m13, m23 = top_pair_forms(c1, s1)
-    R = top_resultant_x1(e12.reshape(batch + (9,)), e13.reshape(batch + (9,)))[0]
+    R = top_resultant_x1(e12.reshape(-1, 9), e13.reshape(-1, 9))[0]
     coeffs = top_resultant_coefficients(R, e23)
     degenerate = ~numpy.isfinite(coeffs).all(-1) | (numpy.abs(coeffs).max(-1) < SINGULAR_TOL)
     _flag(status, leg, limit, degenerate, SINGULAR)
     x2 = _real_roots(numpy.where(degenerate[..., None], 1.0, coeffs), TOP_ROOT_IMAG_TOL, True)
-    real = (numpy.isfinite(x2) | numpy.isinf(x2)) & (status == OK)[..., None]  # (..., M)
-    theta22 = TOP_OFFSET + 2.0 * numpy.arctan(numpy.where(real, x2, 0.0))  # atan(inf) = pi/2
-    cand, d13 = top_back_substitute(
-        theta22, m12[..., None, :, :], m13[..., None, :, :], m23[..., None, :, :]
-    )  # (..., M, 4, 3), (..., M, 4)
-    keep = real[..., None] & (
-        (d13 <= d13.min(-1, keepdims=True)) | (d13 <= TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)
-    )
-    cand = cand.reshape(cand.shape[:-3] + (-1, 3))  # (..., 4 M, 3)
-    keep = keep.reshape(keep.shape[:-2] + (-1,))
-    # Newton (Eq. 25) on the original D from each kept pair, then the residual test.
-    th1 = numpy.broadcast_to(safe[..., None, :], cand.shape)[keep]
-    start = cand[keep]
+    real = (numpy.isfinite(x2) | numpy.isinf(x2)) & (status == OK)[..., None]  # (n, M)
+    row = numpy.nonzero(real)[0]  # row-major: rows ascending, roots in order
+    theta22 = TOP_OFFSET + 2.0 * numpy.arctan(x2[real])  # atan(inf) = pi/2
+    m12, m13, m23 = top_pair_forms(c1, s1)
+    cand, d13 = top_back_substitute(theta22, m12[row], m13[row], m23[row])  # (K, 4, 3), (K, 4)
+    keep = (d13 <= d13.min(-1, keepdims=True)) | (d13 <= TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)
+    row, start = numpy.repeat(row, 4)[keep.ravel()], cand[keep]
+    # Newton (Eq. 25) on the original D from each kept pair, accepted by its residual
+    # and its next step (TOP_RESIDUAL_TOL, TOP_ACCURACY_TOL).
     good = numpy.isfinite(start).all(-1)
-    start = numpy.where(good[:, None], start, HOME_THETA2)
-    polished = _newton_top(th1, start, TOP_POLISH_MAX_ITER)[0]
-    D, J, _ = top_constraints(th1, polished)
-    step = _solve3(J, D)
-    residual = numpy.abs(D).max(-1)
-    accuracy = numpy.abs(step).max(-1)
-    # Accepted after the final polish: closed to the residual tolerance and converged
-    # (the next Newton step, the first-order error left, below TOP_ACCURACY_TOL).
-    good &= (residual <= TOP_RESIDUAL_TOL) & (accuracy <= TOP_ACCURACY_TOL)
-    theta2 = numpy.full(cand.shape, numpy.nan)
-    theta2[keep] = _wrap(polished)
-    valid = keep.copy()
-    valid[keep] = good
-    res = numpy.full(keep.shape, numpy.nan)
-    acc = numpy.full(keep.shape, numpy.nan)
-    res[keep], acc[keep] = residual, accuracy
-    # Compact the valid candidates to the front, deduplicate, compact to TOP_MODES slots.
-    width = max(int(valid.sum(-1).max(initial=0)), TOP_MODES)
-    theta2, valid, res, acc = _compact(valid, width, theta2, valid, res, acc)
-    valid = top_dedupe(numpy.where(valid[..., None], theta2, 0.0), valid, TOP_DEDUPE_TOL)
+    row, start = row[good], start[good]
+    theta2, res, acc, ok = top_polish(
+        top_constraints_trig, c1[row], s1[row], start, TOP_POLISH_MAX_ITER + 1,
+        TOP_RESIDUAL_TOL, TOP_ACCURACY_TOL, TOP_STEP_MAX,
+    )  # fmt: skip
+    row, theta2, res, acc = row[ok], _wrap(theta2[ok]), res[ok], acc[ok]
+    first = top_dedupe_rows(row, theta2, TOP_DEDUPE_TOL)
+    row, theta2, res, acc = row[first], theta2[first], res[first], acc[first]
+    slot = numpy.arange(row.size) - numpy.searchsorted(row, row, "left")
     # More distinct modes than the bound: the elimination has degenerated (never seen).
-    _flag(status, leg, limit, valid.sum(-1) > TOP_MODES, SINGULAR)
-    theta2, valid, res, acc = _compact(valid, TOP_MODES, theta2, valid, res, acc)
-    _flag(status, leg, limit, ~valid.any(-1), UNREACHABLE)
-    safe2 = numpy.where(valid[..., None], theta2, HOME_THETA2)
-    th1m = numpy.broadcast_to(safe[..., None, :], safe2.shape)
-    pose6, in_mode, cos_tilt, link_c = _top_terms(th1m, safe2)
+    _flag(status, leg, limit, numpy.bincount(row, minlength=status.size) > TOP_MODES, SINGULAR)
+    fit = slot < TOP_MODES
+    row, slot, theta2, res, acc = row[fit], slot[fit], theta2[fit], res[fit], acc[fit]
+    pose6, in_mode, tilt, link = _top_terms(safe[row], theta2)
     pose6 = top_principal_branch(pose6)
-    in_mode &= valid
-    nan = ~valid
-    pose6[nan], theta2[nan], res[nan], acc[nan] = numpy.nan, numpy.nan, numpy.nan, numpy.nan
-    modes = TopModes(pose6[..., 2:5], valid, status, pose6, theta2, in_mode, res, acc)
-    return modes, leg, limit, cos_tilt, link_c
+
+    def slots(values, fill=numpy.nan):
+        full = numpy.full((status.size, TOP_MODES) + values.shape[1:], fill, dtype=values.dtype)
+        full[row, slot] = values
+        return full.reshape(batch + full.shape[1:])
+
+    valid = slots(numpy.ones(row.size, dtype=bool), False)
+    status = status.reshape(batch)
+    _flag(status, leg.reshape(batch), limit.reshape(batch), ~valid.any(-1), UNREACHABLE)
+    pose6 = slots(pose6)
+    modes = TopModes(
+        pose6[..., 2:5], valid, status, pose6, slots(theta2), slots(in_mode, False),
+        slots(res), slots(acc),
+    )  # fmt: skip
+    return modes, leg.reshape(batch), limit.reshape(batch), slots(tilt), slots(link)
 
 
 def top_working_mode(theta1, theta2, pose6):

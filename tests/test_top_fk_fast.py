@@ -1,0 +1,162 @@
+"""The NumPy top_fk_all pipeline (flat over real roots, issue 8's speed part), each test
+naming its reference.
+
+- Completeness in a batch (the context rounding lives in: a root in a tight cluster
+  moves with the batch's rounding) against scipy.optimize.root from a grid of starts,
+  on the whole workspace (uniform, low q_z, tilt and cone edges, type-II) and on hard
+  rows (tight root clusters, 12-16 modes).
+- Soundness of every listed mode on a larger whole-workspace batch: the independent
+  model's loop closure, distinct modes, the stated accuracy.
+- The pieces: the expanded Sylvester determinant against numpy.linalg.det, the
+  deduplication against a brute-force pairwise one, the step cap at a fold start.
+"""
+
+import numpy as np
+import pytest
+
+from kinegen import reference as ref
+from kinegen.plain import top_global
+
+# theta_i1 whose polynomial has tight root clusters: a mode there was missed by the
+# previous pipeline (default: 7 of the 8 scipy modes) or, in one batch's rounding, by
+# the new one before Newton's step was capped (asymmetric).
+HARD = {
+    "paper_table1": [[-1.4043264761785879, -0.8113577619805806, -1.4079780853248112]],
+    "asymmetric": [[-1.0750989247922647, -0.16722791655311808, -1.0650175083389581]],
+}
+MANY_MODES = [  # 16, 16, 14, 12 real modes on the default geometry (test_top_fk_global)
+    [-1.64901393, -1.37915456, -1.34362696],
+    [-1.51550151, -1.31966116, -1.15092633],
+]
+REGIONS = ("uniform", "low", "tilt", "cone", "singular")
+
+
+def _gap(a, b):
+    """Largest distance (max over angles, wrapped) from a row of a to the nearest of b."""
+    if len(a) == 0:
+        return 0.0
+    d = np.abs((a[:, None] - b[None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
+    return d.min(-1).max()
+
+
+def _whole_workspace(robot, rng, per_region):
+    kin = robot.kin
+    pose = np.concatenate([ref.sample_top_workspace(robot, per_region, rng, r) for r in REGIONS])
+    return kin.top_ik(pose).value
+
+
+def test_fk_all_in_a_batch_finds_every_scipy_mode(any_robot, rng):
+    kin, g = any_robot.kin, any_robot.geometry
+    checked = _whole_workspace(any_robot, rng, 3)
+    checked = np.concatenate([checked, HARD[g.name]])
+    if g.name == "paper_table1":
+        checked = np.concatenate([checked, MANY_MODES])
+    filler = _whole_workspace(any_robot, rng, 100)
+    batch = np.concatenate([filler[:250], checked, filler[250:]])
+    modes = kin.top_fk_modes(batch)
+    counts = []
+    for k, th1 in enumerate(checked):
+        row = 250 + k
+        ours = modes.theta2[row][modes.valid[row]]
+        theirs = ref.scipy_top_modes(g, th1, grid=4)
+        assert modes.status[row] == 0 and len(theirs) > 0
+        assert _gap(theirs, ours) < 1e-7, f"row {k}: a scipy mode is missing"
+        counts.append(len(ours))
+    if g.name == "paper_table1":
+        assert counts[-2:] == [16, 12]
+
+
+def test_every_listed_mode_closes_in_the_independent_model(any_robot, rng):
+    """No mode that is not one: closure, distinctness and accuracy of each slot."""
+    kin, g = any_robot.kin, any_robot.geometry
+    th1 = _whole_workspace(any_robot, rng, 60)
+    modes = kin.top_fk_modes(th1)
+    assert (modes.status == 0).all() and (modes.valid.sum(-1) <= kin.TOP_MODES).all()
+    assert np.isnan(modes.theta2[~modes.valid]).all()
+    for t1, valid, t2s, p6s in zip(th1, modes.valid, modes.theta2, modes.pose6, strict=True):
+        t2s, p6s = t2s[valid], p6s[valid]
+        for t2, p6 in zip(t2s, p6s, strict=True):
+            closure = ref.leg_points(g, t1, t2) - ref.platform_points(g, p6)
+            assert np.abs(closure).max() < 1e-8
+        d = np.abs((t2s[:, None] - t2s[None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
+        assert (d + np.eye(len(t2s)) > kin.TOP_DEDUPE_TOL).all(), "a mode listed twice"
+    assert (modes.accuracy[modes.valid] <= kin.TOP_ACCURACY_TOL).all()
+    assert (modes.residual[modes.valid] <= kin.TOP_RESIDUAL_TOL).all()
+
+
+def test_sylvester_expansion_is_the_determinant(rng):
+    """Res_y of a quartic and a quadratic == numpy.linalg.det of the 6x6 Sylvester matrix."""
+    r = rng.standard_normal((5, 200)) + 1j * rng.standard_normal((5, 200))
+    q = rng.standard_normal((3, 200)) + 1j * rng.standard_normal((3, 200))
+    got = top_global.top_sylvester_quartic_quadratic(r, q)
+    for n in range(200):
+        syl = np.zeros((6, 6), dtype=complex)
+        for i in range(2):
+            syl[i, i : i + 5] = r[::-1, n]
+        for i in range(4):
+            syl[2 + i, i : i + 3] = q[::-1, n]
+        want = np.linalg.det(syl)
+        scale = np.abs(r[:, n]).max() ** 2 * np.abs(q[:, n]).max() ** 4
+        assert abs(got[n] - want) <= 1e-13 * scale
+
+
+def test_dedupe_rows_against_pairwise_comparison(rng):
+    """top_dedupe_rows == a brute-force pass (keep a candidate unless an earlier kept
+    one of its row is within tol), with copies across theta = +-pi and jitter."""
+    tol = 1e-7
+    modes = rng.uniform(-np.pi, np.pi, (40, 3))
+    modes[:5, 0] = np.pi - 1e-9  # theta_12 at the cut: copies land on both sides
+    modes[5:8, 0] = modes[8:11, 0]  # distinct modes sharing theta_12 (interleaved)
+    rows, theta2 = [], []
+    for r in range(60):
+        picks = rng.choice(len(modes), rng.integers(1, 9), replace=False)
+        for m in picks:
+            for _ in range(rng.integers(1, 5)):
+                rows.append(r)
+                jitter = rng.uniform(-0.3, 0.3, 3) * tol
+                theta2.append((modes[m] + jitter + np.pi) % (2 * np.pi) - np.pi)
+    order = rng.permutation(len(rows))
+    rows = np.sort(np.array(rows)[order], kind="stable")
+    theta2 = np.array(theta2)[order][np.argsort(np.array(rows), kind="stable")]
+    keep = top_global.top_dedupe_rows(rows, theta2, tol)
+    for r in np.unique(rows):
+        sel = np.flatnonzero(rows == r)
+        kept = theta2[sel[keep[sel]]]
+        # Brute force: the distinct modes of the row, each exactly once.
+        want = []
+        for t in theta2[sel]:
+            if not want or _gap(t[None], np.array(want)) >= tol:
+                want.append(t)
+        assert len(kept) == len(want)
+        assert _gap(kept, np.array(want)) < tol and _gap(np.array(want), kept) < tol
+
+
+def test_capped_newton_leaves_a_fold_start(asym_robot):
+    """A root in a tight cluster, off by 8e-5, back-substitutes onto a fold of D_12 and
+    D_23 (both theta_12 and both theta_32 branches meet, J is singular): the capped
+    step reaches the mode scipy finds there, the full step does not (it wandered)."""
+    kin, g = asym_robot.kin, asym_robot.geometry
+    th1 = np.array(HARD["asymmetric"][0])
+    c1, s1 = np.cos(th1)[None], np.sin(th1)[None]
+    m12, m13, m23 = kin.top_pair_forms(c1, s1)
+    theta22 = kin.TOP_OFFSET + 2.0 * np.arctan(np.array([-0.246152808822]))
+    cand, _ = kin.top_back_substitute(theta22, m12, m13, m23)
+    start = cand[0, :1]
+    args = (kin.TOP_POLISH_MAX_ITER + 1, kin.TOP_RESIDUAL_TOL, kin.TOP_ACCURACY_TOL)
+    out, _, _, ok = kin.top_polish(kin.top_constraints_trig, c1, s1, start, *args, kin.TOP_STEP_MAX)
+    theirs = ref.scipy_top_modes(g, th1, grid=4)
+    nearest = theirs[np.argmin(np.abs(theirs - start).max(-1))]
+    assert ok[0] and np.abs(kin._wrap(out[0]) - nearest).max() < 1e-9
+    assert np.abs(nearest - start[0]).max() < 1e-2
+    full, _, _, ok = kin.top_polish(kin.top_constraints_trig, c1, s1, start, *args, np.inf)
+    assert not ok[0] or np.abs(kin._wrap(full[0]) - nearest).max() > 1e-3
+
+
+@pytest.mark.parametrize("shape", [(0, 3), (3,), (2, 3, 3)])
+def test_fk_all_shapes(robot, shape):
+    kin = robot.kin
+    theta1 = np.broadcast_to(robot.ik(robot.home)[3:], shape)
+    poses, valid, status = kin.top_fk_all(theta1)
+    assert poses.shape == shape[:-1] + (kin.TOP_MODES, 3)
+    assert valid.shape == shape[:-1] + (kin.TOP_MODES,) and status.shape == shape[:-1]
+    assert (status == 0).all() and (valid.sum(-1) >= 1).all()
