@@ -1,11 +1,14 @@
 """Benchmark: derivation and regeneration time, NumPy backend throughput.
 
 Prints numbers; asserts nothing (speed targets are reported, not tested):
-regenerate for a changed geometry < 20 s, IK >= 1e6 poses/s, FK >= 1e5 poses/s.
-Run: python benchmarks/bench_numpy.py [--n 100000]
+regenerate for a changed geometry < 20 s, IK >= 1e6 poses/s, FK >= 1e5 poses/s over the
+whole workspace (issue 8), not only near home.
+Run: python benchmarks/bench_numpy.py [--n 100000] [--n-whole 20000] [--profile]
 """
 
 import argparse
+import cProfile
+import pstats
 import tempfile
 import time
 from pathlib import Path
@@ -50,17 +53,13 @@ def bench_throughput(n):
     kin = robot.kin
     rows = [
         (f"IK batch of {n} [poses/s]", n / best_of(lambda: kin.ik(pose))),
-        (f"FK batch of {n} [poses/s]", n / best_of(lambda: kin.fk(q))),
+        (f"FK batch of {n} (box around home) [poses/s]", n / best_of(lambda: kin.fk(q))),
         (f"FK batch of {n}, with previous [poses/s]", n / best_of(lambda: kin.fk(q, pose))),
         (f"bottom FK batch of {n} [poses/s]", n / best_of(lambda: kin.bottom_fk(q[:, :3]))),
-        (f"top FK batch of {n} [poses/s]", n / best_of(lambda: kin.top_fk(q[:, 3:]))),
-    ]
-    # The whole top workspace inside every limit (not a box around home).
-    whole = ref.sample_top_workspace(robot, n, np.random.default_rng(2))
-    th1 = kin.top_ik(whole).value
-    rows += [
-        (f"top FK (global), whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk(th1))),
-        (f"top_fk_all, whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk_all(th1))),
+        (
+            f"top FK batch of {n} (box around home) [poses/s]",
+            n / best_of(lambda: kin.top_fk(q[:, 3:])),
+        ),
     ]
     single = 200
     t_ik = best_of(lambda: [kin.ik(p) for p in pose[:single]]) / single
@@ -69,13 +68,45 @@ def bench_throughput(n):
     return rows
 
 
+def whole_workspace(robot, n, rng):
+    """Whole-robot actuators and top active angles over the whole top workspace inside
+    every limit (reference.sample_top_workspace: uniform, with rejection), the bottom
+    from the usual sample."""
+    top = ref.sample_top_workspace(robot, n, rng)
+    bottom = ref.sample_poses(robot, n, rng)[:, :3]
+    q = robot.kin.ik(np.column_stack([bottom, top]))
+    ok = q.status == 0
+    return q.value[ok], robot.kin.top_ik(top).value
+
+
+def bench_whole_workspace(n, profile=False):
+    """top_fk_all, top_fk and the whole-robot fk over the whole top workspace."""
+    robot = Robot(default_geometry(), load_numpy_module(default_geometry()))
+    kin = robot.kin
+    q, th1 = whole_workspace(robot, n, np.random.default_rng(2))
+    m = len(q)
+    rows = [
+        (f"top_fk_all, whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk_all(th1))),
+        (f"top_fk (global), whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk(th1))),
+        (f"fk (robot), whole workspace, {m} [poses/s]", m / best_of(lambda: kin.fk(q))),
+    ]
+    if profile:  # where a whole-workspace top_fk_all spends its time
+        prof = cProfile.Profile(time.process_time)
+        prof.runcall(kin.top_fk_all, th1)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(12)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100000)
+    ap.add_argument("--n-whole", type=int, default=20000, help="whole-workspace sample size")
     ap.add_argument("--skip-generation", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="cProfile of top_fk_all too")
     args = ap.parse_args()
     rows = [] if args.skip_generation else bench_generation()
     rows += bench_throughput(args.n)
+    rows += bench_whole_workspace(args.n_whole, args.profile)
     width = max(len(r[0]) for r in rows)
     for name, value in rows:
         print(f"{name:<{width}}  {value:12.4g}")
