@@ -256,17 +256,22 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
         pr.r0, pr.t0 = kabsch(pr.tip, nominal_tip)
     theta, dropped = np.zeros(pr.n), np.zeros(0, int)
     fit = _fit(pr, theta, rcond)
+    readmitted = np.zeros(0, int)
     for _ in range(MAX_REFITS):
         if not pr.failed_rows:
             break
         # Rows that broke a trial step: fit without them; keep out the ones the other
         # rows' best geometry cannot assemble (their measured assembly lies past a fold
-        # of the FK), re-admit the rest and refit all from there.
+        # of the FK), re-admit the rest and refit all from there. A row re-admitted once
+        # that breaks the refit again is kept out too: whether the rest's geometry just
+        # assembles it is decided on the fold itself (by rounding, 1e-15 in its start).
         active = fit_rows
         suspects = active[sorted(pr.failed_rows)]
         rest = np.setdiff1d(active, suspects)
         rest_fit = _fit(problem(rest, pr.r0, pr.t0), fit.theta, rcond)
         lost = suspects[sorted(_failing(problem(suspects, pr.r0, pr.t0), rest_fit.theta))]
+        lost = np.union1d(lost, np.intersect1d(suspects, readmitted)).astype(int)
+        readmitted = np.union1d(readmitted, np.setdiff1d(suspects, lost)).astype(int)
         dropped = np.union1d(dropped, lost)
         fit_rows = np.setdiff1d(active, lost)
         pr = problem(fit_rows, pr.r0, pr.t0)
