@@ -9,7 +9,7 @@ import pytest
 from kinegen.cli import main
 from kinegen.planning import PlanningError, PlanOptions, Task, default_task, plan, replay
 
-FAST = {"objective": "jerk", "knots": 12, "durations": (1.5, 9.0)}
+FAST = {"objective": "jerk", "knots": 8, "durations": (1.5, 9.0)}
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ def test_plan_replays_on_the_line(demo, robot):
     assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6
     assert report["numpy_entry_error_mm"] <= 1e-6
     assert report["numpy_target_error_mm"] <= 1e-6
-    assert report["numpy_max_line_deviation_1kHz_mm"] <= 0.05  # measured 3e-4 at 12 knots
+    assert report["numpy_max_line_deviation_1kHz_mm"] <= 0.05  # 1e-7 measured (C2, 8 knots)
 
 
 def test_plan_respects_limits_by_numpy_status(demo, robot):
@@ -222,3 +222,59 @@ def test_replay_uses_the_plans_own_geometry(asym_robot, robot):
     assert np.allclose(poses, ref.value, rtol=0, atol=1e-9)
     other, status = c_fk(robot.geometry)[0](q)
     assert np.any(status != 0) or not np.allclose(other, ref.value, rtol=0, atol=1e-3)
+
+
+def test_compiled_derivatives_match_casadi_ad(robot):
+    """The hand-assembled Jacobian, gradient and Lagrangian Hessian (compiled knot
+    kernels, chain rule through the knot outputs, one permutation into the global
+    sparsity) against CasADi's own AD of the same NLP over the SX knot Function, at a
+    random point near home, for both objectives."""
+    import casadi
+
+    from kinegen.planning import compiled, ocp
+    from kinegen.planning.model import casadi_functions
+
+    module, functions = casadi_functions(robot.geometry)
+    rng = np.random.default_rng(7)
+    n = 4
+    for fixed in (True, False):
+        staged = ocp.Staged(module, functions, PlanOptions(), n, fixed)
+        nlp = staged._ad_nlp()
+        w, p = nlp["x"], nlp["p"]
+        lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", staged.lbg.size)
+        lagrangian = lam_f * nlp["f"] + casadi.dot(lam_g, nlp["g"])
+        ref = casadi.Function(
+            "ref",
+            [w, p, lam_f, lam_g],
+            [
+                casadi.gradient(nlp["f"], w),
+                casadi.jacobian(nlp["g"], w),
+                casadi.hessian(lagrangian, w)[0],
+            ],
+        )
+        home = np.asarray(module.HOME_POSE, dtype=float) / ocp.POSE_SCALE
+        w0 = 1.0 + 0.1 * rng.normal(size=staged.nw)
+        for k in range(2 * n + 1):
+            c = staged.col[k] + ocp.NX
+            w0[c : c + 6] = home + 0.01 * rng.normal(size=6)
+        p0 = rng.normal(size=ocp.NP)
+        p0[-13:] = np.abs(p0[-13:]) + 0.5  # limits and weights positive
+        l0 = rng.normal(size=staged.lbg.size)
+        grad, jac, hess = (np.asarray(casadi.densify(v)) for v in ref(w0, p0, 0.7, l0))
+        d = staged.derivatives
+        assert np.allclose(np.asarray(d["fatrop"]["grad_f"](w0, p0)).ravel(), grad.ravel())
+        _, J = d["fatrop"]["jac_g"](w0, p0)
+        assert np.allclose(np.asarray(casadi.densify(J)), jac, rtol=1e-12, atol=1e-12)
+        grad_l, H = d["fatrop"]["hess_lag"](w0, p0, 0.7, l0)
+        scale = np.abs(hess).max()
+        assert np.allclose(np.asarray(casadi.densify(H)), hess, rtol=0, atol=1e-12 * scale)
+        assert np.allclose(np.asarray(grad_l).ravel(), 0.7 * grad.ravel() + jac.T @ l0)
+        H_up = np.asarray(casadi.densify(d["ipopt"]["hess_lag"](w0, p0, 0.7, l0)))
+        assert np.allclose(H_up, np.triu(hess), rtol=0, atol=1e-12 * scale)
+    kernels, reason = compiled.kernels(module)
+    if not reason:  # the C library against the SX kernels it was printed from
+        sx = compiled.sx_kernels(module)
+        pose, mu = np.asarray(module.HOME_POSE, dtype=float) + 0.01, rng.normal(size=35)
+        for name, args in (("knot", [pose]), ("knot_jac", [pose]), ("knot_hess", [pose, mu])):
+            a, b = (np.asarray(casadi.densify(f[name](*args))) for f in (sx, kernels))
+            assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(a).max())

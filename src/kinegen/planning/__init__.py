@@ -29,7 +29,6 @@ _FLOAT_OPTIONS = {
     "singularity_margin": "fraction of the home determinants",
     "max_duration": "s per phase",
     "jerk_weight": "minimum-time objective",
-    "path_weight": "squared pose steps",
     "tolerance": "solver convergence tolerance",
 }
 
@@ -48,6 +47,12 @@ def add_arguments(parser):
         parser.add_argument(flag, type=float, default=getattr(d, name), help=f"[{unit}]")
     parser.add_argument("--max-iter", type=int, default=d.max_iter, help="solver iterations")
     parser.add_argument("--expand", action=argparse.BooleanOptionalAction, default=d.expand)
+    parser.add_argument(
+        "--fallback",
+        action=argparse.BooleanOptionalAction,
+        default=d.fallback,
+        help="retry with IPOPT when FATROP fails",
+    )
     parser.add_argument("--refine", type=int, default=d.refine, help="between-knot refinements")
     parser.add_argument("--verbose", action="store_true", help="print the solver's iterations")
     parser.add_argument(
@@ -105,6 +110,7 @@ def run(args):
         solver=args.solver,
         max_iter=args.max_iter,
         expand=args.expand,
+        fallback=args.fallback,
         refine=args.refine,
         verbose=args.verbose,
         solver_options=_solver_options(args.solver_option),

@@ -1,20 +1,14 @@
 """The two-phase trajectory as a staged optimal-control problem (one stage per knot).
 
-FATROP exploits the stage structure (a Riccati recursion instead of a sparse LDL^T of
-the whole KKT system); its structure detection reads the layout from casadi.Opti when
-every stage's variables come in order, state x_k then control u_k, each gap-closing
-constraint is written ``x_{k+1} == f(x_k, u_k)`` and every other constraint involves
-one stage only. IPOPT solves the same problem, so both are available on one layout.
+Knots 0..n are the approach, n..2n the insertion (knot n is the entry, shared): 2n + 1
+stages, N = 2n intervals. Per stage, in scaled units (POSE_SCALE, ACTUATOR_SCALE):
 
-Knots 0..n are the approach, n..2n the insertion (knot n is the entry, shared). Per
-knot, in scaled units (POSE_SCALE, ACTUATOR_SCALE):
-
-- state x_k (21): pose (6), actuators q (6), normalized velocities v = dq/dtau (6)
-  (tau = t / T of the phase), the two phase durations T_a, T_i (global variables,
-  carried from stage to stage by T_{k+1} = T_k, as FATROP needs), and the needle's
-  advance s along the insertion axis (mm / 10);
-- control u_k (19): normalized acceleration a and jerk j of interval k (6 + 6), the
-  pose step (6) and the advance step (1).
+- state x_k (21): actuators q (6), normalized velocities v = dq/dtau (6) and
+  accelerations a (6) (tau = t / T of the phase), the two phase durations T_a, T_i
+  (global variables, carried from stage to stage by T_{k+1} = T_k, as FATROP needs),
+  and the needle's advance s along the insertion axis (mm / 10);
+- control u_k (13; the last stage 6): the pose at the knot (6), the constant jerk of
+  interval k (6) and the advance step (1).
 
 The dynamics are linear (the constant-jerk cubic, equal to the Hermite cubic of
 (q, q') at the two knots that a PVT servo drive interpolates); all the kinematics is in
@@ -24,154 +18,401 @@ v + a h / 2: bounding it with the two knot values bounds the velocity on the who
 interval (the convex-hull property), and the acceleration is linear, so the rate limits
 hold between knots, not only at them.
 
-The task (start, entry, axis, normals, depth) and the fixed durations are
-``opti.parameter``s: one problem per (geometry, knots, objective, limits), built once
-and solved again for every task, which is what makes a re-plan cheap.
+The NLP is written without casadi.Opti, as a handful of mapped stage Functions (start,
+approach, entry, insertion, target), so its graph and its derivatives are one copy of
+each stage's SX whatever the knot count: CasADi builds it in a fraction of a second,
+its C (``codegen.py``) is small, and the stage layout is handed to FATROP directly
+(``structure_detection`` "manual": N, nx, nu, ng per stage). The task, the rate limits
+and the jerk weight are parameters: one problem per (geometry, knots, objective),
+solved again for every task and option set.
 """
 
 import casadi
 import numpy as np
 
-from . import limits
+from . import compiled
 
 POSE_SCALE = np.array([10.0, 10.0, 0.1, 10.0, 0.1, 0.1])
 ACTUATOR_SCALE = np.array([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
 S_SCALE = 10.0
-NX, NU = 21, 13
+NX, NU, NU_LAST = 21, 13, 6
 SOLVERS = ("fatrop", "ipopt")
+# Parameters p, in this order: the task, the fixed durations and the option values.
+PARAMS = (
+    ("start_pose", 6),
+    ("start_q", 6),
+    ("entry", 3),
+    ("axis", 3),
+    ("e1", 3),
+    ("e2", 3),
+    ("depth", 1),
+    ("durations", 2),
+    ("vmax", 6),
+    ("amax", 6),
+    ("speed", 1),
+    ("jerk_weight", 1),
+)
+NP = sum(size for _, size in PARAMS)
+
+
+def _split(p):
+    out, i = {}, 0
+    for name, size in PARAMS:
+        out[name] = p[i : i + size]
+        i += size
+    return out
+
+
+class _Rows:
+    """Constraint rows of one stage: expressions with their lower and upper bounds."""
+
+    def __init__(self):
+        self.expr, self.lb, self.ub = [], [], []
+
+    def add(self, expr, lb, ub):
+        size = expr.numel()
+        self.expr.append(expr)
+        self.lb.append(np.broadcast_to(np.asarray(lb, dtype=float), (size,)).ravel())
+        self.ub.append(np.broadcast_to(np.asarray(ub, dtype=float), (size,)).ravel())
+
+    def eq(self, expr):
+        self.add(expr, 0.0, 0.0)
+
+    def done(self):
+        return casadi.vertcat(*self.expr), np.concatenate(self.lb), np.concatenate(self.ub)
+
+
+class _Kind:
+    """One kind of stage (start, approach, entry, insertion, target) as SX Functions of
+    (x, u, p) and the knot's 35 outputs ``k`` (q, limits, tip, axis at the stage's
+    pose): its rows and cost, their explicit derivatives, and the chain rule through the
+    knot. Every row is linear in k with coefficients that depend on p only (checked),
+    so the Lagrangian's Hessian is the explicit one plus P' (sum_r mu_r d2 k_r) P, with
+    mu = (dg/dk)' lambda and P the pose's selection from (x, u)."""
+
+    def __init__(self, module, home_dets, options, n, fixed_time, kind, knot_jac_sp):
+        self.kind = kind
+        self.nu = NU_LAST if kind == "target" else NU
+        nxu = NX + self.nu
+        x, u = casadi.SX.sym("x", NX), casadi.SX.sym("u", self.nu)
+        p, k = casadi.SX.sym("p", NP), casadi.SX.sym("k", compiled.N_OUT)
+        g, cost, self.lb, self.ub = _rows(
+            module, home_dets, options, n, fixed_time, kind, x, u, p, k
+        )
+        self.ng = self.lb.size
+        xu = casadi.vertcat(x, u)
+        dg_dk = casadi.jacobian(g, k)
+        if casadi.depends_on(dg_dk, casadi.vertcat(xu, k)):
+            raise AssertionError(f"{kind}: a row is not linear in the knot outputs")
+        select = casadi.DM(
+            casadi.Sparsity.triplet(6, nxu, list(range(6)), list(range(NX, NX + 6))), POSE_SCALE
+        )
+        jk = casadi.SX.sym("jk", knot_jac_sp)
+        jac = casadi.jacobian(g, xu) + casadi.mtimes(casadi.mtimes(dg_dk, jk), select)
+        lam, sigma = casadi.SX.sym("lam", self.ng), casadi.SX.sym("sigma")
+        hk = casadi.SX.sym("hk", 6, 6)
+        lagrangian = sigma * cost + casadi.dot(lam, g)
+        hess = casadi.hessian(lagrangian, xu)[0] + casadi.mtimes([select.T, hk, select])
+        self.eval = casadi.Function(kind, [x, u, p, k], [g, cost])
+        self.jac = casadi.Function(kind + "_jac", [x, u, p, k, jk], [jac])
+        self.grad = casadi.Function(kind + "_grad", [x, u, p], [casadi.gradient(cost, xu)])
+        self.mu = casadi.Function(kind + "_mu", [x, u, p, lam], [casadi.mtimes(dg_dk.T, lam)])
+        self.hess = casadi.Function(kind + "_hess", [x, u, p, k, lam, sigma, hk], [hess])
+
+
+def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
+    """The path rows of one kind of stage, their bounds and the stage cost."""
+    P = _split(p)
+    ps, qs = casadi.DM(POSE_SCALE), casadi.DM(ACTUATOR_SCALE)
+    q, v, a = x[0:6], x[6:12], x[12:18]
+    Ta, Ti, s = x[18], x[19], x[20]
+    pose = u[0:6] * ps
+    insertion = kind in ("entry", "insertion", "target")
+    T = Ti if insertion else Ta
+    r = _Rows()
+    cost = casadi.SX(0)
+    if kind == "start":
+        r.eq(pose - P["start_pose"])
+        r.eq(q * qs - P["start_q"])
+        r.eq(casadi.vertcat(v, a, s))
+        if fixed_time:
+            r.eq(casadi.vertcat(Ta, Ti) - P["durations"])
+        else:
+            r.add(casadi.vertcat(Ta, Ti), 0.1, options.max_duration)
+            cost += Ta + Ti
+    else:
+        r.eq(q * qs - k[0:6])
+        _limit_rows(r, module, k[6:29], home_dets, options.singularity_margin)
+        tip, axis = k[29:32], k[32:35]
+        rel = tip - P["entry"]
+        if kind == "entry":
+            r.eq(rel)
+            r.eq(casadi.vertcat(v, a))
+            r.add(casadi.dot(P["axis"], axis), 0.5, np.inf)
+        if insertion:
+            r.eq(casadi.vertcat(casadi.dot(P["e1"], axis), casadi.dot(P["e2"], axis)))
+        if kind in ("insertion", "target"):
+            r.eq(casadi.vertcat(casadi.dot(P["e1"], rel), casadi.dot(P["e2"], rel)))
+            r.eq(casadi.dot(P["axis"], rel) - s * S_SCALE)
+        if kind == "target":
+            r.eq(s * S_SCALE - P["depth"])
+            r.eq(casadi.vertcat(v, a))
+    if kind != "target":
+        # Rates in normalized time: |v| <= vmax T and |a| <= amax T^2 at the knot, and
+        # the velocity's middle Bernstein coefficient on the interval.
+        dt = 1.0 / n
+        vmax = P["vmax"] / qs * T
+        amax = P["amax"] / qs * T**2
+        for expr, bound in ((v, vmax), (v + dt / 2 * a, vmax), (a, amax)):
+            r.add(expr - bound, -np.inf, 0.0)
+            r.add(expr + bound, 0.0, np.inf)
+        j, ds = u[6:12], u[12]
+        if insertion:
+            speed = ds * n - P["speed"] / S_SCALE * Ti
+            r.add(casadi.vertcat(ds, speed), [0.0, -np.inf], [np.inf, 0.0])
+        else:
+            r.eq(ds)
+        smooth = casadi.sumsqr(qs / P["amax"] * j) / n
+        cost += smooth / T**5 if fixed_time else P["jerk_weight"] * smooth
+    g, lb, ub = r.done()
+    return g, cost, lb, ub
+
+
+def _limit_rows(r, m, lim, home_dets, margin):
+    """Strokes, active angles, tilt, S-joint cones and singularity margins."""
+    r.add(lim[0:3], m.STROKE_MIN, m.STROKE_MAX)
+    r.add(lim[3:6], m.THETA_MIN, m.THETA_MAX)
+    r.add(lim[6], m.COS_TILT_LIMIT, np.inf)
+    r.add(lim[7:10], m.COS_CONE_LIMIT, np.inf)
+    r.add(lim[10:14] * casadi.DM(np.sign(home_dets) / np.abs(home_dets)), margin, np.inf)
+
+
+def _dynamics(n):
+    """x_{k+1} = F(x_k, u_k): the constant-jerk cubic over one normalized interval."""
+    x, u = casadi.SX.sym("x", NX), casadi.SX.sym("u", NU)
+    dt = 1.0 / n
+    q, v, a, j = x[0:6], x[6:12], x[12:18], u[6:12]
+    nxt = casadi.vertcat(
+        q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j,
+        v + dt * a + dt**2 / 2 * j,
+        a + dt * j,
+        x[18:20],
+        x[20] + u[12],
+    )
+    return casadi.Function("F", [x, u], [nxt])
 
 
 class Staged:
-    """The parametric staged problem for one (module, knots, fixed/free time, options)."""
+    """The parametric staged NLP for one (module, knots, fixed/free time, options)."""
 
     def __init__(self, module, functions, options, n, fixed_time):
-        self.module, self.n, self.fixed_time = module, n, fixed_time
-        self.options = options
-        opti = self.opti = casadi.Opti()
-        knot = limits.knot_function(module)
+        self.module, self.n, self.fixed_time, self.options = module, n, fixed_time, options
         home = np.asarray(module.HOME_POSE, dtype=float)
         home_dets = np.asarray(functions["limit_terms"](pose=home)["dets"]).ravel()
-        p = self.p = {
-            "start_pose": opti.parameter(6),
-            "start_q": opti.parameter(6),
-            "entry": opti.parameter(3),
-            "axis": opti.parameter(3),
-            "e1": opti.parameter(3),
-            "e2": opti.parameter(3),
-            "depth": opti.parameter(),
-            "durations": opti.parameter(2),
+        self.kernels, self.kernel_note = compiled.kernels(module)
+        self.sx_kernels = compiled.sx_kernels(module)
+        self.nlp_ad = None
+        jac_sp = self.kernels["knot_jac"].sparsity_out(0)
+        kinds = {
+            kind: _Kind(module, home_dets, options, n, fixed_time, kind, jac_sp)
+            for kind in ("start", "approach", "entry", "insertion", "target")
         }
-        ps, qs = casadi.DM(POSE_SCALE), casadi.DM(ACTUATOR_SCALE)
-        vmax = casadi.DM(options.velocity_limits() / ACTUATOR_SCALE)
-        amax = casadi.DM(options.acceleration_limits() / ACTUATOR_SCALE)
-        jerk_w = casadi.DM(ACTUATOR_SCALE / options.acceleration_limits())
-        dt = 1.0 / n
-        K = 2 * n + 1
-        # Stage K is a copy of the last knot's state: it gives knot 2n (whose pose is
-        # a control) a successor, since the last stage of an OCP has no controls.
-        self.X, self.U = [], []
-        for k in range(K + 1):
-            self.X.append(opti.variable(NX))
-            if k < K:
-                self.U.append(opti.variable(NU if k < K - 1 else 6))
-        objective = 0
-        # One mapped call of the knot Function for every stage but the first (whose
-        # pose is the given start): CasADi differentiates one copy of it.
-        poses = casadi.horzcat(*[u[0:6] for u in self.U[1:]]) * casadi.repmat(ps, 1, K - 1)
-        outs = knot.map(K - 1)(pose=poses)
-        for k in range(K):
-            x, u = self.X[k], self.U[k]
-            q, v, a = x[0:6], x[6:12], x[12:18]
-            Ta, Ti, s = x[18], x[19], x[20]
-            pose = u[0:6] * ps
-            T = Ta if k < n else Ti
-            if k < K - 1:
-                j, ds = u[6:12], u[12]
-                nxt = casadi.vertcat(
-                    q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j,
-                    v + dt * a + dt**2 / 2 * j,
-                    a + dt * j,
-                    Ta,
-                    Ti,
-                    s + ds,
-                )
-            else:
-                nxt = x
-            opti.subject_to(self.X[k + 1] == nxt)
-            if k == 0:
-                opti.subject_to(pose == p["start_pose"])
-                opti.subject_to(q * qs == p["start_q"])
-                opti.subject_to(casadi.vertcat(v, a) == 0)
-                opti.subject_to(s == 0)
-                if fixed_time:
-                    opti.subject_to(casadi.vertcat(Ta, Ti) == p["durations"])
-                else:
-                    opti.subject_to(opti.bounded(0.1, Ta, options.max_duration))
-                    opti.subject_to(opti.bounded(0.1, Ti, options.max_duration))
-            else:
-                out = {name: value[:, k - 1] for name, value in outs.items()}
-                opti.subject_to(q * qs - out["q"] == 0)
-                self._limit_rows(out["limits"], home_dets)
-                tip, axis = out["tip"], out["axis"]
-                rel = tip - p["entry"]
-                if k == n:
-                    opti.subject_to(rel == 0)
-                    opti.subject_to(casadi.vertcat(v, a) == 0)
-                if k >= n:
-                    opti.subject_to(casadi.vertcat(p["e1"].T @ axis, p["e2"].T @ axis) == 0)
-                    if k == n:
-                        opti.subject_to(p["axis"].T @ axis >= 0.5)
-                if k > n:
-                    opti.subject_to(casadi.vertcat(p["e1"].T @ rel, p["e2"].T @ rel) == 0)
-                    opti.subject_to(p["axis"].T @ rel - s * S_SCALE == 0)
-                if k == K - 1:
-                    opti.subject_to(s * S_SCALE == p["depth"])
-                    opti.subject_to(casadi.vertcat(v, a) == 0)
-            if k < K - 1:
-                # Rates in normalized time: |v| <= vmax T and |a| <= amax T^2 at the
-                # knot, and the velocity's middle Bernstein coefficient on the interval.
-                opti.subject_to(opti.bounded(-vmax * T, v, vmax * T))
-                opti.subject_to(opti.bounded(-vmax * T, v + dt / 2 * a, vmax * T))
-                opti.subject_to(opti.bounded(-amax * T**2, a, amax * T**2))
-                if k < n:
-                    opti.subject_to(ds == 0)
-                else:
-                    speed = options.insertion_speed / S_SCALE
-                    opti.subject_to(opti.bounded(0, ds * n, speed * Ti))
-                smooth = casadi.sumsqr(jerk_w * j) / n
-                if fixed_time:
-                    objective += smooth / T**5
-                else:
-                    objective += options.jerk_weight * smooth
-                if options.path_weight and k > 0:
-                    step = u[0:6] - self.U[k - 1][0:6]
-                    objective += options.path_weight * casadi.sumsqr(step) * n
-        if not fixed_time:
-            objective += self.X[-1][18] + self.X[-1][19]
-        opti.minimize(objective)
-        self.solver = None
+        N = 2 * n
+        # (kind, first stage, count), in stage order
+        self.groups = [
+            (kinds["start"], 0, 1),
+            (kinds["approach"], 1, n - 1),
+            (kinds["entry"], n, 1),
+            (kinds["insertion"], n + 1, n - 1),
+            (kinds["target"], N, 1),
+        ]
+        self.nx = [NX] * (N + 1)
+        self.nu = [NU] * N + [NU_LAST]
+        self.ng = [kind.ng for kind, _, count in self.groups for _ in range(count)]
+        self.nw = N * (NX + NU) + NX + NU_LAST
+        self.col = np.concatenate([[0], np.cumsum([NX + NU] * N)])  # first column of stage k
+        rows = [NX + g if k < N else g for k, g in enumerate(self.ng)]
+        self.row = np.concatenate([[0], np.cumsum(rows)])  # first row of stage k
+        self.lbg, self.ubg = self._bounds()
+        self._build()
+        self.solver = self.solver_key = None
+        self.x0 = np.zeros(self.nw)
+        self.lam_g0 = None
+        self.p = np.zeros(NP)
 
-    def _limit_rows(self, lim, home_dets):
-        """Strokes, active angles, tilt, S-joint cones and singularity margins."""
-        m, opti = self.module, self.opti
-        margin = self.options.singularity_margin
-        d_lo, d_hi = casadi.DM(m.STROKE_MIN), casadi.DM(m.STROKE_MAX)
-        opti.subject_to(opti.bounded(d_lo, lim[0:3], d_hi))
-        opti.subject_to(opti.bounded(m.THETA_MIN, lim[3:6], m.THETA_MAX))
-        opti.subject_to(lim[6] >= m.COS_TILT_LIMIT)
-        opti.subject_to(lim[7:10] >= m.COS_CONE_LIMIT)
-        ratio = lim[10:14] * casadi.DM(np.sign(home_dets) / np.abs(home_dets))
-        opti.subject_to(ratio >= margin)
+    def _bounds(self):
+        lb, ub = [], []
+        for kind, k0, count in self.groups:
+            for k in range(k0, k0 + count):
+                if k < 2 * self.n:
+                    lb.append(np.zeros(NX))
+                    ub.append(np.zeros(NX))
+                lb.append(kind.lb)
+                ub.append(kind.ub)
+        return np.concatenate(lb), np.concatenate(ub)
+
+    def _stage_args(self, w, p):
+        """Per group: (x, u, p) columns of its stages, and the knot outputs."""
+        N = 2 * self.n
+        XU = casadi.reshape(w[: N * (NX + NU)], NX + NU, N)
+        X = casadi.horzcat(XU[:NX, :], w[N * (NX + NU) : N * (NX + NU) + NX])
+        U = XU[NX:, :]
+        u_last = w[N * (NX + NU) + NX :]
+        poses = casadi.horzcat(U[0:6, :], u_last[0:6]) * casadi.repmat(
+            casadi.DM(POSE_SCALE), 1, N + 1
+        )
+        args = []
+        for kind, k0, count in self.groups:
+            cols = slice(k0, k0 + count)
+            u = u_last if kind.kind == "target" else U[:, cols]
+            args.append((X[:, cols], u, casadi.repmat(p, 1, count)))
+        return X, U, poses, args
+
+    def _build(self):
+        """f, g and the custom derivatives (grad_f, jac_g, hess_lag) as MX Functions of
+        mapped stage Functions and the mapped compiled knot kernels. The derivatives
+        given to a solver are these Functions (the ``fatrop`` entries keep FATROP's
+        signatures, unused while its interface takes no custom derivatives)."""
+        w, p = casadi.MX.sym("w", self.nw), casadi.MX.sym("p", NP)
+        lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", self.lbg.size)
+        values = self._values(w, p, self.kernels)
+        cost, g = values["f"], values["g"]
+        _, _, poses, args = self._stage_args(w, p)
+        K = 2 * self.n + 1
+        kout = self.kernels["knot"].map(K)(poses)
+        jk = self.kernels["knot_jac"].map(K)(poses)
+        grads, jacs, mus, lams = [], [], [], []
+        for (kind, k0, count), (x, u, pp) in zip(self.groups, args, strict=True):
+            cols = slice(k0, k0 + count)
+            grads.append(casadi.vec(_mapped(kind.grad, count)(x, u, pp)))
+            jk_cols = jk[:, 6 * k0 : 6 * (k0 + count)]
+            jacs.append(_mapped(kind.jac, count)(x, u, pp, kout[:, cols], jk_cols))
+            lams.append(self._path_multipliers(lam_g, k0, count, kind.ng))
+            mus.append(_mapped(kind.mu, count)(x, u, pp, lams[-1]))
+        grad_f = casadi.vertcat(*grads)
+        J = self._jacobian(jacs)
+        hk = self.kernels["knot_hess"].map(K)(poses, casadi.horzcat(*mus))
+        hesses = []
+        for (kind, k0, count), (x, u, pp), lam in zip(self.groups, args, lams, strict=True):
+            cols = slice(k0, k0 + count)
+            sigma = casadi.repmat(lam_f, 1, count)
+            hk_cols = hk[:, 6 * k0 : 6 * (k0 + count)]
+            hesses.append(_mapped(kind.hess, count)(x, u, pp, kout[:, cols], lam, sigma, hk_cols))
+        self.nlp = {"x": w, "p": p, "f": cost, "g": g}
+        self.derivatives = {
+            "fatrop": {
+                "grad_f": casadi.Function("grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]),
+                "jac_g": casadi.Function("jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
+                "hess_lag": casadi.Function(
+                    "hess_lag",
+                    [w, p, lam_f, lam_g],
+                    [lam_f * grad_f + casadi.mtimes(J.T, lam_g), self._hessian(hesses, False)],
+                    ["x", "p", "lam_f", "lam_g"],
+                    ["grad_gamma_x", "hess_gamma_x_x"],
+                ),
+            },
+            "ipopt": {
+                "grad_f": casadi.Function(
+                    "grad_f", [w, p], [cost, grad_f], ["x", "p"], ["f", "grad_f_x"]
+                ),
+                "jac_g": casadi.Function("jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
+                "hess_lag": casadi.Function(
+                    "hess_lag",
+                    [w, p, lam_f, lam_g],
+                    [self._hessian(hesses, True)],
+                    ["x", "p", "lam_f", "lam_g"],
+                    ["triu_hess_gamma_x_x"],
+                ),
+            },
+        }
+
+    def _ad_nlp(self):
+        """The same NLP over the SX knot Function, for a solver that takes only CasADi's
+        own derivatives (FATROP: its interface has no custom-derivative options)."""
+        if self.nlp_ad is None:
+            w, p = casadi.MX.sym("w", self.nw), casadi.MX.sym("p", NP)
+            self.nlp_ad = {"x": w, "p": p, **self._values(w, p, self.sx_kernels)}
+        return self.nlp_ad
+
+    def _values(self, w, p, kernels):
+        """f and g (interleaved stage by stage: gap rows, then path rows)."""
+        N = 2 * self.n
+        X, U, poses, args = self._stage_args(w, p)
+        kout = kernels["knot"].map(N + 1)(poses)
+        gap = X[:, 1:] - _dynamics(self.n).map(N)(X[:, :N], U)
+        g_parts, cost = [], 0
+        for (kind, k0, count), (x, u, pp) in zip(self.groups, args, strict=True):
+            cols = slice(k0, k0 + count)
+            path, c = _mapped(kind.eval, count)(x, u, pp, kout[:, cols])
+            g_parts.append(casadi.vec(casadi.vertcat(gap[:, cols], path) if k0 < N else path))
+            cost += casadi.sum2(c)
+        return {"f": cost, "g": casadi.vertcat(*g_parts)}
+
+    def _path_multipliers(self, lam_g, k0, count, ng):
+        """The multipliers of the path rows of stages k0..k0+count-1 (ng x count)."""
+        r0 = int(self.row[k0])
+        if k0 == 2 * self.n:
+            return lam_g[r0 : r0 + ng]
+        block = casadi.reshape(lam_g[r0 : r0 + count * (NX + ng)], NX + ng, count)
+        return block[NX:, :]
+
+    def _jacobian(self, jacs):
+        """The constraint Jacobian from the stage blocks (gap rows: constant -[A B] and
+        +I), one permutation of the nonzeros into the global column-major order."""
+        N = 2 * self.n
+        x, u = casadi.SX.sym("x", NX), casadi.SX.sym("u", NU)
+        AB = casadi.evalf(casadi.jacobian(_dynamics(self.n)(x, u), casadi.vertcat(x, u)))
+        ab_r, ab_c = AB.sparsity().get_triplet()
+        ab_v = -np.asarray(AB.nonzeros())
+        rows, cols, values = [], [], []
+        for k in range(N):
+            rows += [self.row[k] + np.asarray(ab_r), self.row[k] + np.arange(NX)]
+            cols += [self.col[k] + np.asarray(ab_c), self.col[k + 1] + np.arange(NX)]
+            values += [ab_v, np.ones(NX)]
+        sources = [casadi.DM(np.concatenate(values))]
+        for (kind, k0, count), jm in zip(self.groups, jacs, strict=True):
+            r, c = kind.jac.sparsity_out(0).get_triplet()
+            for k in range(k0, k0 + count):
+                off = self.row[k] + (NX if k < N else 0)
+                rows.append(off + np.asarray(r))
+                cols.append(self.col[k] + np.asarray(c))
+            sources.append(jm.nz[:])
+        return _assemble(self.lbg.size, self.nw, rows, cols, sources)
+
+    def _hessian(self, hesses, upper):
+        """The block-diagonal Lagrangian Hessian (full, or its upper triangle)."""
+        rows, cols, sources = [], [], []
+        for (kind, k0, count), hm in zip(self.groups, hesses, strict=True):
+            r, c = kind.hess.sparsity_out(0).get_triplet()
+            for k in range(k0, k0 + count):
+                rows.append(self.col[k] + np.asarray(r))
+                cols.append(self.col[k] + np.asarray(c))
+            sources.append(hm.nz[:])
+        return _assemble(self.nw, self.nw, rows, cols, sources, upper)
+
+    def structure(self):
+        """FATROP's manual structure options."""
+        return {
+            "structure_detection": "manual",
+            "N": 2 * self.n,
+            "nx": self.nx,
+            "nu": self.nu,
+            "ng": self.ng,
+        }
 
     def configure(self, solver, tolerance, max_iter, verbose, extra, expand=False):
-        """Pick the solver (once per problem: Opti rebuilds it only when asked)."""
-        key = (solver, tolerance, max_iter, verbose, tuple(sorted(extra.items())), expand)
-        if self.solver == key:
+        """Create the solver (once per problem and option set)."""
+        key = (solver, tolerance, max_iter, verbose, tuple(sorted(extra.items())))
+        if self.solver_key == key:
             return
-        plugin = {"expand": expand, "print_time": False, "record_time": True}
+        plugin = {
+            "print_time": False,
+            "record_time": True,
+            "calc_lam_p": False,
+            "calc_lam_x": False,
+        }
         if solver == "fatrop":
-            plugin["structure_detection"] = "auto"
-            plugin["debug"] = False
+            plugin.update(self.structure())
             inner = {
                 "print_level": 5 if verbose else 0,
                 "tol": tolerance,
@@ -182,7 +423,8 @@ class Staged:
                 inner["mu_init"] = 1e-3
             inner.update(extra)
             plugin["fatrop"] = inner
-            self.opti.solver("fatrop", plugin)
+            plugin["expand"] = expand
+            self.solver = casadi.nlpsol("staged", "fatrop", self._ad_nlp(), plugin)
         else:
             inner = {
                 "print_level": 5 if verbose else 0,
@@ -193,20 +435,28 @@ class Staged:
                 "mu_strategy": "adaptive",
             }
             inner.update(extra)
-            self.opti.solver("ipopt", plugin, inner)
-        self.solver = key
+            plugin["ipopt"] = inner
+            plugin.update(self.derivatives["ipopt"])
+            self.solver = casadi.nlpsol("staged", "ipopt", self.nlp, plugin)
+        self.solver_key = key
 
-    def set_task(self, task, start_pose, start_q, durations):
-        opti, p = self.opti, self.p
+    def set_task(self, task, start_pose, start_q, durations, options):
         e1, e2 = task.normals()
-        opti.set_value(p["start_pose"], start_pose)
-        opti.set_value(p["start_q"], start_q)
-        opti.set_value(p["entry"], task.entry)
-        opti.set_value(p["axis"], task.axis)
-        opti.set_value(p["e1"], e1)
-        opti.set_value(p["e2"], e2)
-        opti.set_value(p["depth"], task.depth)
-        opti.set_value(p["durations"], durations if durations is not None else (1.0, 1.0))
+        values = {
+            "start_pose": start_pose,
+            "start_q": start_q,
+            "entry": task.entry,
+            "axis": task.axis,
+            "e1": e1,
+            "e2": e2,
+            "depth": task.depth,
+            "durations": durations if durations is not None else (1.0, 1.0),
+            "vmax": options.velocity_limits(),
+            "amax": options.acceleration_limits(),
+            "speed": options.insertion_speed,
+            "jerk_weight": options.jerk_weight,
+        }
+        self.p = np.concatenate([np.ravel(values[name]) for name, _ in PARAMS]).astype(float)
 
     def guess(self, robot, task, start_pose, x_entry, x_target, durations):
         """Minimum-jerk blends of the poses; actuator rates from their IK."""
@@ -217,7 +467,7 @@ class Staged:
             start_pose[:, None] + (x_entry - start_pose)[:, None] * s,
             x_entry[:, None] + (x_target - x_entry)[:, None] * s,
         ]
-        X = np.zeros((NX, 2 * n + 2))
+        X = np.zeros((NX, 2 * n + 1))
         P = np.zeros((6, 2 * n + 1))
         J = np.zeros((6, 2 * n))
         dt = 1.0 / n
@@ -237,32 +487,54 @@ class Staged:
             X[6:12, k + 1] = v + dt * a + dt**2 / 2 * j
             X[12:18, k + 1] = a + dt * j
         X[18], X[19] = durations
-        X[20, n:-1] = task.progress(robot.needle_tip((P[:, n:] * POSE_SCALE[:, None]).T)) / S_SCALE
-        X[:, -1] = X[:, -2]
+        X[20, n:] = task.progress(robot.needle_tip((P[:, n:] * POSE_SCALE[:, None]).T)) / S_SCALE
         self.initial(X, P, J)
 
-    def initial(self, X, P, J=None):
-        """Set the states X (NX, 2n+2), the scaled poses P (6, 2n+1) and the jerks J
+    def initial(self, X, P, J=None, lam_g=None):
+        """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the jerks J
         (6, 2n; default: those that reach each next acceleration)."""
-        opti, dt = self.opti, 1.0 / self.n
-        for k, var in enumerate(self.X):
-            opti.set_initial(var, X[:, k])
-        for k, var in enumerate(self.U):
-            if k == len(self.U) - 1:
-                opti.set_initial(var, P[:, k])
-                continue
-            j = (X[12:18, k + 1] - X[12:18, k]) / dt if J is None else J[:, k]
-            opti.set_initial(var, np.concatenate([P[:, k], j, [X[20, k + 1] - X[20, k]]]))
+        N = 2 * self.n
+        if J is None:
+            J = np.diff(X[12:18], axis=1) * self.n
+        ds = np.diff(X[20])
+        U = np.vstack([P[:, :N], J, ds[None]])
+        XU = np.vstack([X[:, :N], U])
+        self.x0 = np.concatenate([XU.ravel(order="F"), X[:, N], P[:, N]])
+        self.lam_g0 = lam_g
 
     def solve(self):
-        return self.opti.solve()
+        """Solve from the current initial point; (ok, solution dict)."""
+        args = {"x0": self.x0, "p": self.p, "lbg": self.lbg, "ubg": self.ubg}
+        if self.lam_g0 is not None:
+            args["lam_g0"] = self.lam_g0
+        sol = self.solver(**args)
+        return self.solver.stats(), sol
 
     def read(self, sol):
-        """States (NX, 2n+2: the last a copy), controls (NU, 2n), scaled poses (6, 2n+1)."""
-        X = np.column_stack([np.asarray(sol.value(x)).ravel() for x in self.X])
-        U = [np.asarray(sol.value(u)).ravel() for u in self.U]
-        P = np.column_stack([u[0:6] for u in U])
-        return X, np.column_stack(U[:-1]), P
+        """States (NX, 2n+1), controls (NU, 2n), scaled poses (6, 2n+1)."""
+        N = 2 * self.n
+        w = np.asarray(sol["x"]).ravel()
+        XU = w[: N * (NX + NU)].reshape(NX + NU, N, order="F")
+        X = np.column_stack([XU[:NX], w[N * (NX + NU) : N * (NX + NU) + NX]])
+        U = XU[NX:]
+        P = np.column_stack([U[0:6], w[N * (NX + NU) + NX :]])
+        return X, U, P
+
+
+def _mapped(f, count):
+    return f if count == 1 else f.map(count)
+
+
+def _assemble(nrow, ncol, rows, cols, sources, upper=False):
+    """A sparse MX from nonzero sources (MX or DM vectors, in order) and their (row, col)."""
+    rows, cols = np.concatenate(rows).astype(int), np.concatenate(cols).astype(int)
+    nz = casadi.vertcat(*sources)
+    keep = np.flatnonzero(rows <= cols) if upper else np.arange(rows.size)
+    order = keep[np.lexsort((rows[keep], cols[keep]))]
+    sp = casadi.Sparsity.triplet(nrow, ncol, rows[order].tolist(), cols[order].tolist())
+    if sp.nnz() != order.size:
+        raise AssertionError("overlapping blocks in the assembly")
+    return casadi.MX(sp, nz[order.tolist()])
 
 
 def _finite_rows(q):

@@ -29,8 +29,8 @@ class PlanOptions:
       least this fraction of its home magnitude.
     max_duration: upper bound of each phase (s); a plan needing longer is refused.
     jerk_weight: weight of the normalized jerk in the minimum-time objective.
-    path_weight: weight of the squared pose steps (a regularizer of the free roll).
     solver: "fatrop" (structure-exploiting, the default) or "ipopt" (MUMPS).
+    fallback: when FATROP fails, retry the same solve with IPOPT (``stats["fallbacks"]``).
     tolerance, max_iter: the solver's convergence tolerance and iteration bound.
     verbose: print the solver's iterations (and CasADi's warnings).
     expand: expand the NLP to SX before solving (faster iterations, slower set-up; the
@@ -51,12 +51,12 @@ class PlanOptions:
     singularity_margin: float = 0.05
     max_duration: float = 120.0
     jerk_weight: float = 1e-3
-    path_weight: float = 0.0
     tolerance: float = 1e-6
     max_iter: int = 500
     verbose: bool = False
     expand: bool = True
     solver: str = "fatrop"
+    fallback: bool = True
     refine: int = 1
     solver_options: dict = field(default_factory=dict)
 
@@ -76,7 +76,7 @@ class PlanOptions:
             raise ValueError(f"refine must be between 0 and 4, got {self.refine}")
         if int(self.max_iter) < 1:
             raise ValueError(f"max_iter must be at least 1, got {self.max_iter}")
-        for name in ("tolerance", "jerk_weight", "path_weight"):
+        for name in ("tolerance", "jerk_weight"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0 or (name == "tolerance" and value == 0):
                 raise ValueError(f"{name} must be finite and non-negative, got {value}")

@@ -40,16 +40,19 @@ def interpolate(phase, rate_hz=RATE_HZ, rates=False):
     return t, q, (d00 * q0 + d01 * q1) / h + d10 * v0 + d11 * v1
 
 
-def between_knots(plan, robot, rate_hz=RATE_HZ):
+def between_knots(plan, robot, rate_hz=RATE_HZ, poses=None):
     """The limits on the 1 kHz replay (NumPy FK): the largest velocity over its limit
     per phase, and the samples whose FK status is not OK (a stroke, angle, S-joint cone
-    or tilt limit crossed between knots, or a leg out of reach), with the first named."""
+    or tilt limit crossed between knots, or a leg out of reach), with the first named.
+    ``poses``: a dict that receives each phase's 1 kHz FK poses (the FK is the cost)."""
     vmax = plan.options.velocity_limits()
     report, bad_total, first = {}, 0, None
     for phase in plan.phases:
         t, q, qd = interpolate(phase, rate_hz, rates=True)
         report[f"{phase.name}_max_velocity_ratio_1kHz"] = float(np.max(np.abs(qd) / vmax))
-        _, status, leg, limit = _numpy_fk(robot, q)
+        value, status, leg, limit = _numpy_fk(robot, q)
+        if poses is not None:
+            poses[phase.name] = value
         bad = np.flatnonzero(status != 0)
         bad_total += int(bad.size)
         if bad.size and first is None:
@@ -128,13 +131,15 @@ def replay(plan, robot, rate_hz=RATE_HZ, use_c=True):
     """Deviations (mm) of the replayed needle tip from the line, at the knots and at
     1 kHz between them, and the limits between knots (``between_knots``); raises
     ValueError if a sample leaves the workspace or crosses a limit."""
-    report = between_knots(plan, robot, rate_hz)
+    fk_poses = {}
+    report = between_knots(plan, robot, rate_hz, fk_poses)
     if report["limit_violations_1kHz"]:
         raise ValueError(f"replay: {report['first_violation']}")
     ins = plan.insertion
     samples = {"knots": ins.q, "1kHz": interpolate(ins, rate_hz)[1]}
     for name, q in samples.items():
-        poses = robot.kin.fk(q).value
+        # the 1 kHz insertion poses are between_knots' own (same samples, same FK)
+        poses = fk_poses[ins.name] if name == "1kHz" else robot.kin.fk(q).value
         dev, tips = _deviation(robot, plan.task, poses)
         report[f"numpy_max_line_deviation_{name}_mm"] = float(dev.max())
         if name == "knots":

@@ -131,11 +131,17 @@ def _diagnose(module, f, kin, options, task, start_pose, x_entry, x_target, dura
         raise PlanningError(f"{what}: {status} and so did the diagnosis") from None
     binding = limits.binding(sol, e.groups)
     if not binding:
-        raise PlanningError(f"{what}: {status} though no limit binds")
+        # The relaxed twin reaches every target without giving any limit: the task is
+        # feasible as far as the limits go and it is the solver that failed.
+        raise PlanningError(
+            f"the solver failed ({status}) though the relaxed problem needs no limit to "
+            f"give: a convergence failure, not a limit; try other knots (now "
+            f"{int(options.knots)}) or the other solver"
+        )
     raise PlanningError(what, binding)
 
 
-_PROBLEMS = {}  # (geometry hash, knots, fixed time, limits) -> ocp.Staged, built once
+_PROBLEMS = {}  # (solver, geometry hash, knots, fixed time, bounds) -> ocp.Staged, built once
 
 
 def staged_problem(robot, module, f, options, fixed_time):
@@ -147,13 +153,9 @@ def staged_problem(robot, module, f, options, fixed_time):
         render.inputs_hash(robot.geometry),
         int(options.knots),
         bool(fixed_time),
-        tuple(options.velocity_limits()),
-        tuple(options.acceleration_limits()),
-        options.insertion_speed,
+        # the rate limits, the insertion speed and the jerk weight are parameters
         options.singularity_margin,
         options.max_duration,
-        options.jerk_weight,
-        options.path_weight,
     )
     problem = _PROBLEMS.get(key)
     if problem is None:
@@ -172,7 +174,7 @@ def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, dur
     phases, stats = _trajectory_with(
         robot, module, f, options, task, start_pose, start_q, guess, durations, warm
     )
-    if phases is None and options.solver == "fatrop":
+    if phases is None and options.solver == "fatrop" and options.fallback:
         first = stats
         ipopt = replace(options, solver="ipopt", solver_options={})
         phases, stats = _trajectory_with(
@@ -181,6 +183,7 @@ def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, dur
         stats["fallback_from"] = {k: first[k] for k in ("solver", "return_status", "iterations")}
         stats["seconds"]["solve"] += first["seconds"]["solve"]
         stats["seconds"]["build"] += first["seconds"]["build"]
+        stats["seconds"]["eval"] += first["seconds"]["eval"]
     return phases, stats
 
 
@@ -195,20 +198,16 @@ def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess
         options.solver_options,
         options.expand,
     )
-    problem.set_task(task, start_pose, start_q, durations)
+    problem.set_task(task, start_pose, start_q, durations, options)
     if warm is not None:
         problem.initial(*warm)
     else:
         x_entry, x_target, t_guess = guess
         problem.guess(robot, task, start_pose, x_entry, x_target, t_guess)
     t_set = time.perf_counter()
-    try:
-        with _quiet(not options.verbose):
-            sol = problem.solve()
-        ok, result = True, problem.read(sol)
-    except RuntimeError:
-        ok, result = False, None
-    stats = problem.opti.stats()
+    with _quiet(not options.verbose):
+        stats, sol = problem.solve()
+    ok = bool(stats.get("success", False))
     if options.verbose:
         print(
             f"{options.solver}: {stats.get('return_status')} "
@@ -216,16 +215,24 @@ def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess
         )
     t_end = time.perf_counter()
     solve = float(stats.get("t_wall_total", 0.0) or 0.0)
+    # the solver's own wall time split: evaluating the NLP's functions and derivatives,
+    # the rest (the linear algebra, the line search)
+    evals = sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp_"))
     stats = {
         "solver": options.solver,
         "return_status": _status_text(options.solver, stats.get("return_status", "unknown")),
-        "success": bool(stats.get("success", ok)) and ok,
+        "success": ok,
         "iterations": int(stats.get("iter_count", -1)),
-        "seconds": {"build": t_end - t0 - solve, "solve": solve, "set": t_set - t0},
+        "seconds": {
+            "build": t_end - t0 - solve,
+            "solve": solve,
+            "set": t_set - t0,
+            "eval": evals,
+        },
     }
     if not ok:
         return None, stats
-    X, U, P = result
+    X, U, P = problem.read(sol)
     return _phases(problem, X, U, P), {**stats, "state": (X, P)}
 
 
@@ -418,6 +425,7 @@ def _plan_once(task, start, options, robot, previous):
             # build: problem set-up and CasADi's NLP/solver set-up; solve: the solver
             "build_seconds": sum(r["seconds"]["build"] for r in runs),
             "solve_seconds": sum(r["seconds"]["solve"] for r in runs),
+            "eval_seconds": sum(r["seconds"]["eval"] for r in runs),
             "trajectory_solves": len(runs),
             "static_iterations": int(static_stats.get("iter_count", -1)),
         },
