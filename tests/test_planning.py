@@ -101,6 +101,11 @@ def test_bad_input_is_named():
         PlanOptions(knots=2)
     with pytest.raises(ValueError, match="knots must be between 4 and 1000"):
         PlanOptions(knots=3000)
+    with pytest.raises(ValueError, match="minimum time needs at least 30 knots"):
+        PlanOptions(objective="time", knots=20)
+    with pytest.raises(ValueError, match="minimum time needs at least 30 knots"):
+        PlanOptions(objective="jerk", knots=20)  # its durations from minimum time
+    assert PlanOptions(objective="jerk", knots=20, durations=(2.0, 9.0)).knots == 20
     with pytest.raises(ValueError, match="max_duration"):
         PlanOptions(objective="jerk", durations=(1e9, 1e9))
     with pytest.raises(ValueError, match="solver"):

@@ -11,6 +11,10 @@ import numpy as np
 OBJECTIVES = ("time", "jerk")
 SOLVERS = ("fatrop", "ipopt")
 MAX_KNOTS = 1000
+# Below this, minimum time does not converge with FATROP (measured at 10, 20, 24 knots
+# per phase on the demo) and IPOPT stops at a stationary point well above the minimum
+# (T_i 8.2-9.0 s against 6.83-6.88 s from 30 knots on): refused, not reported optimal.
+MIN_TIME_KNOTS = 30
 
 
 @dataclass
@@ -71,6 +75,12 @@ class PlanOptions:
             raise ValueError(
                 f"knots must be between 4 and {MAX_KNOTS} per phase, got {self.knots} "
                 "(more knots than the 1 kHz replay has samples buy nothing)"
+            )
+        if self.durations is None and int(self.knots) < MIN_TIME_KNOTS:
+            raise ValueError(
+                f"minimum time needs at least {MIN_TIME_KNOTS} knots per phase, got "
+                f"{self.knots} (fewer do not converge to the minimum); give durations "
+                "for a minimum-jerk plan with fewer knots"
             )
         if not 0 <= int(self.refine) <= 4:
             raise ValueError(f"refine must be between 0 and 4, got {self.refine}")
