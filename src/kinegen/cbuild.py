@@ -40,7 +40,8 @@ WARN = (
 )
 
 # Public functions: inputs [(size, nullable)], outputs [(kind, size)], has a fail struct.
-# kind "r": kg_real values, "i": one int; "M" in a size is the number of bottom modes.
+# kind "r": kg_real values, "i": one int; "M" in a size is the number of bottom modes,
+# "T" the number of top modes.
 SPECS = {
     "bottom_ik": ([(3, False)], [("r", "3")], True),
     "bottom_fk_all": ([(3, False)], [("r", "M*3"), ("i", "1")], True),
@@ -49,6 +50,11 @@ SPECS = {
     "top_ik": ([(3, False)], [("r", "3")], True),
     "top_ik_full": ([(3, False)], [("r", "6")], True),
     "top_fk_joints": ([(3, False), (3, True)], [("r", "3"), ("i", "1")], True),
+    "top_fk_all": (
+        [(3, False)],
+        [("r", "T*3"), ("r", "T*3"), ("r", "T*1"), ("i", "1")],
+        True,
+    ),
     "top_fk": ([(3, False)], [("r", "3")], True),
     "top_fk_nearest": ([(3, False), (3, False)], [("r", "3")], True),
     "top_fk6": ([(3, False), (3, True)], [("r", "6")], True),
@@ -92,8 +98,11 @@ def geometry_name(c_folder):
 
 def shim_source(prefix):
     """C batch loops over every public function (one ctypes call for n rows)."""
-    lines = [f'#include "{prefix}_kinematics.h"', f"#define M {prefix.upper()}_BOTTOM_MODES", ""]
+    lines = [f'#include "{prefix}_kinematics.h"', f"#define M {prefix.upper()}_BOTTOM_MODES"]
+    lines += [f"#define T {prefix.upper()}_TOP_MODES", ""]
     lines += ["int kgshim_modes(void);", "int kgshim_modes(void)", "{", "    return M;", "}", ""]
+    lines += ["int kgshim_top_modes(void);", "int kgshim_top_modes(void)", "{", "    return T;"]
+    lines += ["}", ""]
     for name, (inputs, outputs, has_fail) in SPECS.items():
         params = ["int n"]
         params += [f"const kg_real *in{k}" for k in range(len(inputs))]
@@ -107,7 +116,7 @@ def shim_source(prefix):
             args.append(f"(in{k} != 0 ? {row} : 0)" if nullable else row)
         for k, (_, size) in enumerate(outputs):
             row = f"out{k} + ({size}) * i"
-            args.append(f"(kg_real (*)[3])({row})" if name == "bottom_fk_all" and k == 0 else row)
+            args.append(f"(kg_real (*)[3])({row})" if size.endswith("*3") and size[0] in "MT" else row)
         if has_fail:
             args.append("&f")
         lines += [
@@ -170,6 +179,8 @@ class CKinematics:
         self.real = "float" if self.dtype == np.float32 else "double"
         self.lib.kgshim_modes.restype = ctypes.c_int
         self.modes = self.lib.kgshim_modes()
+        self.lib.kgshim_top_modes.restype = ctypes.c_int
+        self.top_modes = self.lib.kgshim_top_modes()
         self._fns = {}
         ptr = ctypes.POINTER(ctypes.c_double if self.real == "double" else ctypes.c_float)
         iptr = ctypes.POINTER(ctypes.c_int)
@@ -183,6 +194,8 @@ class CKinematics:
     def _size(self, size):
         if size.startswith("M*"):
             return self.modes * int(size[2:])
+        if size.startswith("T*"):
+            return self.top_modes * int(size[2:])
         return int(size)
 
     def batch(self, name, *inputs):

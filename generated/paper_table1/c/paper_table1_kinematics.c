@@ -67,6 +67,13 @@
 #define KG_POLISH_STEPS 6 /* float roots of the polynomial are rough: Newton finishes */
 #define KG_TRACK_STEPS 8  /* Newton from a previous state (fk_nearest) */
 #define KG_EPS FLT_EPSILON
+/* Top global FK (NumPy: TOP_*): float rounds P's coefficients to ~1e-6, so its roots
+ * are rough starts; Newton on the loop closures finishes and the tests decide. */
+#define KG_TOP_TOUCH_TOL KG_C(5e-2)     /* rad: a D_13 minimum this near a double root */
+#define KG_TOP_PAIR_TOL KG_C(1e-2)      /* |D_13| / scale of pairs kept */
+#define KG_TOP_RESIDUAL_TOL KG_C(1e-5)  /* max|D| / scale after the polish */
+#define KG_TOP_ACCURACY_TOL KG_C(1e-4)  /* rad: |J^-1 D| after the polish */
+#define KG_TOP_DEDUPE_TOL KG_C(1e-4)    /* cos/sin: two modes closer are one */
 #else
 #define KG_NEWTON_STEP_TOL KG_C(1e-12)
 #define KG_NEWTON_NEAR KG_C(1e-2) /* rad */
@@ -79,6 +86,11 @@
 #define KG_POLISH_STEPS 2
 #define KG_TRACK_STEPS 5
 #define KG_EPS DBL_EPSILON
+#define KG_TOP_TOUCH_TOL KG_C(1e-2) /* near-double roots: relative imaginary part */
+#define KG_TOP_PAIR_TOL KG_C(1e-2)
+#define KG_TOP_RESIDUAL_TOL KG_C(1e-10)
+#define KG_TOP_ACCURACY_TOL KG_C(1e-9)
+#define KG_TOP_DEDUPE_TOL KG_C(1e-7)
 #endif
 
 /* The real-root finder reports through the library's own status codes. */
@@ -125,6 +137,11 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define SEED_ANGLE_MAX KG_C(64.0)
 #define CONTINUATION_STEPS 8
 #define POLY_DEGREE 4
+#define TOP_POLY_DEGREE 16
+#define TOP_OFFSET KG_C(-1.5707963267948966) /* x_i = tan((theta_i2 - TOP_OFFSET) / 2) */
+#define TOP_ROTATE_T KG_C(0.99999999999999989) /* tan(-TOP_OFFSET / 2): x = (u + t) / (1 - t u) */
+#define TOP_RESIDUAL_SCALE KG_C(265663.54913536005) /* mm^2: the size of D_ij's terms */
+#define KG_TOP_POLISH_MAX_ITER 24 /* Newton from a root converges in 3-6 steps */
 
 /* ---------------------------------------------------------------- derived kernels */
 
@@ -435,6 +452,25 @@ static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasiti
     parasitic[0] = -w2*w7 - w3*w5*w7 + KG_C(30.0)*w4*w5*w6;
     parasitic[1] = KG_C(60.0)*w0*w1*w3*w6 - KG_C(60.0)*w5*w6*w8;
     parasitic[2] = KG_ATAN2(-w8, w5);
+}
+
+
+/* q_x, q_y of (q_z, psi_x, psi_y) and a given psi_z (Eqs. 13-14): the parasitic shift of any assembly mode, psi_z on whichever branch.
+ * Operations: add/sub 4, mul 10, div 0, sqrt 0, pow 0 (as mul), trig 6 (sin 3, cos 3). */
+static void paper_table1_k_top_parasitic_q(const kg_real pose[3], const kg_real yaw[1], kg_real q[2])
+{
+    const kg_real q_z = pose[0];
+    const kg_real psi_x = pose[1];
+    const kg_real psi_y = pose[2];
+    const kg_real psi_z = yaw[0];
+    (void)q_z;
+    const kg_real w0 = KG_COS(psi_z);
+    const kg_real w1 = KG_C(30.0)*w0;
+    const kg_real w2 = KG_COS(psi_x);
+    const kg_real w3 = KG_SIN(psi_z);
+    const kg_real w4 = KG_SIN(psi_x)*KG_SIN(psi_y);
+    q[0] = -w1*w2 + w1*KG_COS(psi_y) + KG_C(30.0)*w3*w4;
+    q[1] = -KG_C(60.0)*w0*w4 - KG_C(60.0)*w2*w3;
 }
 
 
@@ -971,6 +1007,287 @@ static void paper_table1_k_top_constraints_trig(const kg_real cos1[3], const kg_
 }
 
 
+/* D_ij = v_i^T M_ij v_j, v = (1, cos, sin) of theta_i2, theta_j2 (Eqs. 21-23): the back-substitution's linear equations.
+ * Operations: add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0. */
+static void paper_table1_k_top_pair_forms(const kg_real cos1[3], const kg_real sin1[3], kg_real m12[9], kg_real m13[9], kg_real m23[9])
+{
+    const kg_real cos_theta_11 = cos1[0];
+    const kg_real cos_theta_21 = cos1[1];
+    const kg_real cos_theta_31 = cos1[2];
+    const kg_real sin_theta_11 = sin1[0];
+    const kg_real sin_theta_21 = sin1[1];
+    const kg_real sin_theta_31 = sin1[2];
+    const kg_real w0 = KG_C(40000.0)*cos_theta_11;
+    const kg_real w1 = KG_C(80000.0)*sin_theta_21;
+    const kg_real w2 = KG_C(40000.0)*(cos_theta_11*cos_theta_11) + KG_C(33255.360000000001)*cos_theta_11 + KG_C(40000.0)*(sin_theta_11*sin_theta_11) + KG_C(78415.991406080007);
+    const kg_real w3 = KG_C(40000.0)*(cos_theta_21*cos_theta_21) + KG_C(33255.360000000001)*cos_theta_21 + KG_C(40000.0)*(sin_theta_21*sin_theta_21);
+    const kg_real w4 = KG_C(80000.0)*cos_theta_21;
+    const kg_real w5 = w0 + KG_C(33255.360000000001);
+    const kg_real w6 = KG_C(80000.0)*sin_theta_11;
+    const kg_real w7 = -w1 + w6;
+    const kg_real w8 = KG_C(40000.0)*cos_theta_21;
+    const kg_real w9 = KG_C(80000.0)*cos_theta_11 + KG_C(33255.360000000001);
+    const kg_real w10 = KG_C(40000.0)*(cos_theta_31*cos_theta_31) + KG_C(33255.360000000001)*cos_theta_31 + KG_C(40000.0)*(sin_theta_31*sin_theta_31);
+    const kg_real w11 = KG_C(80000.0)*cos_theta_31;
+    const kg_real w12 = -KG_C(80000.0)*sin_theta_31;
+    const kg_real w13 = w12 + w6;
+    const kg_real w14 = KG_C(40000.0)*cos_theta_31;
+    const kg_real w15 = w1 + w12;
+    m12[0] = cos_theta_21*w0 - sin_theta_11*w1 + w2 + w3;
+    m12[1] = w4 + w5;
+    m12[2] = -w7;
+    m12[3] = w8 + w9;
+    m12[4] = KG_C(40000.0);
+    m12[5] = KG_C(0.0);
+    m12[6] = w7;
+    m12[7] = KG_C(0.0);
+    m12[8] = KG_C(-80000.0);
+    m13[0] = cos_theta_31*w0 - sin_theta_31*w6 + w10 + w2;
+    m13[1] = w11 + w5;
+    m13[2] = -w13;
+    m13[3] = w14 + w9;
+    m13[4] = KG_C(40000.0);
+    m13[5] = KG_C(0.0);
+    m13[6] = w13;
+    m13[7] = KG_C(0.0);
+    m13[8] = KG_C(-80000.0);
+    m23[0] = cos_theta_31*w8 - sin_theta_31*w1 + w10 + w3 + KG_C(78415.991406080007);
+    m23[1] = w11 + w8 + KG_C(33255.360000000001);
+    m23[2] = -w15;
+    m23[3] = w14 + w4 + KG_C(33255.360000000001);
+    m23[4] = KG_C(40000.0);
+    m23[5] = KG_C(0.0);
+    m23[6] = w15;
+    m23[7] = KG_C(0.0);
+    m23[8] = KG_C(-80000.0);
+}
+
+
+#ifndef KG_USE_FLOAT /* the float build's top FK scans theta_22 instead */
+/* W_i W_j D_ij = sum E_ij[a, b] x_i^a x_j^b, x = tan((theta_2 - OFFSET) / 2), W = 1 + x^2.
+ * Operations: add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0. */
+static void paper_table1_k_top_biquadratic(const kg_real cos1[3], const kg_real sin1[3], kg_real e12[9], kg_real e13[9], kg_real e23[9])
+{
+    const kg_real cos_theta_11 = cos1[0];
+    const kg_real cos_theta_21 = cos1[1];
+    const kg_real cos_theta_31 = cos1[2];
+    const kg_real sin_theta_11 = sin1[0];
+    const kg_real sin_theta_21 = sin1[1];
+    const kg_real sin_theta_31 = sin1[2];
+    const kg_real w0 = KG_C(40000.0)*(cos_theta_11*cos_theta_11) + KG_C(33255.360000000001)*cos_theta_11 + KG_C(40000.0)*(sin_theta_11*sin_theta_11);
+    const kg_real w1 = w0 + KG_C(-1584.0085939199989);
+    const kg_real w2 = KG_C(40000.0)*cos_theta_11;
+    const kg_real w3 = KG_C(80000.0)*sin_theta_11;
+    const kg_real w4 = KG_C(40000.0)*(cos_theta_21*cos_theta_21) + KG_C(33255.360000000001)*cos_theta_21 + KG_C(40000.0)*(sin_theta_21*sin_theta_21);
+    const kg_real w5 = cos_theta_21*w2 - sin_theta_21*w3 + w4;
+    const kg_real w6 = w1 + w5;
+    const kg_real w7 = KG_C(160000.0)*cos_theta_21;
+    const kg_real w8 = KG_C(80000.0)*cos_theta_11 + KG_C(66510.720000000001);
+    const kg_real w9 = w7 + w8;
+    const kg_real w10 = KG_C(160000.0)*sin_theta_21;
+    const kg_real w11 = KG_C(160000.0)*sin_theta_11;
+    const kg_real w12 = -w11;
+    const kg_real w13 = w0 + KG_C(158415.99140607999);
+    const kg_real w14 = w13 + w5;
+    const kg_real w15 = KG_C(80000.0)*cos_theta_21;
+    const kg_real w16 = KG_C(160000.0)*cos_theta_11 + KG_C(66510.720000000001);
+    const kg_real w17 = w15 + w16;
+    const kg_real w18 = -w10;
+    const kg_real w19 = KG_C(40000.0)*(cos_theta_31*cos_theta_31) + KG_C(33255.360000000001)*cos_theta_31 + KG_C(40000.0)*(sin_theta_31*sin_theta_31);
+    const kg_real w20 = cos_theta_31*w2 - sin_theta_31*w3 + w19;
+    const kg_real w21 = w1 + w20;
+    const kg_real w22 = KG_C(160000.0)*cos_theta_31;
+    const kg_real w23 = w22 + w8;
+    const kg_real w24 = KG_C(160000.0)*sin_theta_31;
+    const kg_real w25 = w13 + w20;
+    const kg_real w26 = KG_C(80000.0)*cos_theta_31;
+    const kg_real w27 = w16 + w26;
+    const kg_real w28 = -w24;
+    const kg_real w29 = KG_C(40000.0)*cos_theta_21*cos_theta_31 - KG_C(80000.0)*sin_theta_21*sin_theta_31 + w19 + w4;
+    const kg_real w30 = w29 + KG_C(-1584.0085939199989);
+    const kg_real w31 = w15 + w22 + KG_C(66510.720000000001);
+    const kg_real w32 = w29 + KG_C(158415.99140607999);
+    const kg_real w33 = w26 + w7 + KG_C(66510.720000000001);
+    e12[0] = w6;
+    e12[1] = w9;
+    e12[2] = w10 + w12 + w14;
+    e12[3] = w17;
+    e12[4] = KG_C(160000.0);
+    e12[5] = w17;
+    e12[6] = w11 + w14 + w18;
+    e12[7] = w9;
+    e12[8] = w6;
+    e13[0] = w21;
+    e13[1] = w23;
+    e13[2] = w12 + w24 + w25;
+    e13[3] = w27;
+    e13[4] = KG_C(160000.0);
+    e13[5] = w27;
+    e13[6] = w11 + w25 + w28;
+    e13[7] = w23;
+    e13[8] = w21;
+    e23[0] = w30;
+    e23[1] = w31;
+    e23[2] = w18 + w24 + w32;
+    e23[3] = w33;
+    e23[4] = KG_C(160000.0);
+    e23[5] = w33;
+    e23[6] = w10 + w28 + w32;
+    e23[7] = w31;
+    e23[8] = w30;
+}
+
+#endif
+
+#ifndef KG_USE_FLOAT /* the float build's top FK scans theta_22 instead */
+/* R[m, n], the coefficient of x2^m x3^n of Res_x1(W_1 W_2 D_12, W_1 W_3 D_13).
+ * Operations: add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0. */
+static void paper_table1_k_top_resultant_x1(const kg_real e12[9], const kg_real e13[9], kg_real R[25])
+{
+    const kg_real e12_00 = e12[0];
+    const kg_real e12_01 = e12[1];
+    const kg_real e12_02 = e12[2];
+    const kg_real e12_10 = e12[3];
+    const kg_real e12_11 = e12[4];
+    const kg_real e12_12 = e12[5];
+    const kg_real e12_20 = e12[6];
+    const kg_real e12_21 = e12[7];
+    const kg_real e12_22 = e12[8];
+    const kg_real e13_00 = e13[0];
+    const kg_real e13_01 = e13[1];
+    const kg_real e13_02 = e13[2];
+    const kg_real e13_10 = e13[3];
+    const kg_real e13_11 = e13[4];
+    const kg_real e13_12 = e13[5];
+    const kg_real e13_20 = e13[6];
+    const kg_real e13_21 = e13[7];
+    const kg_real e13_22 = e13[8];
+    const kg_real w0 = (e12_00*e12_00);
+    const kg_real w1 = (e13_20*e13_20);
+    const kg_real w2 = (e12_20*e12_20);
+    const kg_real w3 = (e13_00*e13_00);
+    const kg_real w4 = (e13_10*e13_10);
+    const kg_real w5 = e12_00*e12_20;
+    const kg_real w6 = (e12_10*e12_10);
+    const kg_real w7 = e13_00*w6;
+    const kg_real w8 = e12_10*e13_10;
+    const kg_real w9 = e12_00*e13_20;
+    const kg_real w10 = e12_20*e13_00;
+    const kg_real w11 = KG_C(2.0)*e13_00;
+    const kg_real w12 = w11*w5;
+    const kg_real w13 = e12_00*w8;
+    const kg_real w14 = e12_10*e13_11;
+    const kg_real w15 = e12_20*e13_01;
+    const kg_real w16 = KG_C(2.0)*e13_20;
+    const kg_real w17 = w16*w5;
+    const kg_real w18 = (e13_21*e13_21);
+    const kg_real w19 = (e13_01*e13_01);
+    const kg_real w20 = (e13_11*e13_11);
+    const kg_real w21 = e13_02*w6;
+    const kg_real w22 = e12_00*w14;
+    const kg_real w23 = e12_10*e13_12;
+    const kg_real w24 = e12_20*e13_02;
+    const kg_real w25 = KG_C(2.0)*e13_01;
+    const kg_real w26 = w25*w5;
+    const kg_real w27 = KG_C(2.0)*w5;
+    const kg_real w28 = e12_00*w23;
+    const kg_real w29 = KG_C(2.0)*e13_02*e13_21;
+    const kg_real w30 = (e13_22*e13_22);
+    const kg_real w31 = (e13_02*e13_02);
+    const kg_real w32 = (e13_12*e13_12);
+    const kg_real w33 = e13_02*e13_22;
+    const kg_real w34 = e12_11*e13_10;
+    const kg_real w35 = e12_01*w8;
+    const kg_real w36 = e12_21*e13_00;
+    const kg_real w37 = e12_00*e12_21;
+    const kg_real w38 = e13_20*w11;
+    const kg_real w39 = e12_01*e12_20;
+    const kg_real w40 = e12_00*w34;
+    const kg_real w41 = e12_11*e13_11;
+    const kg_real w42 = e12_01*w14;
+    const kg_real w43 = e12_21*e13_01;
+    const kg_real w44 = e13_21*w11;
+    const kg_real w45 = e13_01*w16;
+    const kg_real w46 = e12_00*w41;
+    const kg_real w47 = e12_11*e13_12;
+    const kg_real w48 = e12_01*w23;
+    const kg_real w49 = e12_21*e13_02;
+    const kg_real w50 = e13_22*w11;
+    const kg_real w51 = e13_21*w25;
+    const kg_real w52 = e13_02*w16;
+    const kg_real w53 = e12_00*w47;
+    const kg_real w54 = e13_22*w25;
+    const kg_real w55 = KG_C(2.0)*w33;
+    const kg_real w56 = (e12_01*e12_01);
+    const kg_real w57 = (e12_21*e12_21);
+    const kg_real w58 = e12_00*e12_22;
+    const kg_real w59 = e12_01*e12_21;
+    const kg_real w60 = e12_02*e12_20;
+    const kg_real w61 = (e12_11*e12_11);
+    const kg_real w62 = KG_C(2.0)*e12_00*e12_02;
+    const kg_real w63 = KG_C(2.0)*e12_20*e12_22;
+    const kg_real w64 = e12_12*e13_10;
+    const kg_real w65 = e12_01*w34;
+    const kg_real w66 = e12_02*w8;
+    const kg_real w67 = e12_22*e13_00;
+    const kg_real w68 = e12_10*e12_12;
+    const kg_real w69 = e12_00*w64;
+    const kg_real w70 = e12_12*e13_11;
+    const kg_real w71 = e12_01*w41;
+    const kg_real w72 = e12_02*w14;
+    const kg_real w73 = e12_22*e13_01;
+    const kg_real w74 = e12_00*w70;
+    const kg_real w75 = e12_12*e13_12;
+    const kg_real w76 = e12_01*w47;
+    const kg_real w77 = e12_02*w23;
+    const kg_real w78 = e12_22*e13_02;
+    const kg_real w79 = e12_00*w75;
+    const kg_real w80 = e12_01*w64;
+    const kg_real w81 = e12_02*w34;
+    const kg_real w82 = e12_01*e12_22;
+    const kg_real w83 = e12_02*e12_21;
+    const kg_real w84 = e12_01*w70;
+    const kg_real w85 = e12_02*w41;
+    const kg_real w86 = e12_01*w75;
+    const kg_real w87 = e12_02*w47;
+    const kg_real w88 = (e12_02*e12_02);
+    const kg_real w89 = (e12_22*e12_22);
+    const kg_real w90 = e12_02*e12_22;
+    const kg_real w91 = (e12_12*e12_12);
+    const kg_real w92 = e13_00*w91;
+    const kg_real w93 = e12_02*w64;
+    const kg_real w94 = e12_02*w70;
+    const kg_real w95 = e13_02*w91;
+    const kg_real w96 = e12_02*w75;
+    R[0] = -e13_20*w12 + e13_20*w7 + w0*w1 - w10*w8 + w2*w3 + w4*w5 - w8*w9;
+    R[1] = KG_C(2.0)*e12_00*e12_20*e13_10*e13_11 + KG_C(2.0)*e13_00*e13_01*w2 + e13_00*e13_21*w6 + e13_01*e13_20*w6 - e13_01*w17 + KG_C(2.0)*e13_20*e13_21*w0 - e13_21*w12 - e13_21*w13 - w10*w14 - w14*w9 - w15*w8;
+    R[2] = e13_01*e13_21*w6 + e13_02*w11*w2 - e13_02*w17 + e13_10*e13_12*w27 + e13_20*w21 - e13_21*w22 - e13_21*w26 + e13_22*w0*w16 - e13_22*w12 - e13_22*w13 + e13_22*w7 + w0*w18 - w10*w23 - w14*w15 + w19*w2 + w20*w5 - w23*w9 - w24*w8;
+    R[3] = KG_C(2.0)*e12_00*e12_20*e13_11*e13_12 + KG_C(2.0)*e13_01*e13_02*w2 + e13_01*e13_22*w6 + e13_02*e13_21*w6 + KG_C(2.0)*e13_21*e13_22*w0 - e13_21*w28 - e13_22*w22 - e13_22*w26 - w14*w24 - w15*w23 - w29*w5;
+    R[4] = e13_22*w21 - e13_22*w28 + w0*w30 + w2*w31 - w23*w24 - w27*w33 + w32*w5;
+    R[5] = KG_C(2.0)*e12_00*e12_01*w1 + e12_00*e12_21*w4 + e12_01*e12_20*w4 + KG_C(2.0)*e12_10*e12_11*e13_00*e13_20 + KG_C(2.0)*e12_20*e12_21*w3 - e13_20*w35 - w10*w34 - w34*w9 - w36*w8 - w37*w38 - w38*w39;
+    R[6] = KG_C(4.0)*e12_00*e12_01*e13_20*e13_21 + KG_C(2.0)*e12_00*e12_21*e13_10*e13_11 + KG_C(2.0)*e12_01*e12_20*e13_10*e13_11 + KG_C(2.0)*e12_10*e12_11*e13_00*e13_21 + KG_C(2.0)*e12_10*e12_11*e13_01*e13_20 + KG_C(4.0)*e12_20*e12_21*e13_00*e13_01 - e13_20*w42 - e13_21*w35 - e13_21*w40 - w10*w41 - w14*w36 - w15*w34 - w37*w44 - w37*w45 - w39*w44 - w39*w45 - w41*w9 - w43*w8;
+    R[7] = KG_C(4.0)*e12_00*e12_01*e13_20*e13_22 + KG_C(2.0)*e12_00*e12_01*w18 + KG_C(2.0)*e12_00*e12_21*e13_10*e13_12 + e12_00*e12_21*w20 + KG_C(2.0)*e12_01*e12_20*e13_10*e13_12 + e12_01*e12_20*w20 + KG_C(2.0)*e12_10*e12_11*e13_00*e13_22 + KG_C(2.0)*e12_10*e12_11*e13_01*e13_21 + KG_C(2.0)*e12_10*e12_11*e13_02*e13_20 + KG_C(4.0)*e12_20*e12_21*e13_00*e13_02 + KG_C(2.0)*e12_20*e12_21*w19 - e13_20*w48 - e13_21*w42 - e13_21*w46 - e13_22*w35 - e13_22*w40 - w10*w47 - w14*w43 - w15*w41 - w23*w36 - w24*w34 - w37*w50 - w37*w51 - w37*w52 - w39*w50 - w39*w51 - w39*w52 - w47*w9 - w49*w8;
+    R[8] = KG_C(4.0)*e12_00*e12_01*e13_21*e13_22 + KG_C(2.0)*e12_00*e12_21*e13_11*e13_12 + KG_C(2.0)*e12_01*e12_20*e13_11*e13_12 + KG_C(2.0)*e12_10*e12_11*e13_01*e13_22 + KG_C(2.0)*e12_10*e12_11*e13_02*e13_21 + KG_C(4.0)*e12_20*e12_21*e13_01*e13_02 - e13_21*w48 - e13_21*w53 - e13_22*w42 - e13_22*w46 - w14*w49 - w15*w47 - w23*w43 - w24*w41 - w29*w37 - w29*w39 - w37*w54 - w39*w54;
+    R[9] = KG_C(2.0)*e12_00*e12_01*w30 + e12_00*e12_21*w32 + e12_01*e12_20*w32 + KG_C(2.0)*e12_10*e12_11*e13_02*e13_22 + KG_C(2.0)*e12_20*e12_21*w31 - e13_22*w48 - e13_22*w53 - w23*w49 - w24*w47 - w37*w55 - w39*w55;
+    R[10] = e13_00*e13_20*w61 - e13_20*w65 - e13_20*w66 + w1*w56 + w1*w62 - w10*w64 + w3*w57 + w3*w63 - w34*w36 - w38*w58 - w38*w59 - w38*w60 + w38*w68 + w4*w58 + w4*w59 + w4*w60 - w64*w9 - w67*w8;
+    R[11] = KG_C(4.0)*e12_00*e12_02*e13_20*e13_21 + KG_C(2.0)*e12_00*e12_22*e13_10*e13_11 + KG_C(2.0)*e12_01*e12_21*e13_10*e13_11 + KG_C(2.0)*e12_02*e12_20*e13_10*e13_11 + KG_C(2.0)*e12_10*e12_12*e13_00*e13_21 + KG_C(2.0)*e12_10*e12_12*e13_01*e13_20 + KG_C(4.0)*e12_20*e12_22*e13_00*e13_01 + KG_C(2.0)*e13_00*e13_01*w57 + e13_00*e13_21*w61 + e13_01*e13_20*w61 + KG_C(2.0)*e13_20*e13_21*w56 - e13_20*w71 - e13_20*w72 - e13_21*w65 - e13_21*w66 - e13_21*w69 - w10*w70 - w14*w67 - w15*w64 - w34*w43 - w36*w41 - w44*w58 - w44*w59 - w44*w60 - w45*w58 - w45*w59 - w45*w60 - w70*w9 - w73*w8;
+    R[12] = KG_C(4.0)*e12_00*e12_02*e13_20*e13_22 + KG_C(2.0)*e12_00*e12_02*w18 + KG_C(2.0)*e12_00*e12_22*e13_10*e13_12 + e12_00*e12_22*w20 + KG_C(2.0)*e12_01*e12_21*e13_10*e13_12 + e12_01*e12_21*w20 + KG_C(2.0)*e12_02*e12_20*e13_10*e13_12 + e12_02*e12_20*w20 + KG_C(2.0)*e12_10*e12_12*e13_00*e13_22 + KG_C(2.0)*e12_10*e12_12*e13_01*e13_21 + KG_C(2.0)*e12_10*e12_12*e13_02*e13_20 + KG_C(4.0)*e12_20*e12_22*e13_00*e13_02 + KG_C(2.0)*e12_20*e12_22*w19 + KG_C(2.0)*e13_00*e13_02*w57 + e13_00*e13_22*w61 + e13_01*e13_21*w61 + e13_02*e13_20*w61 + KG_C(2.0)*e13_20*e13_22*w56 - e13_20*w76 - e13_20*w77 - e13_21*w71 - e13_21*w72 - e13_21*w74 - e13_22*w65 - e13_22*w66 - e13_22*w69 - w10*w75 - w14*w73 - w15*w70 + w18*w56 + w19*w57 - w23*w67 - w24*w64 - w34*w49 - w36*w47 - w41*w43 - w50*w58 - w50*w59 - w50*w60 - w51*w58 - w51*w59 - w51*w60 - w52*w58 - w52*w59 - w52*w60 - w75*w9 - w78*w8;
+    R[13] = KG_C(4.0)*e12_00*e12_02*e13_21*e13_22 + KG_C(2.0)*e12_00*e12_22*e13_11*e13_12 + KG_C(2.0)*e12_01*e12_21*e13_11*e13_12 + KG_C(2.0)*e12_02*e12_20*e13_11*e13_12 + KG_C(2.0)*e12_10*e12_12*e13_01*e13_22 + KG_C(2.0)*e12_10*e12_12*e13_02*e13_21 + KG_C(4.0)*e12_20*e12_22*e13_01*e13_02 + KG_C(2.0)*e13_01*e13_02*w57 + e13_01*e13_22*w61 + e13_02*e13_21*w61 + KG_C(2.0)*e13_21*e13_22*w56 - e13_21*w76 - e13_21*w77 - e13_21*w79 - e13_22*w71 - e13_22*w72 - e13_22*w74 - w14*w78 - w15*w75 - w23*w73 - w24*w70 - w29*w58 - w29*w59 - w29*w60 - w41*w49 - w43*w47 - w54*w58 - w54*w59 - w54*w60;
+    R[14] = e13_02*e13_22*w61 - e13_22*w76 - e13_22*w77 - e13_22*w79 - w23*w78 - w24*w75 + w30*w56 + w30*w62 + w31*w57 + w31*w63 + w32*w58 + w32*w59 + w32*w60 - w47*w49 - w55*w58 - w55*w59 - w55*w60 + w55*w68;
+    R[15] = KG_C(2.0)*e12_01*e12_02*w1 + e12_01*e12_22*w4 + e12_02*e12_21*w4 + KG_C(2.0)*e12_11*e12_12*e13_00*e13_20 + KG_C(2.0)*e12_21*e12_22*w3 - e13_20*w80 - e13_20*w81 - w34*w67 - w36*w64 - w38*w82 - w38*w83;
+    R[16] = KG_C(4.0)*e12_01*e12_02*e13_20*e13_21 + KG_C(2.0)*e12_01*e12_22*e13_10*e13_11 + KG_C(2.0)*e12_02*e12_21*e13_10*e13_11 + KG_C(2.0)*e12_11*e12_12*e13_00*e13_21 + KG_C(2.0)*e12_11*e12_12*e13_01*e13_20 + KG_C(4.0)*e12_21*e12_22*e13_00*e13_01 - e13_20*w84 - e13_20*w85 - e13_21*w80 - e13_21*w81 - w34*w73 - w36*w70 - w41*w67 - w43*w64 - w44*w82 - w44*w83 - w45*w82 - w45*w83;
+    R[17] = KG_C(4.0)*e12_01*e12_02*e13_20*e13_22 + KG_C(2.0)*e12_01*e12_02*w18 + KG_C(2.0)*e12_01*e12_22*e13_10*e13_12 + e12_01*e12_22*w20 + KG_C(2.0)*e12_02*e12_21*e13_10*e13_12 + e12_02*e12_21*w20 + KG_C(2.0)*e12_11*e12_12*e13_00*e13_22 + KG_C(2.0)*e12_11*e12_12*e13_01*e13_21 + KG_C(2.0)*e12_11*e12_12*e13_02*e13_20 + KG_C(4.0)*e12_21*e12_22*e13_00*e13_02 + KG_C(2.0)*e12_21*e12_22*w19 - e13_20*w86 - e13_20*w87 - e13_21*w84 - e13_21*w85 - e13_22*w80 - e13_22*w81 - w34*w78 - w36*w75 - w41*w73 - w43*w70 - w47*w67 - w49*w64 - w50*w82 - w50*w83 - w51*w82 - w51*w83 - w52*w82 - w52*w83;
+    R[18] = KG_C(4.0)*e12_01*e12_02*e13_21*e13_22 + KG_C(2.0)*e12_01*e12_22*e13_11*e13_12 + KG_C(2.0)*e12_02*e12_21*e13_11*e13_12 + KG_C(2.0)*e12_11*e12_12*e13_01*e13_22 + KG_C(2.0)*e12_11*e12_12*e13_02*e13_21 + KG_C(4.0)*e12_21*e12_22*e13_01*e13_02 - e13_21*w86 - e13_21*w87 - e13_22*w84 - e13_22*w85 - w29*w82 - w29*w83 - w41*w78 - w43*w75 - w47*w73 - w49*w70 - w54*w82 - w54*w83;
+    R[19] = KG_C(2.0)*e12_01*e12_02*w30 + e12_01*e12_22*w32 + e12_02*e12_21*w32 + KG_C(2.0)*e12_11*e12_12*e13_02*e13_22 + KG_C(2.0)*e12_21*e12_22*w31 - e13_22*w86 - e13_22*w87 - w47*w78 - w49*w75 - w55*w82 - w55*w83;
+    R[20] = e13_20*w92 - e13_20*w93 + w1*w88 + w3*w89 - w38*w90 + w4*w90 - w64*w67;
+    R[21] = KG_C(2.0)*e12_02*e12_22*e13_10*e13_11 + KG_C(2.0)*e13_00*e13_01*w89 + e13_00*e13_21*w91 + e13_01*e13_20*w91 + KG_C(2.0)*e13_20*e13_21*w88 - e13_20*w94 - e13_21*w93 - w44*w90 - w45*w90 - w64*w73 - w67*w70;
+    R[22] = e13_01*e13_21*w91 + e13_02*w11*w89 + KG_C(2.0)*e13_10*e13_12*w90 + e13_20*w95 - e13_20*w96 - e13_21*w94 + e13_22*w16*w88 + e13_22*w92 - e13_22*w93 + w18*w88 + w19*w89 + w20*w90 - w50*w90 - w51*w90 - w52*w90 - w64*w78 - w67*w75 - w70*w73;
+    R[23] = KG_C(2.0)*e12_02*e12_22*e13_11*e13_12 + KG_C(2.0)*e13_01*e13_02*w89 + e13_01*e13_22*w91 + e13_02*e13_21*w91 + KG_C(2.0)*e13_21*e13_22*w88 - e13_21*w96 - e13_22*w94 - w29*w90 - w54*w90 - w70*w78 - w73*w75;
+    R[24] = e13_22*w95 - e13_22*w96 + w30*w88 + w31*w89 + w32*w90 - w55*w90 - w75*w78;
+}
+
+#endif
+
 /* T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
  * Operations: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3). */
 static void paper_table1_k_robot_transform(const kg_real pose[6], kg_real T_sc[16], kg_real tip[3])
@@ -1180,7 +1497,8 @@ static void paper_table1_k_robot_twist_map(const kg_real pose[6], kg_real M[36])
  *      that is zero or constant after trimming -> KG_ERR_BAD_INPUT.
  *   2. Scale the variable exactly (t = 2^k u) so that every root lies in |u| <= 1.
  *   3. Derivative cascade with bracketed Newton (see paper_table1_k_real_roots_cascade).
- * No heap, no static mutable state, no recursion; all arrays are sized by N.
+ * No heap, no static mutable state, no recursion; all arrays are sized by N (the
+ * derivatives are formed one at a time, so the stack grows linearly in N).
  * ------------------------------------------------------------------------- */
 #ifndef PAPER_TABLE1_K_REALROOTS_H
 #define PAPER_TABLE1_K_REALROOTS_H
@@ -1427,6 +1745,23 @@ static int paper_table1_k_rr_bracket_newton(const kg_real *a, int d, kg_real lo,
     return it < 64 ? 0 : 1;
 }
 
+/* out = the k-th derivative of p (degree d), degree d - k, scaled to max|out_i| = 1
+ * (a positive scaling keeps the roots): out_i = p_{i+k} (i+k)! / i!, the factorial
+ * ratio built up factor by factor. */
+static void paper_table1_k_rr_derivative(const kg_real *p, int d, int k, kg_real *out)
+{
+    kg_real f = KG_C(1.0);
+    int i;
+    for (i = 2; i <= k; ++i) {
+        f *= (kg_real)i; /* k! / 0! */
+    }
+    for (i = 0; i <= d - k; ++i) {
+        out[i] = p[i + k] * f;
+        f = f * (kg_real)(i + 1 + k) / (kg_real)(i + 1);
+    }
+    paper_table1_k_rr_normalize(out, d - k);
+}
+
 /* All real roots by the roots of the derivatives (the method of C. Yuksel, "High-
  * Performance Polynomial Root Finding for Graphics", HPG 2022; an independent C99
  * version). Returns the distinct real roots ascending in roots[0..*n_roots-1] and KG_OK,
@@ -1446,8 +1781,9 @@ static int paper_table1_k_rr_bracket_newton(const kg_real *a, int d, kg_real lo,
 static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real roots[4],
                                       int *n_roots)
 {
-    kg_real der[5][5]; /* der[k]: k-th derivative of p, degree d - k */
-    kg_real pts[6];             /* -1, roots of der[k + 1] in (-1, 1), +1 */
+    kg_real p[5];   /* p itself, degree d */
+    kg_real der[5]; /* the derivative being worked on, degree d - k */
+    kg_real pts[6]; /* -1, roots of the next derivative in (-1, 1), +1 */
     kg_real found[5];
     kg_real tscale = KG_C(1.0);
     int d, k, i, j, np, nf, status;
@@ -1455,15 +1791,9 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
         return KG_ERR_BAD_INPUT;
     }
     *n_roots = 0;
-    status = paper_table1_k_rr_prepare(coeffs, der[0], &d, &tscale);
+    status = paper_table1_k_rr_prepare(coeffs, p, &d, &tscale);
     if (status != KG_OK) {
         return status;
-    }
-    for (k = 1; k < d; ++k) {
-        for (i = 0; i <= d - k; ++i) {
-            der[k][i] = (kg_real)(i + 1) * der[k - 1][i + 1];
-        }
-        paper_table1_k_rr_normalize(der[k], d - k); /* positive scaling keeps the roots */
     }
     /* der[d - 1] is linear: its root starts the cascade. For d >= 3 the quadratic
      * der[d - 2] is solved in closed form instead (its roots only split the next
@@ -1471,7 +1801,8 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
      * this saves two bracketed Newton runs. */
     nf = 0;
     if (d >= 3) {
-        const kg_real *a = der[d - 2];
+        const kg_real *a = der;
+        paper_table1_k_rr_derivative(p, d, d - 2, der);
         const kg_real disc = a[1] * a[1] - KG_C(4.0) * a[2] * a[0];
         if (disc > KG_C(0.0)) {
             /* The cancellation-free pair: q = -(a1 + sign(a1) sqrt(disc)) / 2. */
@@ -1491,15 +1822,17 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
             }
         }
     } else if (d >= 1) {
-        const kg_real *a = der[d - 1];
+        const kg_real *a = der;
+        paper_table1_k_rr_derivative(p, d, d - 1, der);
         const kg_real x = -a[0] / a[1];
         if (x > KG_C(-1.0) && x < KG_C(1.0)) {
             found[nf++] = x;
         }
     }
     for (k = d >= 3 ? d - 3 : d - 2; k >= 0; --k) {
-        const kg_real *a = der[k];
+        const kg_real *a = der;
         const int dk = d - k;
+        paper_table1_k_rr_derivative(p, d, k, der);
         np = 0;
         pts[np++] = KG_C(-1.0);
         for (i = 0; i < nf; ++i) {
@@ -1530,15 +1863,18 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
             /* Near-double roots: critical points (pts[1..np-2]) where p nearly touches 0. */
             for (j = 1; j + 1 < np; ++j) {
                 const kg_real c = pts[j];
-                const kg_real y = KG_RR_IMAG_TOL * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
+                const kg_real y = (KG_RR_IMAG_TOL) * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
+                const kg_real y_dup = KG_RR_IMAG_TOL * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
                 const kg_real f = paper_table1_k_rr_eval(a, dk, c);
                 kg_real f2 = KG_C(0.0); /* p''(c) of p itself (der[2] is rescaled) */
                 int dup = 0;
                 for (i = dk; i >= 2; --i) {
                     f2 = f2 * c + (kg_real)(i * (i - 1)) * a[i];
                 }
+                /* A root already found at the point itself (within the default
+                 * tolerance, however wide touch_tol is) makes it no extra candidate. */
                 for (i = 0; i < nf; ++i) {
-                    dup = dup || KG_FABS(found[i] - c) <= y;
+                    dup = dup || KG_FABS(found[i] - c) <= y_dup;
                 }
                 if (!dup && nf < 4 && KG_FABS(f) <= KG_C(0.5) * KG_FABS(f2) * y * y) {
                     found[nf++] = c;
@@ -1556,7 +1892,7 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
             found[m + 1] = v;
         }
     }
-    if (d >= 2 && paper_table1_k_rr_eval(der[0], d, KG_C(1.0)) == KG_C(0.0) && nf < 4 &&
+    if (d >= 2 && paper_table1_k_rr_eval(p, d, KG_C(1.0)) == KG_C(0.0) && nf < 4 &&
         (nf == 0 || found[nf - 1] < KG_C(1.0))) {
         found[nf++] = KG_C(1.0); /* an exact root on the bound itself */
     }
@@ -1568,6 +1904,388 @@ static int paper_table1_k_real_roots_cascade(const kg_real coeffs[4+1], kg_real 
 }
 
 #endif /* PAPER_TABLE1_K_REALROOTS_H */
+#ifndef KG_USE_FLOAT
+/* ---------------------------------------------------------------------------
+ * paper_table1_t_real_roots_cascade: the real roots of a polynomial of degree <= 16.
+ * Generated by kinegen from templates/c/realroots.h.j2 -- do not edit.
+ *   1. Validate (NaN/Inf -> KG_ERR_BAD_INPUT), scale by max|c_i| and trim leading
+ *      coefficients with |c_i| <= KG_RR_LEAD_TOL * max|c_i| (relative). A polynomial
+ *      that is zero or constant after trimming -> KG_ERR_BAD_INPUT.
+ *   2. Scale the variable exactly (t = 2^k u) so that every root lies in |u| <= 1.
+ *   3. Derivative cascade with bracketed Newton (see paper_table1_t_real_roots_cascade).
+ * No heap, no static mutable state, no recursion; all arrays are sized by N (the
+ * derivatives are formed one at a time, so the stack grows linearly in N).
+ * ------------------------------------------------------------------------- */
+#ifndef PAPER_TABLE1_T_REALROOTS_H
+#define PAPER_TABLE1_T_REALROOTS_H
+
+#include <float.h>
+#ifndef KG_REAL_DEFINED
+#define KG_REAL_DEFINED
+#ifdef KG_USE_FLOAT
+typedef float kg_real;
+#else
+typedef double kg_real;
+#endif
+#endif
+
+#ifndef KG_C
+#ifdef KG_USE_FLOAT
+#define KG_C(x) x##f
+#else
+#define KG_C(x) x
+#endif
+#endif
+
+#ifndef KG_OK
+#define KG_OK 0
+#endif
+#ifndef KG_ERR_BAD_INPUT
+#define KG_ERR_BAD_INPUT 1
+#endif
+#ifndef KG_ERR_NO_CONVERGENCE
+#define KG_ERR_NO_CONVERGENCE 2
+#endif
+
+#ifndef KG_RR_CONSTANTS_DEFINED
+#define KG_RR_CONSTANTS_DEFINED
+#ifdef KG_USE_FLOAT
+#define KG_RR_MAX FLT_MAX
+#ifndef KG_RR_LEAD_TOL
+#define KG_RR_LEAD_TOL KG_C(1e-6)
+#endif
+#else
+#define KG_RR_MAX DBL_MAX
+#ifndef KG_RR_LEAD_TOL
+#define KG_RR_LEAD_TOL KG_C(1e-12)
+#endif
+#endif
+#endif /* KG_RR_CONSTANTS_DEFINED */
+
+/* Polynomials below are stored lowest power first: a[0] + a[1] t + ... + a[d] t^d. */
+
+/* Horner evaluation of a (degree d) at x. */
+static kg_real paper_table1_t_rr_eval(const kg_real *a, int d, kg_real x)
+{
+    kg_real f = a[d];
+    int i;
+    for (i = d - 1; i >= 0; --i) {
+        f = f * x + a[i];
+    }
+    return f;
+}
+
+/* Horner evaluation of a and a' at x. */
+static void paper_table1_t_rr_eval2(const kg_real *a, int d, kg_real x, kg_real *f, kg_real *df)
+{
+    kg_real p = a[d];
+    kg_real dp = KG_C(0.0);
+    int i;
+    for (i = d - 1; i >= 0; --i) {
+        dp = dp * x + p;
+        p = p * x + a[i];
+    }
+    *f = p;
+    *df = dp;
+}
+
+/* Largest |a_i|, i = 0..d. */
+static kg_real paper_table1_t_rr_maxabs(const kg_real *a, int d)
+{
+    kg_real m = KG_C(0.0);
+    int i;
+    for (i = 0; i <= d; ++i) {
+        kg_real v = KG_FABS(a[i]);
+        if (v > m) {
+            m = v;
+        }
+    }
+    return m;
+}
+
+/* Scale a so that max|a_i| = 1 (no-op for the zero polynomial). */
+static void paper_table1_t_rr_normalize(kg_real *a, int d)
+{
+    kg_real m = paper_table1_t_rr_maxabs(a, d);
+    int i;
+    if (m > KG_C(0.0)) {
+        kg_real inv = KG_C(1.0) / m;
+        for (i = 0; i <= d; ++i) {
+            a[i] *= inv;
+        }
+    }
+}
+
+/* Validate, scale and trim coeffs (highest power first) into p (low power first, degree
+ * *d >= 1) in the variable u = t / *tscale, with every root |u| <= 1 and max|p_i| = 1.
+ * Returns KG_OK or KG_ERR_BAD_INPUT (NaN/Inf, zero or constant polynomial). */
+static int paper_table1_t_rr_prepare(const kg_real coeffs[16+1], kg_real p[17], int *d,
+                              kg_real *tscale)
+{
+    kg_real amax = KG_C(0.0);
+    int i;
+    *tscale = KG_C(1.0);
+    for (i = 0; i <= 16; ++i) {
+        kg_real v = KG_FABS(coeffs[i]);
+        if (!(v <= KG_RR_MAX)) {
+            return KG_ERR_BAD_INPUT; /* NaN or Inf */
+        }
+        if (v > amax) {
+            amax = v;
+        }
+    }
+    if (!(amax > KG_C(0.0))) {
+        return KG_ERR_BAD_INPUT; /* zero polynomial */
+    }
+    for (i = 0; i <= 16; ++i) {
+        p[i] = coeffs[16 - i] / amax;
+    }
+    *d = 16;
+    /* Roots in [-1, 1] only: a small leading coefficient stands (it moves no root
+     * there), only exact zeros are trimmed, and the variable keeps its scale. */
+    while (*d > 0 && p[*d] == KG_C(0.0)) {
+        --*d;
+    }
+    if (*d == 0) {
+        return KG_ERR_BAD_INPUT; /* constant polynomial */
+    }
+    return KG_OK;
+}
+
+#ifndef KG_RR_IMAG_TOL
+#ifdef KG_USE_FLOAT
+#define KG_RR_IMAG_TOL KG_C(1e-3)
+#define KG_RR_STEP_TOL KG_C(1e-6)
+#define KG_RR_SPLIT_TOL KG_C(1e-4)
+#else
+#define KG_RR_IMAG_TOL KG_C(1e-6)
+#define KG_RR_STEP_TOL KG_C(1e-13)
+#define KG_RR_SPLIT_TOL KG_C(1e-8)
+#endif
+#endif
+
+/* Newton inside a bracket [lo, hi] with a(lo) = flo, a(hi) = fhi of opposite signs,
+ * started by regula falsi; a step leaving the bracket is replaced by bisection. Stops
+ * when a step is below tol (|u| <= 1 here, so absolute): quadratic convergence puts
+ * the root at rounding level one step later. Roots of derivatives only split the
+ * interval, so they get the looser KG_RR_SPLIT_TOL (an error there matters only for a
+ * root of p that close to a critical point: a near-double root, caught by the touch
+ * test); the roots of p get KG_RR_STEP_TOL. Returns 0, or 1 after 64 iterations (*x is then the best point). */
+static int paper_table1_t_rr_bracket_newton(const kg_real *a, int d, kg_real lo, kg_real hi,
+                                     kg_real flo, kg_real fhi, kg_real tol, kg_real *x)
+{
+    kg_real xc;
+    const int neg_lo = flo < KG_C(0.0);
+    int it;
+    /* Start: one end is usually a critical point c (a' = 0) with a small |a(c)|, where
+     * a Newton step would shoot off; a's quadratic model there, a(c) + a''(c) h^2 / 2,
+     * puts the root at |h| = sqrt(2 |a(c)| / |a''(c)|). Else regula falsi. */
+    {
+        const int at_lo = KG_FABS(flo) < KG_FABS(fhi);
+        const kg_real c = at_lo ? lo : hi, fc = at_lo ? flo : fhi;
+        kg_real f2 = KG_C(0.0);
+        int i;
+        for (i = d; i >= 2; --i) {
+            f2 = f2 * c + (kg_real)(i * (i - 1)) * a[i];
+        }
+        xc = f2 != KG_C(0.0) ? KG_SQRT(KG_FABS(KG_C(2.0) * fc / f2)) : KG_C(0.0);
+        xc = at_lo ? lo + xc : hi - xc;
+        if (!(xc > lo && xc < hi)) {
+            xc = lo - flo * (hi - lo) / (fhi - flo);
+        }
+    }
+    if (!(xc > lo && xc < hi)) {
+        xc = KG_C(0.5) * (lo + hi);
+    }
+    for (it = 0; it < 64; ++it) {
+        kg_real f, df, xn;
+        paper_table1_t_rr_eval2(a, d, xc, &f, &df);
+        if (f == KG_C(0.0)) {
+            break;
+        }
+        if ((f < KG_C(0.0)) == neg_lo) {
+            lo = xc;
+        } else {
+            hi = xc;
+        }
+        xn = xc - f / df;
+        if (KG_FABS(xn - xc) <= tol) {
+            *x = (xn > lo && xn < hi) ? xn : xc; /* converged (xn may sit on the bracket) */
+            return 0;
+        }
+        if (!(xn > lo && xn < hi)) {
+            xn = KG_C(0.5) * (lo + hi); /* also catches df = 0 and NaN */
+        }
+        if (!(hi - lo > tol)) {
+            *x = xn;
+            return 0;
+        }
+        xc = xn;
+    }
+    *x = xc;
+    return it < 64 ? 0 : 1;
+}
+
+/* out = the k-th derivative of p (degree d), degree d - k, scaled to max|out_i| = 1
+ * (a positive scaling keeps the roots): out_i = p_{i+k} (i+k)! / i!, the factorial
+ * ratio built up factor by factor. */
+static void paper_table1_t_rr_derivative(const kg_real *p, int d, int k, kg_real *out)
+{
+    kg_real f = KG_C(1.0);
+    int i;
+    for (i = 2; i <= k; ++i) {
+        f *= (kg_real)i; /* k! / 0! */
+    }
+    for (i = 0; i <= d - k; ++i) {
+        out[i] = p[i + k] * f;
+        f = f * (kg_real)(i + 1 + k) / (kg_real)(i + 1);
+    }
+    paper_table1_t_rr_normalize(out, d - k);
+}
+
+/* All real roots by the roots of the derivatives (the method of C. Yuksel, "High-
+ * Performance Polynomial Root Finding for Graphics", HPG 2022; an independent C99
+ * version). Returns the distinct real roots ascending in roots[0..*n_roots-1] and KG_OK,
+ * KG_ERR_BAD_INPUT (NULL pointer, NaN/Inf coefficient, zero or constant polynomial;
+ * *n_roots = 0) or KG_ERR_NO_CONVERGENCE (a bracket ran out of iterations; the best
+ * estimates are still returned). Near-double roots:
+ *   After paper_table1_t_rr_prepare every root lies in |u| <= 1. The (d-1)-th derivative is
+ *   linear; going down one derivative at a time, the roots of p^(k+1) split [-1, 1]
+ *   into pieces where p^(k) is monotonic, so a sign change brackets exactly one root,
+ *   refined by bracketed Newton (paper_table1_t_rr_bracket_newton). No chain of remainders, so
+ *   the count stays right in float.
+ *   A critical point c of p where p nearly touches zero is also reported, once: when a
+ *   complex pair x +- iy with |y| <= KG_RR_IMAG_TOL (1 + |t|) would sit there
+ *   (|p(c)| <= |p''(c)| y^2 / 2), as numpy.roots followed by an imaginary-part test
+ *   would keep it. Callers that need exact roots check them (the kinematics polishes
+ *   and tests each one on the loop closures). */
+static int paper_table1_t_real_roots_cascade(const kg_real coeffs[16+1], kg_real roots[16],
+                                      int *n_roots)
+{
+    kg_real p[17];   /* p itself, degree d */
+    kg_real der[17]; /* the derivative being worked on, degree d - k */
+    kg_real pts[18]; /* -1, roots of the next derivative in (-1, 1), +1 */
+    kg_real found[17];
+    kg_real tscale = KG_C(1.0);
+    int d, k, i, j, np, nf, status;
+    if (n_roots == 0 || coeffs == 0 || roots == 0) {
+        return KG_ERR_BAD_INPUT;
+    }
+    *n_roots = 0;
+    status = paper_table1_t_rr_prepare(coeffs, p, &d, &tscale);
+    if (status != KG_OK) {
+        return status;
+    }
+    /* der[d - 1] is linear: its root starts the cascade. For d >= 3 the quadratic
+     * der[d - 2] is solved in closed form instead (its roots only split the next
+     * level's interval, so the formula's rounding is far inside KG_RR_SPLIT_TOL);
+     * this saves two bracketed Newton runs. */
+    nf = 0;
+    if (d >= 3) {
+        const kg_real *a = der;
+        paper_table1_t_rr_derivative(p, d, d - 2, der);
+        const kg_real disc = a[1] * a[1] - KG_C(4.0) * a[2] * a[0];
+        if (disc > KG_C(0.0)) {
+            /* The cancellation-free pair: q = -(a1 + sign(a1) sqrt(disc)) / 2. */
+            const kg_real sq = KG_SQRT(disc);
+            const kg_real qq = KG_C(-0.5) * (a[1] + (a[1] < KG_C(0.0) ? -sq : sq));
+            kg_real x1 = qq / a[2], x2 = qq != KG_C(0.0) ? a[0] / qq : x1;
+            if (x1 > x2) {
+                const kg_real tmp = x1;
+                x1 = x2;
+                x2 = tmp;
+            }
+            if (x1 > KG_C(-1.0) && x1 < KG_C(1.0)) {
+                found[nf++] = x1;
+            }
+            if (x2 > KG_C(-1.0) && x2 < KG_C(1.0) && x2 > x1) {
+                found[nf++] = x2;
+            }
+        }
+    } else if (d >= 1) {
+        const kg_real *a = der;
+        paper_table1_t_rr_derivative(p, d, d - 1, der);
+        const kg_real x = -a[0] / a[1];
+        if (x > KG_C(-1.0) && x < KG_C(1.0)) {
+            found[nf++] = x;
+        }
+    }
+    for (k = d >= 3 ? d - 3 : d - 2; k >= 0; --k) {
+        const kg_real *a = der;
+        const int dk = d - k;
+        paper_table1_t_rr_derivative(p, d, k, der);
+        np = 0;
+        pts[np++] = KG_C(-1.0);
+        for (i = 0; i < nf; ++i) {
+            pts[np++] = found[i];
+        }
+        pts[np++] = KG_C(1.0);
+        nf = 0;
+        for (j = 0; j + 1 < np; ++j) {
+            const kg_real lo = pts[j], hi = pts[j + 1];
+            const kg_real flo = paper_table1_t_rr_eval(a, dk, lo), fhi = paper_table1_t_rr_eval(a, dk, hi);
+            kg_real x;
+            if (flo == KG_C(0.0)) {
+                if (nf == 0 || found[nf - 1] < lo) {
+                    found[nf++] = lo; /* an exact root on a split point */
+                }
+                continue;
+            }
+            if ((flo < KG_C(0.0)) == (fhi < KG_C(0.0)) || fhi == KG_C(0.0)) {
+                continue; /* no sign change: no root inside (an exact one at hi is next) */
+            }
+            const kg_real tol = k == 0 ? KG_RR_STEP_TOL : KG_RR_SPLIT_TOL;
+            if (paper_table1_t_rr_bracket_newton(a, dk, lo, hi, flo, fhi, tol, &x) != 0) {
+                status = KG_ERR_NO_CONVERGENCE;
+            }
+            found[nf++] = x;
+        }
+        if (k == 0) {
+            /* Near-double roots: critical points (pts[1..np-2]) where p nearly touches 0. */
+            for (j = 1; j + 1 < np; ++j) {
+                const kg_real c = pts[j];
+                const kg_real y = (KG_TOP_TOUCH_TOL) * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
+                const kg_real y_dup = KG_RR_IMAG_TOL * (KG_C(1.0) + KG_FABS(c) * tscale) / tscale;
+                const kg_real f = paper_table1_t_rr_eval(a, dk, c);
+                kg_real f2 = KG_C(0.0); /* p''(c) of p itself (der[2] is rescaled) */
+                int dup = 0;
+                for (i = dk; i >= 2; --i) {
+                    f2 = f2 * c + (kg_real)(i * (i - 1)) * a[i];
+                }
+                /* A root already found at the point itself (within the default
+                 * tolerance, however wide touch_tol is) makes it no extra candidate. */
+                for (i = 0; i < nf; ++i) {
+                    dup = dup || KG_FABS(found[i] - c) <= y_dup;
+                }
+                if (!dup && nf < 16 && KG_FABS(f) <= KG_C(0.5) * KG_FABS(f2) * y * y) {
+                    found[nf++] = c;
+                }
+            }
+        }
+        /* Ascending order for the next level (a touch point may be out of place). */
+        for (i = 1; i < nf; ++i) {
+            kg_real v = found[i];
+            int m = i - 1;
+            while (m >= 0 && found[m] > v) {
+                found[m + 1] = found[m];
+                --m;
+            }
+            found[m + 1] = v;
+        }
+    }
+    if (d >= 2 && paper_table1_t_rr_eval(p, d, KG_C(1.0)) == KG_C(0.0) && nf < 16 &&
+        (nf == 0 || found[nf - 1] < KG_C(1.0))) {
+        found[nf++] = KG_C(1.0); /* an exact root on the bound itself */
+    }
+    for (i = 0; i < nf; ++i) {
+        roots[i] = found[i] * tscale;
+    }
+    *n_roots = nf;
+    return status;
+}
+
+#endif /* PAPER_TABLE1_T_REALROOTS_H */
+#endif
 
 /* ---------------------------------------------------------------- helpers */
 
@@ -2389,51 +3107,867 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 
+/* ---------------------------------------------------------------- top global FK */
+
+/* Geometry-independent numerics (src/kinegen/plain/top_global.c, inlined): the
+ * resultant's coefficients from Sylvester determinants at roots of unity, and the
+ * back-substitution of theta_12, theta_32 for a root theta_22. */
+#define KG_TG(name) paper_table1_tg_##name
+/* Global forward kinematics of the top 3-RRS module: the numerics around the kernels,
+ * the C twin of plain/top_global.py.
+ *
+ * The derivation (derivation/top.py) gives, per theta_i1, the biquadratics
+ * W_i W_j D_ij = sum E_ij[a][b] x_i^a x_j^b in x_i = tan((theta_i2 - OFFSET) / 2), the
+ * resultant R(x2, x3) = Res_x1(D_12, D_13) as a 5x5 coefficient array, and the bilinear
+ * pair forms D_ij = v_i^T M_ij v_j, v = (1, cos, sin). What is left here is plain
+ * numerics, in two forms:
+ *
+ * - double (as NumPy): the second resultant P(x2) = Res_x3(R, D_23) of degree 16 from
+ *   its values at the 17th roots of unity (complex 6x6 Sylvester determinants, one
+ *   DFT), whose real roots the caller finds with the derivative cascade;
+ * - float: where the modes crowd together (several theta_22 within 0.01 rad, common
+ *   in the workspace) |P| there is 1e-10 of its size on the unit circle, below float's
+ *   rounding in any global representation of P, and its roots are lost. The float
+ *   build scans theta_22 instead: on a 96-point grid, each of the four back-
+ *   substituted branches (theta_12, theta_32 from the bilinear forms D_12, D_23)
+ *   gives the signed D_13, evaluated directly from the geometry (rounding relative to
+ *   its own terms). Its sign changes, the vertices of its local minima (near-double
+ *   roots) and the folds where a branch ends (D_12 or D_23 tangent) are the starts.
+ *
+ * Both end in back_substitute: the caller polishes every start on the loop closures
+ * and the residual decides. Inlined by the renderer into the generated C file (so it
+ * stays a self-contained drop-in). The including file defines kg_real, KG_C, KG_FABS,
+ * KG_SQRT, KG_ATAN2, KG_ACOS, KG_COS, KG_SIN, KG_TOP_TOUCH_TOL (rad, float), <math.h>
+ * and KG_TG(name), the prefix of every symbol here. C99, no heap, no static mutable
+ * state.
+ */
+
+#define KG_TG_MAX_CANDIDATES 32
+
+#ifndef KG_USE_FLOAT
+#define KG_TG_POINTS 17 /* degree 16 + 1: the Sylvester determinant has degree <= 16 */
+#define KG_TG_HALF 9    /* P has real coefficients: P(conj z) = conj P(z) */
+
+/* (cos, sin)(2 pi k / 17), k = 0..16: the DFT's twiddles. */
+static const kg_real KG_TG(unit)[KG_TG_POINTS][2] = {
+    {KG_C(1.0), KG_C(0.0)},
+    {KG_C(0.93247222940435581), KG_C(0.36124166618715292)},
+    {KG_C(0.73900891722065909), KG_C(0.67369564364655721)},
+    {KG_C(0.44573835577653831), KG_C(0.89516329135506234)},
+    {KG_C(0.092268359463302016), KG_C(0.99573417629503447)},
+    {KG_C(-0.27366299007208289), KG_C(0.96182564317281904)},
+    {KG_C(-0.60263463637925629), KG_C(0.7980172272802396)},
+    {KG_C(-0.85021713572961399), KG_C(0.52643216287735606)},
+    {KG_C(-0.98297309968390179), KG_C(0.18374951781657037)},
+    {KG_C(-0.98297309968390179), KG_C(-0.18374951781657012)},
+    {KG_C(-0.8502171357296141), KG_C(-0.52643216287735584)},
+    {KG_C(-0.60263463637925718), KG_C(-0.79801722728023894)},
+    {KG_C(-0.27366299007208311), KG_C(-0.96182564317281904)},
+    {KG_C(0.092268359463302432), KG_C(-0.99573417629503447)},
+    {KG_C(0.4457383557765377), KG_C(-0.89516329135506256)},
+    {KG_C(0.73900891722065853), KG_C(-0.67369564364655776)},
+    {KG_C(0.93247222940435581), KG_C(-0.36124166618715303)},
+};
+
+/* det of a 6x6 complex matrix (re, im row-major; destroyed) by Gaussian elimination
+ * with partial pivoting on |re| + |im|. */
+static void KG_TG(det6)(kg_real re[36], kg_real im[36], kg_real *det_re, kg_real *det_im)
+{
+    kg_real dr = KG_C(1.0), di = KG_C(0.0);
+    int c, r, k;
+    for (c = 0; c < 6; ++c) {
+        int piv = c;
+        kg_real best = KG_FABS(re[6 * c + c]) + KG_FABS(im[6 * c + c]);
+        kg_real pr, pi, inv, ir, ii, t;
+        for (r = c + 1; r < 6; ++r) {
+            const kg_real m = KG_FABS(re[6 * r + c]) + KG_FABS(im[6 * r + c]);
+            if (m > best) {
+                best = m;
+                piv = r;
+            }
+        }
+        if (!(best > KG_C(0.0))) {
+            *det_re = KG_C(0.0);
+            *det_im = KG_C(0.0);
+            return;
+        }
+        if (piv != c) {
+            for (k = c; k < 6; ++k) {
+                t = re[6 * c + k];
+                re[6 * c + k] = re[6 * piv + k];
+                re[6 * piv + k] = t;
+                t = im[6 * c + k];
+                im[6 * c + k] = im[6 * piv + k];
+                im[6 * piv + k] = t;
+            }
+            dr = -dr;
+            di = -di;
+        }
+        pr = re[6 * c + c];
+        pi = im[6 * c + c];
+        t = dr * pr - di * pi;
+        di = dr * pi + di * pr;
+        dr = t;
+        inv = KG_C(1.0) / (pr * pr + pi * pi);
+        ir = pr * inv; /* 1 / pivot = conj(pivot) / |pivot|^2 */
+        ii = -pi * inv;
+        for (r = c + 1; r < 6; ++r) {
+            const kg_real ar = re[6 * r + c], ai = im[6 * r + c];
+            const kg_real fr = ar * ir - ai * ii, fi = ar * ii + ai * ir;
+            for (k = c + 1; k < 6; ++k) {
+                const kg_real br = re[6 * c + k], bi = im[6 * c + k];
+                re[6 * r + k] -= fr * br - fi * bi;
+                im[6 * r + k] -= fr * bi + fi * br;
+            }
+        }
+    }
+    *det_re = dr;
+    *det_im = di;
+}
+
+/* Coefficients (17, highest power first) of Q(u) = (1 - t u)^16 P((u + t) / (1 - t u)),
+ * P(x) = Res_y(R(x, y), E(x, y)): P in the variable u = tan((phi - delta) / 2) for
+ * x = tan(phi / 2), t = tan(delta / 2). The caller picks delta so that the modes' roots
+ * lie near |u| = 1, where the values on the unit circle determine them best.
+ *
+ * R[5 m + k]: the coefficient of x^m y^k (degree 4 in y); E[3 b + c] of x^b y^c (degree
+ * 2 in y). Q has degree <= 16 < 17, so its values at the 17th roots of unity determine
+ * it exactly (no aliasing); only the first 9 are evaluated (conjugate symmetry). They
+ * are Sylvester determinants of R and E with x^m homogenized to (u + t)^m (1 - t u)^(4-m)
+ * (R rows) and ^(2-m) (E rows). Each input is scaled by its largest entry first (the
+ * roots do not change). Returns 0 when an input is zero or not finite, else 1. */
+static int KG_TG(coefficients)(const kg_real R[25], const kg_real E[9], kg_real t,
+                               kg_real coeffs[17])
+{
+    kg_real vr[KG_TG_HALF], vi[KG_TG_HALF];
+    kg_real rmax = KG_C(0.0), emax = KG_C(0.0), rs, es;
+    int h, m, k, i;
+    for (i = 0; i < 25; ++i) {
+        rmax = KG_FABS(R[i]) > rmax ? KG_FABS(R[i]) : rmax;
+    }
+    for (i = 0; i < 9; ++i) {
+        emax = KG_FABS(E[i]) > emax ? KG_FABS(E[i]) : emax;
+    }
+    if (!(rmax > KG_C(0.0) && isfinite(rmax) && emax > KG_C(0.0) && isfinite(emax))) {
+        return 0; /* zero, NaN or Inf */
+    }
+    rs = KG_C(1.0) / rmax;
+    es = KG_C(1.0) / emax;
+    for (h = 0; h < KG_TG_HALF; ++h) {
+        kg_real sr[36], si[36], rr[5], ri[5], qr[3], qi[3];
+        kg_real nr[5], ni[5], dr[5], di[5], wr[5], wi[5], w2r[3], w2i[3];
+        const kg_real *z = KG_TG(unit)[h];
+        const kg_real ar = z[0] + t, ai = z[1], br = KG_C(1.0) - t * z[0], bi = -t * z[1];
+        nr[0] = dr[0] = KG_C(1.0); /* (u + t)^m and (1 - t u)^m at u = z */
+        ni[0] = di[0] = KG_C(0.0);
+        for (m = 1; m < 5; ++m) {
+            nr[m] = nr[m - 1] * ar - ni[m - 1] * ai;
+            ni[m] = nr[m - 1] * ai + ni[m - 1] * ar;
+            dr[m] = dr[m - 1] * br - di[m - 1] * bi;
+            di[m] = dr[m - 1] * bi + di[m - 1] * br;
+        }
+        for (m = 0; m < 5; ++m) { /* x^m homogenized to degree 4 */
+            wr[m] = nr[m] * dr[4 - m] - ni[m] * di[4 - m];
+            wi[m] = nr[m] * di[4 - m] + ni[m] * dr[4 - m];
+        }
+        for (m = 0; m < 3; ++m) { /* and to degree 2 */
+            w2r[m] = nr[m] * dr[2 - m] - ni[m] * di[2 - m];
+            w2i[m] = nr[m] * di[2 - m] + ni[m] * dr[2 - m];
+        }
+        for (k = 0; k < 5; ++k) { /* r_k = sum_m R[m][k] x^m */
+            rr[k] = KG_C(0.0);
+            ri[k] = KG_C(0.0);
+            for (m = 0; m < 5; ++m) {
+                rr[k] += R[5 * m + k] * rs * wr[m];
+                ri[k] += R[5 * m + k] * rs * wi[m];
+            }
+        }
+        for (k = 0; k < 3; ++k) {
+            qr[k] = KG_C(0.0);
+            qi[k] = KG_C(0.0);
+            for (m = 0; m < 3; ++m) {
+                qr[k] += E[3 * m + k] * es * w2r[m];
+                qi[k] += E[3 * m + k] * es * w2i[m];
+            }
+        }
+        for (i = 0; i < 36; ++i) {
+            sr[i] = KG_C(0.0);
+            si[i] = KG_C(0.0);
+        }
+        for (i = 0; i < 2; ++i) { /* deg_y E = 2 shifted rows of R, highest power first */
+            for (k = 0; k < 5; ++k) {
+                sr[6 * i + i + k] = rr[4 - k];
+                si[6 * i + i + k] = ri[4 - k];
+            }
+        }
+        for (i = 0; i < 4; ++i) { /* deg_y R = 4 shifted rows of E */
+            for (k = 0; k < 3; ++k) {
+                sr[6 * (2 + i) + i + k] = qr[2 - k];
+                si[6 * (2 + i) + i + k] = qi[2 - k];
+            }
+        }
+        KG_TG(det6)(sr, si, &vr[h], &vi[h]);
+    }
+    /* c_m = (v_0 + 2 sum_h Re(v_h conj(z_h)^m)) / 17: the inverse DFT of the 17 values. */
+    for (m = 0; m < KG_TG_POINTS; ++m) {
+        kg_real c = vr[0];
+        for (h = 1; h < KG_TG_HALF; ++h) {
+            const kg_real *u = KG_TG(unit)[(h * m) % KG_TG_POINTS];
+            c += KG_C(2.0) * (vr[h] * u[0] + vi[h] * u[1]);
+        }
+        coeffs[KG_TG_POINTS - 1 - m] = c / (kg_real)KG_TG_POINTS;
+    }
+    return 1;
+}
+#endif /* !KG_USE_FLOAT */
+
+/* Both angles theta with a cos(theta) + b sin(theta) + c = 0, with their cos and sin:
+ * atan2(b, a) -/+ acos(-c / hypot(a, b)), the argument clipped to [-1, 1] (a real root
+ * of P makes it so up to rounding; a tangency gives the double angle twice). cos/sin
+ * by the angle sum from a / h, b / h and the argument: no sin or cos call. */
+static void KG_TG(linear_roots)(kg_real a, kg_real b, kg_real c, kg_real theta[2],
+                                kg_real cs[2][2])
+{
+    const kg_real h = KG_SQRT(a * a + b * b);
+    const kg_real base = KG_ATAN2(b, a);
+    kg_real arg = h > KG_C(0.0) ? -c / h : KG_C(1.0);
+    kg_real half, sh, cb, sb;
+    int k;
+    if (!(arg >= KG_C(-1.0))) {
+        arg = arg < KG_C(-1.0) ? KG_C(-1.0) : KG_C(1.0); /* NaN: 1, as NumPy */
+    }
+    arg = arg > KG_C(1.0) ? KG_C(1.0) : arg;
+    half = KG_ACOS(arg);
+    sh = KG_SQRT(KG_C(1.0) - arg * arg);
+    cb = h > KG_C(0.0) ? a / h : KG_C(1.0);
+    sb = h > KG_C(0.0) ? b / h : KG_C(0.0);
+    for (k = 0; k < 2; ++k) {
+        const kg_real sgn = k == 0 ? KG_C(-1.0) : KG_C(1.0); /* base - half, base + half */
+        theta[k] = base + sgn * half;
+        cs[k][0] = cb * arg - sgn * sb * sh;
+        cs[k][1] = sb * arg + sgn * cb * sh;
+    }
+}
+
+/* For theta_22 (cos c2, sin s2): the two theta_32 of D_23 = (v_2^T M_23) v_3 = 0 and
+ * the two theta_12 of D_12 = (M_12 v_2) . v_1 = 0, and |D_13| = |v_1^T M_13 v_3| of the
+ * four pairs (a, b) at d13[2 a + b] (+inf where not finite). M_ij row-major. For a simple
+ * real root of P one pair closes D_13; where two modes share (nearly) one theta_22, two
+ * do, so the caller keeps every pair whose |D_13| is small. */
+static void KG_TG(back_substitute)(kg_real c2, kg_real s2, const kg_real M12[9],
+                                   const kg_real M13[9], const kg_real M23[9],
+                                   kg_real th1[2], kg_real cs1[2][2], kg_real th3[2],
+                                   kg_real cs3[2][2], kg_real d13[4])
+{
+    const kg_real v2[3] = {KG_C(1.0), c2, s2};
+    kg_real row[3], col[3];
+    int i, a, b;
+    for (i = 0; i < 3; ++i) {
+        row[i] = v2[0] * M23[i] + v2[1] * M23[3 + i] + v2[2] * M23[6 + i];
+        col[i] = M12[3 * i] * v2[0] + M12[3 * i + 1] * v2[1] + M12[3 * i + 2] * v2[2];
+    }
+    KG_TG(linear_roots)(row[1], row[2], row[0], th3, cs3);
+    KG_TG(linear_roots)(col[1], col[2], col[0], th1, cs1);
+    for (a = 0; a < 2; ++a) {
+        const kg_real v1[3] = {KG_C(1.0), cs1[a][0], cs1[a][1]};
+        for (b = 0; b < 2; ++b) {
+            const kg_real v3[3] = {KG_C(1.0), cs3[b][0], cs3[b][1]};
+            kg_real s = KG_C(0.0);
+            int j;
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    s += v1[i] * M13[3 * i + j] * v3[j];
+                }
+            }
+            s = KG_FABS(s);
+            d13[2 * a + b] = isfinite(s) ? s : (kg_real)INFINITY;
+        }
+    }
+}
+
+#ifdef KG_USE_FLOAT
+#define KG_TG_SCAN 128 /* theta_22 grid points (spacing 0.049 rad) */
+#define KG_TG_SCAN_COS KG_C(0.99879545620517241) /* cos, sin(2 pi / 128) */
+#define KG_TG_SCAN_SIN KG_C(0.049067674327418015)
+#define KG_TG_FOLD_STEPS 8 /* bisections locating where a branch ends */
+#define KG_TG_REFINE_STEPS 6
+#define KG_TG_REFINE_TOL KG_C(1e-4) /* rad: a bracket this narrow is start enough */
+
+/* One scan point theta_22 (cos c2, sin s2): the signed D_13 of the four branches
+ * (theta_12 branch a, theta_32 branch b) at h[2 a + b]; *ok1, *ok3: whether D_12 = 0
+ * and D_23 = 0 have real solutions theta_12, theta_32 there (h only where both). */
+static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const kg_real M13[9],
+                            const kg_real M23[9], kg_real h[4], int *ok1, int *ok3)
+{
+    const kg_real v2[3] = {KG_C(1.0), c2, s2};
+    kg_real row[3], col[3], v1[2][3], v3[2][3], lin[2][3];
+    int i, a, b, side;
+    for (i = 0; i < 3; ++i) {
+        row[i] = v2[0] * M23[i] + v2[1] * M23[3 + i] + v2[2] * M23[6 + i];
+        col[i] = M12[3 * i] * v2[0] + M12[3 * i + 1] * v2[1] + M12[3 * i + 2] * v2[2];
+    }
+    lin[0][0] = col[1]; /* a cos + b sin + c = 0 of theta_12 (side 0), theta_32 (side 1) */
+    lin[0][1] = col[2];
+    lin[0][2] = col[0];
+    lin[1][0] = row[1];
+    lin[1][1] = row[2];
+    lin[1][2] = row[0];
+    for (side = 0; side < 2; ++side) {
+        const kg_real la = lin[side][0], lb = lin[side][1];
+        const kg_real hh = KG_SQRT(la * la + lb * lb);
+        const kg_real inv = hh > KG_C(0.0) ? KG_C(1.0) / hh : KG_C(0.0);
+        const kg_real arg = -lin[side][2] * inv, cb = la * inv, sb = lb * inv;
+        const int ok = hh > KG_C(0.0) && KG_FABS(arg) <= KG_C(1.0);
+        const kg_real sh = ok ? KG_SQRT(KG_C(1.0) - arg * arg) : KG_C(0.0);
+        kg_real (*v)[3] = side == 0 ? v1 : v3;
+        for (a = 0; a < 2; ++a) { /* base - half, base + half (as linear_roots) */
+            const kg_real sgn = a == 0 ? KG_C(-1.0) : KG_C(1.0);
+            v[a][0] = KG_C(1.0);
+            v[a][1] = cb * arg - sgn * sb * sh;
+            v[a][2] = sb * arg + sgn * cb * sh;
+        }
+        if (side == 0) {
+            *ok1 = ok;
+        } else {
+            *ok3 = ok;
+        }
+    }
+    for (a = 0; a < 2; ++a) {
+        for (b = 0; b < 2; ++b) {
+            kg_real s = KG_C(0.0);
+            int j;
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    s += v1[a][i] * M13[3 * i + j] * v3[b][j];
+                }
+            }
+            h[2 * a + b] = s;
+        }
+    }
+}
+
+/* Add a start theta_22 = phi (with cos, sin) unless the list is full. */
+static void KG_TG(add)(kg_real phi, kg_real c, kg_real s, kg_real out[KG_TG_MAX_CANDIDATES],
+                       kg_real cs[KG_TG_MAX_CANDIDATES][2], int *n, int *overflow)
+{
+    if (*n >= KG_TG_MAX_CANDIDATES) {
+        *overflow = 1;
+        return;
+    }
+    out[*n] = phi;
+    cs[*n][0] = c;
+    cs[*n][1] = s;
+    *n += 1;
+}
+
+/* Where between lo (both branches real) and hi (one not) a branch ends: bisection. */
+static kg_real KG_TG(fold)(kg_real lo, kg_real hi, const kg_real M12[9], const kg_real M13[9],
+                           const kg_real M23[9])
+{
+    int it;
+    for (it = 0; it < KG_TG_FOLD_STEPS; ++it) {
+        const kg_real mid = KG_C(0.5) * (lo + hi);
+        kg_real h[4];
+        int ok1, ok3;
+        KG_TG(branches)(KG_COS(mid), KG_SIN(mid), M12, M13, M23, h, &ok1, &ok3);
+        if (ok1 && ok3) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+/* A zero of branch k's D_13 between x0 and x1 (values h0, h1 of opposite signs): the
+ * Illinois variant of regula falsi, KG_TG_REFINE_STEPS evaluations at most (a start
+ * for Newton needs no more; the linear interpolant alone can land nearer a
+ * neighbouring mode where two zeros share a grid cell). */
+static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real h1,
+                             const kg_real M12[9], const kg_real M13[9], const kg_real M23[9])
+{
+    kg_real x = x0 + (x1 - x0) * h0 / (h0 - h1);
+    int it, side = 0;
+    for (it = 0; it < KG_TG_REFINE_STEPS && KG_FABS(x1 - x0) > KG_TG_REFINE_TOL; ++it) {
+        kg_real h[4];
+        int ok1, ok3;
+        KG_TG(branches)(KG_COS(x), KG_SIN(x), M12, M13, M23, h, &ok1, &ok3);
+        if (!(ok1 && ok3) || h[k] == KG_C(0.0)) {
+            break;
+        }
+        if ((h[k] < KG_C(0.0)) == (h0 < KG_C(0.0))) {
+            x0 = x;
+            h0 = h[k];
+            if (side == -1) {
+                h1 *= KG_C(0.5);
+            }
+            side = -1;
+        } else {
+            x1 = x;
+            h1 = h[k];
+            if (side == 1) {
+                h0 *= KG_C(0.5);
+            }
+            side = 1;
+        }
+        x = x0 + (x1 - x0) * h0 / (h0 - h1);
+    }
+    return x;
+}
+
+/* Three points of branch k's D_13, the middle one the smallest |value| and all of one
+ * sign: where the parabola through them dips to (nearly) zero, two close zeros may
+ * hide between (a near-double root, as a complex pair within KG_TOP_TOUCH_TOL rad
+ * would be): its vertex is a start, and both its crossings where it crosses. */
+static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real x2, kg_real b,
+                          kg_real out[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
+                          int *n, int *overflow)
+{
+    const kg_real d0 = (m - a) / (x1 - x0), d1 = (b - m) / (x2 - x1);
+    const kg_real c2 = (d1 - d0) / (x2 - x0); /* p(x) = m + d (x - x1) + c2 (x - x1)^2 */
+    const kg_real d = d0 + c2 * (x1 - x0);     /* slope at x1 */
+    kg_real x, vtx;
+    if (!((a < KG_C(0.0)) == (m < KG_C(0.0)) && (m < KG_C(0.0)) == (b < KG_C(0.0)) &&
+          KG_FABS(m) <= KG_FABS(a) && KG_FABS(m) <= KG_FABS(b) && c2 != KG_C(0.0))) {
+        return;
+    }
+    x = x1 - KG_C(0.5) * d / c2;
+    vtx = m - KG_C(0.25) * d * d / c2;
+    if (!(x > x0 && x < x2)) {
+        return;
+    }
+    if ((vtx < KG_C(0.0)) != (m < KG_C(0.0)) ||
+        KG_FABS(vtx) <= KG_FABS(c2) * KG_TOP_TOUCH_TOL * KG_TOP_TOUCH_TOL) {
+        /* The parabola is rough over a grid cell: the vertex and a point either side
+         * (its crossings, or a third of the spacing), for two zeros it may not show. */
+        const kg_real w0 = KG_SQRT(KG_FABS(vtx / c2)), w1 = (x2 - x0) / KG_C(6.0);
+        const kg_real w = w0 > w1 ? w0 : w1;
+        KG_TG(add)(x, KG_COS(x), KG_SIN(x), out, cs, n, overflow);
+        KG_TG(add)(x - w, KG_COS(x - w), KG_SIN(x - w), out, cs, n, overflow);
+        KG_TG(add)(x + w, KG_COS(x + w), KG_SIN(x + w), out, cs, n, overflow);
+    }
+}
+
+/* Starts theta_22 for the float build: see the file's comment. Returns the count;
+ * *overflow is set when more than KG_TG_MAX_CANDIDATES were found. */
+static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                       kg_real phi[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
+                       int *overflow)
+{
+    const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
+    kg_real h[3][4], c = KG_C(1.0), s = KG_C(0.0); /* h[2]: this point, h[1], h[0]: before */
+    int ok[3] = {0, 0, 0}, j, k, n = 0;
+    *overflow = 0;
+    for (j = 0; j <= KG_TG_SCAN + 1; ++j) { /* two more: the grid closes the circle */
+        const kg_real th = step * (kg_real)j, prev = th - step;
+        int ok1, ok3;
+        for (k = 0; k < 4; ++k) {
+            h[0][k] = h[1][k];
+            h[1][k] = h[2][k];
+        }
+        ok[0] = ok[1];
+        ok[1] = ok[2];
+        KG_TG(branches)(c, s, M12, M13, M23, h[2], &ok1, &ok3);
+        ok[2] = ok1 && ok3;
+        {
+            const kg_real cn = c * KG_TG_SCAN_COS - s * KG_TG_SCAN_SIN;
+            s = s * KG_TG_SCAN_COS + c * KG_TG_SCAN_SIN;
+            c = cn;
+        }
+        if (j == 0) {
+            continue;
+        }
+        if (ok[1] != ok[2] && j <= KG_TG_SCAN) {
+            /* A branch ends in between: start at its end, and treat [end, valid point]
+             * as a cell (its sign changes are modes close to the fold). */
+            const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23)
+                                    : KG_TG(fold)(th, prev, M12, M13, M23);
+            const kg_real cf = KG_COS(f), sf = KG_SIN(f), other = ok[1] ? prev : th;
+            const kg_real *hv = ok[1] ? h[1] : h[2];
+            kg_real hf[4];
+            int f1, f3;
+            kg_real hi[4], inner;
+            int i1 = 0, i3 = 0;
+            KG_TG(add)(f, cf, sf, phi, cs, &n, overflow);
+            KG_TG(branches)(cf, sf, M12, M13, M23, hf, &f1, &f3);
+            for (k = 0; k < 4; ++k) {
+                if ((hf[k] < KG_C(0.0)) != (hv[k] < KG_C(0.0))) {
+                    const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23);
+                    KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+                }
+            }
+            /* The valid point's minimum test with the fold as its outer neighbour: the
+             * grid neighbour it lacks. Its inner neighbour: j - 2, or j + 1 (computed). */
+            inner = ok[1] ? prev - step : th + step;
+            if (ok[1] && ok[0]) {
+                for (k = 0; k < 4; ++k) {
+                    hi[k] = h[0][k];
+                }
+                i1 = i3 = 1;
+            } else if (ok[2]) {
+                KG_TG(branches)(KG_COS(inner), KG_SIN(inner), M12, M13, M23, hi, &i1, &i3);
+            }
+            for (k = 0; i1 && i3 && k < 4; ++k) {
+                if (ok[1]) {
+                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], phi, cs, &n, overflow);
+                } else {
+                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], phi, cs, &n, overflow);
+                }
+            }
+        }
+        if (!(ok[1] && ok[2]) || j > KG_TG_SCAN) {
+            continue;
+        }
+        for (k = 0; k < 4; ++k) { /* sign changes: the zero inside */
+            const kg_real a = h[1][k], b = h[2][k];
+            if ((a < KG_C(0.0)) != (b < KG_C(0.0))) {
+                const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23);
+                KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+            }
+        }
+        if (!ok[0] || j < 2) {
+            continue;
+        }
+        for (k = 0; k < 4; ++k) { /* local minima of |D_13| */
+            KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], phi, cs, &n, overflow);
+        }
+    }
+    return n;
+}
+#endif /* KG_USE_FLOAT */
+
+#define KG_TOP_SLOTS PAPER_TABLE1_TOP_MODES
+
+/* The top FK's modes: every polished, accepted, distinct solution. cos/sin of theta_i2
+ * are kept (the pose kernels take them; the angles only for output), det of
+ * dD/dtheta_i2 at the solution (rule 4) and accuracy = |J^-1 D|_inf there [rad]. */
+typedef struct paper_table1_top_set {
+    kg_real cos1[3], sin1[3];
+    kg_real cos2[KG_TOP_SLOTS][3], sin2[KG_TOP_SLOTS][3];
+    kg_real det[KG_TOP_SLOTS], accuracy[KG_TOP_SLOTS];
+    int n, overflow;
+} paper_table1_top_set;
+
+/* Newton on Eq. 25 from a back-substituted start (cos2/sin2 given), then the test of
+ * the final iterate: residual max|D| <= KG_TOP_RESIDUAL_TOL x the D scale and the next
+ * Newton step |J^-1 D| <= KG_TOP_ACCURACY_TOL (converged; NumPy: _top_candidates).
+ * Returns 1 (accepted; det, accuracy filled) or 0. */
+static int paper_table1_top_polish(const paper_table1_top_set *set, kg_real th2[3], kg_real cos2[3],
+                              kg_real sin2[3], kg_real *det_out, kg_real *accuracy)
+{
+    kg_real D[3], J[9], det[1], step[3], res = KG_C(0.0), acc = KG_C(0.0);
+    kg_real last = KG_NEWTON_STEP_TOL;
+    int it, i;
+    for (it = 1; it <= KG_TOP_POLISH_MAX_ITER; ++it) {
+        kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
+        paper_table1_k_top_constraints_trig(set->cos1, set->sin1, cos2, sin2, D, J, det);
+        for (i = 0; i < 9; ++i) {
+            jmax = KG_FABS(J[i]) > jmax ? KG_FABS(J[i]) : jmax;
+        }
+        if (KG_FABS(det[0]) <= KG_SINGULAR_TOL * jmax * jmax * jmax || !paper_table1_solve3(J, D, step)) {
+            break; /* singular here: the final test decides (as NumPy) */
+        }
+        for (i = 0; i < 3; ++i) {
+            paper_table1_step_trig(&th2[i], step[i], &cos2[i], &sin2[i]);
+            smax = KG_FABS(step[i]) > smax ? KG_FABS(step[i]) : smax;
+        }
+        if (last <= KG_NEWTON_NEAR && smax * smax <= KG_NEWTON_STEP_TOL * last) {
+            break;
+        }
+        last = smax;
+    }
+    paper_table1_k_top_constraints_trig(set->cos1, set->sin1, cos2, sin2, D, J, det);
+    if (!paper_table1_solve3(J, D, step)) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        res = KG_FABS(D[i]) > res ? KG_FABS(D[i]) : res;
+        acc = KG_FABS(step[i]) > acc ? KG_FABS(step[i]) : acc;
+    }
+    *det_out = det[0];
+    *accuracy = acc;
+    return res <= KG_TOP_RESIDUAL_TOL * TOP_RESIDUAL_SCALE && acc <= KG_TOP_ACCURACY_TOL &&
+           paper_table1_finite(cos2, 3) && paper_table1_finite(sin2, 3);
+}
+
+/* Keep an accepted mode unless one already held has the same angles (within
+ * KG_TOP_DEDUPE_TOL and their accuracies, compared through cos and sin). More distinct modes than slots:
+ * overflow (the elimination has degenerated; never seen). */
+static void paper_table1_top_keep(paper_table1_top_set *set, const kg_real cos2[3], const kg_real sin2[3],
+                             kg_real det, kg_real accuracy)
+{
+    int j, i;
+    for (j = 0; j < set->n; ++j) {
+        /* Each copy is off by about its accuracy (more near a singularity, where two
+         * modes approach: float polishes them to 1e-4 rad there). */
+        const kg_real tol = KG_TOP_DEDUPE_TOL + KG_C(4.0) * (accuracy + set->accuracy[j]);
+        int same = 1;
+        for (i = 0; i < 3; ++i) {
+            same = same && KG_FABS(cos2[i] - set->cos2[j][i]) < tol &&
+                   KG_FABS(sin2[i] - set->sin2[j][i]) < tol;
+        }
+        if (same) {
+            return;
+        }
+    }
+    if (set->n >= KG_TOP_SLOTS) {
+        set->overflow = 1;
+        return;
+    }
+    paper_table1_copy(set->cos2[set->n], cos2, 3);
+    paper_table1_copy(set->sin2[set->n], sin2, 3);
+    set->det[set->n] = det;
+    set->accuracy[set->n] = accuracy;
+    set->n += 1;
+}
+
+/* Back-substitute a root theta_22 (cos c2, sin s2) and polish the pairs that nearly
+ * close D_13 (the smallest, and every one below KG_TOP_PAIR_TOL x the scale). */
+static void paper_table1_top_from_root(paper_table1_top_set *set, kg_real t2, kg_real c2, kg_real s2,
+                                  const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
+{
+    kg_real th1[2], cs1[2][2], th3[2], cs3[2][2], d13[4], dmin;
+    int k;
+    paper_table1_tg_back_substitute(c2, s2, m12, m13, m23, th1, cs1, th3, cs3, d13);
+    dmin = d13[0];
+    for (k = 1; k < 4; ++k) {
+        dmin = d13[k] < dmin ? d13[k] : dmin;
+    }
+    for (k = 0; k < 4; ++k) {
+        const int a = k / 2, b = k % 2;
+        kg_real th2[3], cos2[3], sin2[3], det, acc;
+        if (!(d13[k] <= dmin || d13[k] <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)) {
+            continue;
+        }
+        th2[0] = th1[a];
+        th2[1] = t2;
+        th2[2] = th3[b];
+        cos2[0] = cs1[a][0];
+        sin2[0] = cs1[a][1];
+        cos2[1] = c2;
+        sin2[1] = s2;
+        cos2[2] = cs3[b][0];
+        sin2[2] = cs3[b][1];
+        if (paper_table1_finite(th2, 3) && paper_table1_top_polish(set, th2, cos2, sin2, &det, &acc)) {
+            paper_table1_top_keep(set, cos2, sin2, det, acc);
+        }
+    }
+}
+
+/* Every real mode of active angles theta1 (NumPy: _top_candidates): P(x2) from the
+ * derived kernels, its real roots by the derivative cascade (critical points where P
+ * nearly touches zero included: two modes sharing nearly one theta_22), the root at
+ * x2 = inf (theta_22 = OFFSET + pi) when P's leading coefficient nearly vanishes, then
+ * back-substitution, polish, test and dedupe. */
+static int paper_table1_top_candidates(const kg_real theta1[3], paper_table1_top_set *set, paper_table1_fail *fail)
+{
+    kg_real m12[9], m13[9], m23[9];
+#ifdef KG_USE_FLOAT
+    kg_real phi[KG_TG_MAX_CANDIDATES], cs[KG_TG_MAX_CANDIDATES][2];
+#else
+    kg_real e12[9], e13[9], e23[9], R[25], coeffs[TOP_POLY_DEGREE + 1], roots[TOP_POLY_DEGREE];
+    kg_real scale = KG_C(0.0);
+    int pass;
+#endif
+    int status, n_roots, k, i;
+    set->n = 0;
+    set->overflow = 0;
+    status = paper_table1_check_top_inputs(theta1, 0, fail);
+    if (status != PAPER_TABLE1_OK) {
+        return status;
+    }
+    for (i = 0; i < 3; ++i) {
+        set->cos1[i] = KG_COS(theta1[i]);
+        set->sin1[i] = KG_SIN(theta1[i]);
+    }
+    paper_table1_k_top_pair_forms(set->cos1, set->sin1, m12, m13, m23);
+#ifdef KG_USE_FLOAT
+    /* Float: starts from the theta_22 scan of the back-substituted branches (the file
+     * top_global.c says why not P's roots). */
+    n_roots = paper_table1_tg_scan(m12, m13, m23, phi, cs, &set->overflow);
+    for (k = 0; k < n_roots; ++k) {
+        paper_table1_top_from_root(set, phi[k], cs[k][0], cs[k][1], m12, m13, m23);
+    }
+#else
+    paper_table1_k_top_biquadratic(set->cos1, set->sin1, e12, e13, e23);
+    paper_table1_k_top_resultant_x1(e12, e13, R);
+    if (paper_table1_tg_coefficients(R, e23, TOP_ROTATE_T, coeffs)) {
+        for (i = 0; i <= TOP_POLY_DEGREE; ++i) {
+            scale = KG_FABS(coeffs[i]) > scale ? KG_FABS(coeffs[i]) : scale;
+        }
+    }
+    if (!(scale >= KG_SINGULAR_TOL) || !paper_table1_finite(coeffs, TOP_POLY_DEGREE + 1)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_SINGULAR, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    /* Roots in u = tan(theta_22 / 2) (the resultant turned by -OFFSET: the modes' theta_22
+     * lie around +-pi/2 .. +-pi, the roots near |u| = 1): those in [-1, 1], then those
+     * of the reverse y^16 Q(1/y), u = 1 / y; y = 0 is the root theta_22 = pi. Q is known
+     * best on the unit circle (its values there give it). Roots the finder could not
+     * certify are still candidates: the polish decides. */
+    for (pass = 0; pass < 2; ++pass) {
+        if (pass == 1) {
+            for (i = 0; i < (TOP_POLY_DEGREE + 1) / 2; ++i) {
+                const kg_real t = coeffs[i];
+                coeffs[i] = coeffs[TOP_POLY_DEGREE - i];
+                coeffs[TOP_POLY_DEGREE - i] = t;
+            }
+        }
+        n_roots = 0;
+        (void)paper_table1_t_real_roots_cascade(coeffs, roots, &n_roots);
+        for (k = 0; k < n_roots; ++k) {
+            /* theta_22 = 2 atan(u): cos/sin rational in u (pass 0) or y = 1/u. */
+            const kg_real u = roots[k], w = KG_C(1.0) / (KG_C(1.0) + u * u);
+            const kg_real c2 = (pass == 0 ? KG_C(1.0) - u * u : u * u - KG_C(1.0)) * w;
+            const kg_real s2 = KG_C(2.0) * u * w;
+            if (isfinite(u) && (pass == 0 || KG_FABS(u) < KG_C(1.0))) {
+                paper_table1_top_from_root(set, KG_ATAN2(s2, c2), c2, s2, m12, m13, m23);
+            }
+        }
+    }
+#endif
+    if (set->overflow) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_SINGULAR, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    if (set->n == 0) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_UNREACHABLE, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    return PAPER_TABLE1_OK;
+}
+
+/* Mode j's pose6 (psi_z on its principal branch), limit terms and whether it is the
+ * working mode (docs/conventions.md top rules 1-4, on the kernel's own psi_z). */
+static int paper_table1_top_mode_pose(const paper_table1_top_set *set, int j, kg_real pose6[6],
+                                 paper_table1_top_terms *limits)
+{
+    kg_real knee[3], s_above[3], cos_sum[1];
+    int i, mode;
+    paper_table1_k_top_fk_terms(set->cos1, set->sin1, set->cos2[j], set->sin2[j], pose6, knee,
+                           s_above, limits->cos_tilt, limits->link_c, cos_sum);
+    mode = pose6[2] > KG_C(0.0) && KG_FABS(pose6[5]) < KG_C(0.5) * KG_PI &&
+           cos_sum[0] > KG_C(0.0) && set->det[j] * HOME_DET_TOP_SIGN > KG_C(0.0);
+    for (i = 0; i < 3; ++i) {
+        mode = mode && knee[i] > KG_C(0.0) && s_above[i] > KG_C(0.0);
+    }
+    /* R_x(a + pi) R_y(pi - b) R_z(c + pi) = R_x(a) R_y(b) R_z(c): the other Euler triple
+     * of the same rotation where |psi_z| > pi/2 (rule 3's principal branch). */
+    if (KG_FABS(pose6[5]) > KG_C(0.5) * KG_PI) {
+        pose6[3] = paper_table1_wrap(pose6[3] + KG_PI);
+        pose6[4] = paper_table1_wrap(KG_PI - pose6[4]);
+        pose6[5] = paper_table1_wrap(pose6[5] + KG_PI);
+    }
+    return mode;
+}
+
+int paper_table1_top_fk_all(const kg_real theta1[3], kg_real poses[PAPER_TABLE1_TOP_MODES][3],
+                      kg_real theta2[PAPER_TABLE1_TOP_MODES][3], kg_real accuracy[PAPER_TABLE1_TOP_MODES],
+                      int *n_modes, paper_table1_fail *fail)
+{
+    paper_table1_top_set set;
+    int j, i;
+    const int status = paper_table1_top_candidates(theta1, &set, fail);
+    if (status != PAPER_TABLE1_OK) {
+        return status;
+    }
+    for (j = 0; j < set.n; ++j) {
+        kg_real pose6[6];
+        paper_table1_top_terms limits;
+        (void)paper_table1_top_mode_pose(&set, j, pose6, &limits);
+        paper_table1_copy(poses[j], pose6 + 2, 3);
+        for (i = 0; theta2 != 0 && i < 3; ++i) {
+            theta2[j][i] = KG_ATAN2(set.sin2[j][i], set.cos2[j][i]);
+        }
+        if (accuracy != 0) {
+            accuracy[j] = set.accuracy[j];
+        }
+    }
+    if (n_modes != 0) {
+        *n_modes = set.n;
+    }
+    return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
+}
+
+/* (q_x, q_y, q_z, psi_x, psi_y, psi_z) of a top pose with psi_z = atan(...), the
+ * principal branch of Eq. 15 whatever the sign of cos psi_x + cos psi_y (NumPy:
+ * _top_pose6_principal): a previous state in the form the modes are compared in. */
+static void paper_table1_top_pose6_principal(const kg_real pose[3], kg_real pose6[6])
+{
+    const kg_real sx = KG_SIN(pose[1]), cx = KG_COS(pose[1]);
+    const kg_real sy = KG_SIN(pose[2]), cy = KG_COS(pose[2]);
+    kg_real yaw[1], q[2];
+    yaw[0] = KG_ATAN(-sx * sy / (cx + cy));
+    if (!isfinite(yaw[0])) {
+        yaw[0] = KG_C(0.5) * KG_PI;
+    }
+    paper_table1_k_top_parasitic_q(pose, yaw, q);
+    pose6[0] = q[0];
+    pose6[1] = q[1];
+    pose6[2] = pose[0];
+    pose6[3] = pose[1];
+    pose6[4] = pose[2];
+    pose6[5] = yaw[0];
+}
+
+/* docs/conventions.md's top metric |dq|^2 + (r_c dpsi)^2, angles wrapped. */
+static kg_real paper_table1_top_distance(const kg_real a[6], const kg_real b[6])
+{
+    kg_real s = KG_C(0.0);
+    int i;
+    for (i = 0; i < 3; ++i) {
+        const kg_real dq = a[i] - b[i], dpsi = METRIC_R_C * paper_table1_wrap(a[3 + i] - b[3 + i]);
+        s += dq * dq + dpsi * dpsi;
+    }
+    return s;
+}
+
+/* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
+ * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric.
+ * Then the chosen mode's tilt and cone limits. */
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail)
 {
-    kg_real seed[3], theta2[3], out[6], prev_theta[6];
-    paper_table1_top_terms limits;
-    paper_table1_solved sv;
-    int status, mode, iters;
+    paper_table1_top_set set;
+    paper_table1_top_terms limits, best_limits;
+    kg_real prev6[6], out[6], best[6], best_score = (kg_real)INFINITY;
+    int j, status, count = 0, chosen = -1;
     static const int lengths[3] = {1, 0, 0};
-    if (previous != 0 && !paper_table1_previous_ok(previous, lengths)) {
-        /* A bad previous state: a NaN seed, BAD_INPUT after theta1's checks (as NumPy). */
-        seed[0] = seed[1] = seed[2] = (kg_real)NAN;
-    } else if (previous != 0) {
-        /* The seed: passive angles of the previous pose, the estimate when its IK fails. */
-        if (paper_table1_top_ik_full(previous, prev_theta, 0) == PAPER_TABLE1_OK) {
-            paper_table1_copy(seed, prev_theta + 3, 3);
+    status = paper_table1_top_candidates(theta1, &set, fail);
+    if (status != PAPER_TABLE1_OK) {
+        return status;
+    }
+    if (previous != 0) {
+        if (!paper_table1_previous_ok(previous, lengths)) {
+            return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+        paper_table1_top_pose6_principal(previous, prev6);
+    }
+    for (j = 0; j < set.n; ++j) {
+        const int mode = paper_table1_top_mode_pose(&set, j, out, &limits);
+        int take;
+        if (previous == 0) {
+            take = mode && count++ == 0;
         } else {
-            kg_real th1[3];
-            int i;
-            for (i = 0; i < 3; ++i) {
-                th1[i] = isfinite(theta1[i]) ? theta1[i] : KG_C(0.0);
-            }
-            kg_real unused_cos[3], unused_sin[3];
-            paper_table1_estimate_seed(th1, seed, unused_cos, unused_sin);
+            const kg_real score = paper_table1_top_distance(out, prev6);
+            take = score < best_score;
+            best_score = take ? score : best_score;
+        }
+        if (take) {
+            chosen = j;
+            paper_table1_copy(best, out, 6);
+            best_limits = limits;
         }
     }
-    status = paper_table1_check_top_inputs(theta1, previous != 0 ? seed : 0, fail);
-    if (status != PAPER_TABLE1_OK) {
-        return status;
-    }
-    status = paper_table1_top_joints(theta1, previous != 0 ? seed : 0, theta2, &iters, &mode, out,
-                                &limits, &sv);
-    if (status != PAPER_TABLE1_OK) {
+    if (previous == 0 && count != 1) {
+        status = count == 0 ? PAPER_TABLE1_WRONG_MODE : PAPER_TABLE1_AMBIGUOUS;
         return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    if (mode < 0) {
-        mode = paper_table1_top_in_mode(&sv, out, &limits);
-    }
-    if (!mode || !paper_table1_finite(out, 6)) {
+    if (chosen < 0 || !paper_table1_finite(best, 6)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    status = paper_table1_top_limits(&limits, fail);
+    status = paper_table1_top_limits(&best_limits, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    paper_table1_copy(pose6, out, 6);
+    paper_table1_copy(pose6, best, 6);
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
 

@@ -71,6 +71,9 @@ typedef struct paper_table1_fail {
 /* Real assembly modes the bottom FK can return: polynomial degree 4 in
  * t = tan(phi/2), plus one slot for a root at phi = pi. */
 #define PAPER_TABLE1_BOTTOM_MODES 5
+/* Real assembly modes the top FK can return: P(x2) of derived degree 16 in
+ * x2 = tan((theta_22 - offset) / 2), plus one slot for the root x2 = inf. */
+#define PAPER_TABLE1_TOP_MODES 17
 #define PAPER_TABLE1_NEWTON_MAX_ITER 50
 /* Newton from a given seed (top_fk_joints with seed, top_fk_nearest, top_fk6, fk_nearest):
  * a seed that needs more is not near a regular solution (in the target test's workspace
@@ -155,23 +158,58 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
 int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], kg_real theta2[3],
                          int *iterations, paper_table1_fail *fail);
 
-/* Top pose (q_z, psi_x, psi_y) of active angles theta1 (3): top_fk_joints with no
- * seed, then the working-mode checks (docs/conventions.md top rules 1-4), then the limits.
- * Fails: as top_fk_joints, WRONG_MODE, JOINT_LIMIT (0, TILT; leg, CONE).
+/* Every real assembly mode of the top module for active angles theta1 (3), unfiltered
+ * by the tilt and cone limits: poses[0..n-1] (q_z, psi_x, psi_y), psi_z on its principal
+ * branch |psi_z| <= pi/2 (docs/conventions.md rule 3), theta2[0..n-1] their passive
+ * angles theta_i2 in [-pi, pi] and accuracy[0..n-1] the Newton step |J^-1 D|_inf left
+ * at each [rad] (the first-order error of theta2); *n_modes >= 1. theta2, accuracy and
+ * n_modes may be NULL. The same algorithm as the NumPy backend (top_fk_modes): the
+ * derived resultant P(x2) of degree 16 from 9 complex 6x6 Sylvester determinants at
+ * roots of unity and one inverse DFT; its real roots by the derivative cascade, with
+ * every critical point where P nearly touches zero (two modes sharing nearly one
+ * theta_22) and the root x2 = inf (theta_22 = offset + pi) when P's leading
+ * coefficient nearly vanishes; theta_12, theta_32 from the bilinear pair forms; Newton
+ * on the loop closures D_ij from each start (at most 24 steps); accepted when
+ * max|D| and |J^-1 D| pass their tolerances; duplicates once. The modes come in the
+ * order of their roots x2 (ascending), not sorted by pose.
+ * Fails: BAD_INPUT, JOINT_LIMIT (leg, ACTIVE_ANGLE), SINGULAR (the elimination
+ * degenerates: P vanishes, or more distinct modes than slots), UNREACHABLE (no real
+ * mode).
  * Operations:
- *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
- *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
- *     around the kernels: 3 acos + 3 sqrt (seed), 3 sin + 3 cos per Newton solve; per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad)
+ *     top_biquadratic (1): add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_pair_forms (1): add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_resultant_x1 (1): add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
+ *     top_constraints_trig (per Newton iteration, + 1 per start): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *     top_fk_terms (per mode): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
+ *     around the kernels: 3 sin + 3 cos; 9 complex 6x6 determinants (Gaussian elimination) and a 17-point inverse DFT; the real-root cascade of degree 16; per root 1 atan, 4 atan2 + 4 acos + 6 sqrt (back-substitution); per Newton iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad); per mode 3 atan2
+ */
+int paper_table1_top_fk_all(const kg_real theta1[3], kg_real poses[PAPER_TABLE1_TOP_MODES][3],
+                      kg_real theta2[PAPER_TABLE1_TOP_MODES][3], kg_real accuracy[PAPER_TABLE1_TOP_MODES],
+                      int *n_modes, paper_table1_fail *fail);
+
+/* Top pose (q_z, psi_x, psi_y) of active angles theta1 (3): among every real mode
+ * (top_fk_all) the one satisfying docs/conventions.md's top rules 1-4, then its tilt
+ * and cone limits. Fails: as top_fk_all, WRONG_MODE (no mode satisfies the rules),
+ * AMBIGUOUS (two do), JOINT_LIMIT (0, TILT; leg, CONE).
+ * Operations:
+ *     top_biquadratic (1): add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_pair_forms (1): add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_resultant_x1 (1): add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
+ *     top_constraints_trig (per Newton iteration, + 1 per start): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *     top_fk_terms (per mode): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
+ *     around the kernels: as top_fk_all without the atan2 per mode; 1 fmod per mode beyond |psi_z| = pi/2
  */
 int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_fail *fail);
 
-/* As top_fk, Newton seeded with the passive angles of the top pose `previous` (3)
- * (the second-order estimate if its IK fails; no continuation). */
+/* The real mode nearest the top pose `previous` (3) by docs/conventions.md's metric
+ * |dq|^2 + (r_c dpsi)^2 over all six top pose values (angles wrapped, psi_z of every
+ * mode and of previous on the principal branch), among all modes, then its limits.
+ * Fails: as top_fk_all, BAD_INPUT (previous not finite or beyond 1e4 mm / 1e4 rad),
+ * JOINT_LIMIT (0, TILT; leg, CONE). */
 int paper_table1_top_fk_nearest(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],
                           paper_table1_fail *fail);
 
-/* As top_fk_nearest (previous may be NULL: home), returning all six top pose values
+/* top_fk (previous NULL) or top_fk_nearest, returning all six top pose values
  * pose6 = (q_x, q_y, q_z, psi_x, psi_y, psi_z). */
 int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
                    paper_table1_fail *fail);
@@ -196,15 +234,17 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
- *     top_ik_terms (1 (seed)): add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *     top_constraints_trig (per Newton iteration): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
- *     top_fk_terms (1, 2 after a continuation): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
+ *     top_biquadratic (1): add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_pair_forms (1): add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
+ *     top_resultant_x1 (1): add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
+ *     top_constraints_trig (per Newton iteration, + 1 per start): add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
+ *     top_fk_terms (per mode): add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
  *     around the kernels: as bottom_fk and top_fk
  */
 int paper_table1_fk(const kg_real q[6], kg_real pose[6], paper_table1_fail *fail);
 
-/* Pose (6) of actuators q (6): the bottom mode nearest previous[0..2], the top
- * Newton seeded from previous[3..5]. */
+/* Pose (6) of actuators q (6): the bottom mode nearest previous[0..2], the top mode
+ * nearest previous[3..5] (bottom_fk_nearest, top_fk_nearest). */
 int paper_table1_fk_nearest(const kg_real q[6], const kg_real previous[6], kg_real pose[6],
                       paper_table1_fail *fail);
 
@@ -274,11 +314,12 @@ int paper_table1_real_size(void);
  *   needle_tip              431      536    4,404       466      564    2,172
  *   jacobian              5,217    5,660   17,144     5,396    5,808   10,516
  *   singularity           1,488    1,832    9,440     1,577    1,896    4,992
- * What bounds the worst case: every loop has a fixed cap. Top Newton iterations per
- * call: at most 10 from a seed (fk_nearest, top_fk_nearest, top_fk6, top_fk_joints with
- * seed: NEWTON_SEEDED_MAX_ITER); at most 500 without one (fk, top_fk, top_fk_joints:
- * 50 from the estimate, 8 x 50 along the continuation, 50 from its end; the tail of
- * those, a search); the bottom FK's root finder and polish run bounded step counts;
+ * What bounds the worst case: every loop has a fixed cap. The top FK (top_fk_all and
+ * every top or whole-robot FK): 9 Sylvester determinants, the root cascade's bounded
+ * steps, at most 4 Newton polishes of at most 24 iterations per real root (two per
+ * root in practice). top_fk_joints: at most 10 Newton iterations from a seed
+ * (NEWTON_SEEDED_MAX_ITER), at most 500 without one (50 from the estimate, 8 x 50
+ * along the continuation, 50 from its end); the bottom FK's root finder and polish run bounded step counts;
  * Newton's sin/cos of a wild iterate (beyond 64 rad) are taken of the wrapped angle.
  * "+hostile": the worst with the adversarial rows; an input angle beyond about 200 rad
  * costs libm's exact argument reduction (some 4,000 instructions per sin/cos, M4F).

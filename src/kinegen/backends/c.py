@@ -7,9 +7,12 @@ template's semantics. ``check`` compiles the generated C and compares it with th
 NumPy module (used by ``kinegen build``).
 """
 
+import math
+
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from ..plain import c_source
 from .common import base_context
 
 NAME = "c"
@@ -139,10 +142,19 @@ PUBLIC_COSTS = {
         ("bottom_mode_terms_trig", "per root"),
     ],
     "top_ik": [("top_ik_solution", "1")],
+    "top_fk_all": [
+        ("top_biquadratic", "1"),
+        ("top_pair_forms", "1"),
+        ("top_resultant_x1", "1"),
+        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
+        ("top_fk_terms", "per mode"),
+    ],
     "top_fk": [
-        ("top_ik_terms", "1 (seed)"),
-        ("top_constraints_trig", "per Newton iteration"),
-        ("top_fk_terms", "1, 2 after a continuation"),
+        ("top_biquadratic", "1"),
+        ("top_pair_forms", "1"),
+        ("top_resultant_x1", "1"),
+        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
+        ("top_fk_terms", "per mode"),
     ],
     "ik": [
         ("bottom_ik_terms", "1"),
@@ -154,9 +166,11 @@ PUBLIC_COSTS = {
         ("bottom_from_t", "per root"),
         ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
         ("bottom_mode_terms_trig", "per root"),
-        ("top_ik_terms", "1 (seed)"),
-        ("top_constraints_trig", "per Newton iteration"),
-        ("top_fk_terms", "1, 2 after a continuation"),
+        ("top_biquadratic", "1"),
+        ("top_pair_forms", "1"),
+        ("top_resultant_x1", "1"),
+        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
+        ("top_fk_terms", "per mode"),
     ],
     "transform": [("robot_transform", "1")],
     "jacobian": [("bottom_jacobian", "1"), ("top_jacobian", "1"), ("robot_twist_map", "1")],
@@ -171,11 +185,12 @@ UNUSED_KERNELS = (
     "top_mode_terms",
     "bottom_residual",
     "top_constraints",
-    "top_pair_forms",
-    "top_biquadratic",
-    "top_resultant_x1",
-    "top_parasitic_q",
 )
+
+
+# Kernels only the double build calls (the float top FK scans theta_22 instead of
+# finding the resultant's roots): compiled #ifndef KG_USE_FLOAT.
+DOUBLE_ONLY_KERNELS = ("top_biquadratic", "top_resultant_x1")
 
 
 # Math the solvers call around the kernels (libm calls and the 3x3 solves).
@@ -185,9 +200,13 @@ SOLVER_COSTS = {
     "2 polynomial sin/cos updates of phi, 1 adjugate inverse norm (the certificate)",
     "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
     "top_ik": "none",
-    "top_fk": "3 acos + 3 sqrt (seed), 3 sin + 3 cos per Newton solve; "
-    "per iteration 1 adjugate 3x3 solve and polynomial sin/cos updates of theta_i2 "
-    "(libm beyond 0.05 rad)",
+    "top_fk_all": "3 sin + 3 cos; 9 complex 6x6 determinants (Gaussian elimination) "
+    "and a 17-point inverse DFT; the real-root cascade of degree 16; per root 1 atan, "
+    "4 atan2 + 4 acos + 6 sqrt (back-substitution); per Newton iteration 1 adjugate 3x3 "
+    "solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad); "
+    "per mode 3 atan2",
+    "top_fk": "as top_fk_all without the atan2 per mode; 1 fmod per mode beyond "
+    "|psi_z| = pi/2",
     "ik": "3 sqrt",
     "fk": "as bottom_fk and top_fk",
     "transform": "none",
@@ -239,6 +258,7 @@ def context(desc):
     ops = {k["name"]: k["ops"] for k in ctx["kernels"]}
     c = desc.constants
     ctx.update(
+        plain_top_global_c=c_source("top_global"),
         prefix=desc.name,
         PREFIX=desc.name.upper(),
         modes=c["poly_degree"] + 1,
@@ -251,6 +271,9 @@ def context(desc):
             if isinstance(v, (int, float, list))
         },
     )
+    # The C top FK (double) solves in u = tan(theta_22 / 2), x = (u + t) / (1 - t u).
+    ctx["lit"]["top_rotate_t"] = c_real(math.tan(-c["top_offset"] / 2))
+    ctx["double_only_kernels"] = DOUBLE_ONLY_KERNELS
     return ctx
 
 

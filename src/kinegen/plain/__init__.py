@@ -14,3 +14,8 @@ def python_source(name):
     lines = (HERE / f"{name}.py").read_text().splitlines()
     keep = [ln for ln in lines if not ln.startswith(("import ", "from "))]
     return "\n".join(keep).strip() + "\n"
+
+
+def c_source(name):
+    """The text of plain/<name>.c, for the C templates to inline verbatim."""
+    return (HERE / f"{name}.c").read_text().strip() + "\n"
