@@ -42,6 +42,11 @@ FLOAT_TOL = {
 # every float answer there is a true solution). Tolerated on at most this fraction.
 FLOAT_MODE_LOSS = 1e-2
 
+# Float's top FK scans theta_22 (not the resultant's roots, see plain/top_global.c) and
+# misses or merges a mode where two lie closer than it resolves: its choice then
+# differs from NumPy's (2 of these 10,000 rows measured). Tolerated on this fraction.
+FLOAT_TOP_MODE_LOSS = 1e-3
+
 pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
 
 DEFAULT_C = paths.GENERATED / "paper_table1" / "c"
@@ -111,6 +116,14 @@ def test_double_matches_numpy(setup):
     lines = []
     for name, r in report.items():
         lines.append(f"{name:18s} {r}")
+        if name == "top_fk_all":
+            # The same sets of modes (cbuild.compare_top_modes), each polished to
+            # TOP_ACCURACY_TOL = 1e-9 rad (not to rounding: a mode off the working one
+            # need not be), so its pose to about 1e-8.
+            assert r["status_mismatch"] == r["count_mismatch"] == 0, r
+            assert r["c_extra"] == r["c_missing"] == 0, r
+            assert r["max_normwise"] <= 1e-8 and r["ok_rows"] >= 0.5 * n, r
+            continue
         assert r["max_rel"] <= DOUBLE_TOL or r["max_normwise"] <= DOUBLE_TOL, (name, r)
         if name in cbuild.SEARCHES:
             # Where the actuators are the IK of a pose: identical answers and statuses.
@@ -130,7 +143,7 @@ def test_double_componentwise_on_default(default_setup):
     kin, folder, ref, tmp = default_setup
     c = cbuild.load(cbuild.compile_shared(folder, tmp), "paper_table1")
     report = cbuild.compare(c, kin, None, 0, ref=ref)
-    worst = {k: v["max_rel"] for k, v in report.items()}
+    worst = {k: v["max_rel"] for k, v in report.items() if k != "top_fk_all"}
     assert max(worst.values()) <= 5e-11, worst
     assert sum(v > DOUBLE_TOL for v in worst.values()) <= 1, worst
 
@@ -148,6 +161,8 @@ def test_float_within_measured_bounds(setup):
         lines.append(f"{name:18s} normwise {r['max_normwise']:.2e} (bound {tol:.0e}) {r}")
         assert r["max_normwise"] <= tol, (name, r)
         limit = FLOAT_MODE_LOSS * n if name.startswith(("bottom_fk", "fk")) else 0
+        if name in ("top_fk", "top_fk_nearest", "top_fk6"):
+            limit = FLOAT_TOP_MODE_LOSS * n
         if name in cbuild.SEARCHES:
             assert r["mismatch_from_ik"] <= max(limit, 1e-3 * n), (name, r)
         else:

@@ -41,6 +41,7 @@ CALLS = [
     ("transform", ["pose"]),
     ("needle_tip", ["pose"]),
     ("jacobian", ["q", "pose"]),
+    ("top_fk_all", ["q_t"]),
 ]
 
 
@@ -89,12 +90,6 @@ def _run_driver(exe, rows):
     return out
 
 
-def _fk_local(kin, q, prev=None):
-    rb = kin.bottom_fk(q[:, :3], None if prev is None else prev[:, :3])
-    rt = kin.top_fk6_local(q[:, 3:], None if prev is None else prev[:, 3:])
-    return kin._merge(rb, rt, np.concatenate([rb.value, rt.value[:, 2:5]], -1))
-
-
 def _numpy_statuses(kin, rows):
     """The NumPy backend's status for each entry of CALLS that has one (None: no status)."""
     pose, q, prev, seed = rows[:, 0:6], rows[:, 6:12], rows[:, 12:18], rows[:, 18:21]
@@ -107,14 +102,13 @@ def _numpy_statuses(kin, rows):
         "top_ik_full": kin.top_ik_full(pose[:, 3:]).status,
         ("top_fk_joints", None): kin.top_fk_joints(q[:, 3:])[2],
         ("top_fk_joints", "seed"): kin.top_fk_joints(q[:, 3:], seed)[2],
-        # The C top FK is still Newton from a seed: NumPy's same algorithm is
-        # top_fk6_local (its top_fk6 solves globally), as in cbuild's comparison.
-        "top_fk": kin.top_fk6_local(q[:, 3:]).status,
-        "top_fk_nearest": kin.top_fk6_local(q[:, 3:], prev[:, 3:]).status,
-        "top_fk6": kin.top_fk6_local(q[:, 3:], prev[:, 3:]).status,
+        "top_fk": kin.top_fk(q[:, 3:]).status,
+        "top_fk_nearest": kin.top_fk(q[:, 3:], prev[:, 3:]).status,
+        "top_fk6": kin.top_fk6(q[:, 3:], prev[:, 3:]).status,
         "ik": kin.ik(pose).status,
-        "fk": _fk_local(kin, q).status,
-        "fk_nearest": _fk_local(kin, q, prev).status,
+        "fk": kin.fk(q).status,
+        "fk_nearest": kin.fk(q, prev).status,
+        "top_fk_all": kin.top_fk_all(q[:, 3:])[2],
     }
 
 
@@ -147,17 +141,17 @@ def test_sanitizers_random_and_adversarial(tmp_path, real):
     exe = _build_driver(tmp_path, extra)
     got_random = _run_driver(exe, random)
     got_special = _run_driver(exe, special)
-    # Every status code occurs, and the special rows fail as they should.
-    assert set(np.unique(np.r_[got_random.ravel(), got_special.ravel()])) == set(range(7))
+    # Every status code but AMBIGUOUS occurs (two working modes: not on these rows).
+    assert set(np.unique(np.r_[got_random.ravel(), got_special.ravel()])) >= set(range(7))
     c = cbuild.load(cbuild.compile_shared(FOLDER, tmp_path / "lib", real=real), "paper_table1")
     for rows, got in ((random, got_random), (special, got_special)):
         ref = _shim_statuses(c, rows)
         assert np.array_equal(got, ref), np.argwhere(got != ref)[:10]
     if real == "double":
-        # The same statuses as NumPy. Top FK from an estimate is a search: on arbitrary
-        # actuator sets the two may end in different places (cbuild.SEARCHES), so the
-        # searches are compared on the special rows (home actuators with 1-3 entries
-        # replaced) and on random rows whose actuators are the IK of a pose.
+        # The same statuses as NumPy. Top FK from an estimate (top_fk_joints) is a
+        # search: on arbitrary actuator sets the two may end in different places
+        # (cbuild.SEARCHES), so it is compared on the special rows (home actuators with
+        # 1-3 entries replaced) and on random rows whose actuators are the IK of a pose.
         ik_rows = np.isfinite(
             cbuild.random_inputs(kin, np.random.default_rng(11), 1500)["q_of_pose"]
         ).all(-1)

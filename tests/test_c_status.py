@@ -201,11 +201,7 @@ def test_fk_nearest_hostile_previous_c_equals_numpy(c, kin):
     qs = _hostile_rows(rng, 3000, q, [np.nan, np.inf, 1e308, 0.0, -0.5, q[0]])
     qs[::2] = q  # half with good actuators: the previous state decides
     got = c.batch("fk_nearest", qs, prev)
-    # The C top FK is still Newton from a seed: compared with NumPy's same algorithm
-    # (top_fk6_local; NumPy's fk solves the top globally).
-    rb = kin.bottom_fk(qs[:, :3], prev[:, :3])
-    rt = kin.top_fk6_local(qs[:, 3:], prev[:, 3:])
-    ref = kin._merge(rb, rt, np.concatenate([rb.value, rt.value[:, 2:5]], -1))
+    ref = kin.fk(qs, prev)
     np.testing.assert_array_equal(got.status, ref.status)
     np.testing.assert_array_equal(got.leg, ref.leg)
     np.testing.assert_array_equal(got.limit, ref.limit)

@@ -336,21 +336,8 @@ def _numpy_cases(kin, x):
         r = kin.top_fk_joints(theta1, seed)
         return (r[1],), *r[2:]
 
-    # The C top FK is still Newton from a seed: compared with NumPy's same algorithm
-    # (top_fk6_local), not with NumPy's global solve (top_fk6).
-    def top_local(theta1, previous=None):
-        r = kin.top_fk6_local(theta1, previous)
-        return (r.value[..., 2:5],), r.status, r.leg, r.limit
-
-    def top6_local(theta1, previous=None):
-        r = kin.top_fk6_local(theta1, previous)
-        return (r.value,), r.status, r.leg, r.limit
-
-    def fk_local(q, previous=None):
-        rb = kin.bottom_fk(q[:, :3], None if previous is None else previous[:, :3])
-        rt = kin.top_fk6_local(q[:, 3:], None if previous is None else previous[:, 3:])
-        rt = kin.Result(rt.value[..., 2:5], rt.status, rt.leg, rt.limit)
-        r = kin._merge(rb, rt, np.concatenate([rb.value, rt.value], -1))
+    def top6(theta1, previous=None):
+        r = kin.top_fk6(theta1, previous)
         return (r.value,), r.status, r.leg, r.limit
 
     return {
@@ -360,13 +347,13 @@ def _numpy_cases(kin, x):
         "top_ik": ((pose[:, 3:],), res(kin.top_ik)),
         "top_ik_full": ((pose[:, 3:],), res(kin.top_ik_full)),
         "top_fk_joints": ((q[:, 3:], None), joints),
-        "top_fk": ((q[:, 3:],), top_local),
-        "top_fk_nearest": ((q[:, 3:], prev[:, 3:]), top_local),
-        "top_fk6": ((q[:, 3:], None), top6_local),
+        "top_fk": ((q[:, 3:],), res(kin.top_fk)),
+        "top_fk_nearest": ((q[:, 3:], prev[:, 3:]), res(kin.top_fk)),
+        "top_fk6": ((q[:, 3:], None), top6),
         "parasitic": ((pose[:, 3:],), plain(kin.parasitic)),
         "ik": ((pose,), res(kin.ik)),
-        "fk": ((q,), fk_local),
-        "fk_nearest": ((q, prev), fk_local),
+        "fk": ((q,), res(kin.fk)),
+        "fk_nearest": ((q, prev), res(kin.fk)),
         "transform": ((pose,), plain(kin.transform)),
         "needle_tip": ((pose,), plain(kin.needle_tip)),
         "jacobian": ((qp, pp), plain(kin.jacobian)),
@@ -376,11 +363,12 @@ def _numpy_cases(kin, x):
 
 PERTURBATION = 1e-12  # relative; rows whose NumPy answer changes under it are ill-posed
 
-# Top FK without a seed near the answer is a search (Newton from an estimate, then a
-# continuation whose stages may wander): on arbitrary actuator sets two backends that
-# round differently can end in different places. These are compared strictly only on
-# actuators that are the IK of a pose (a solution in the working mode exists there).
-SEARCHES = {"top_fk_joints", "top_fk", "top_fk_nearest", "top_fk6", "fk", "fk_nearest"}
+# Newton from an estimate without a seed near the answer (top_fk_joints) is a search
+# (an estimate, then a continuation whose stages may wander): on arbitrary actuator sets
+# two backends that round differently can end in different places. It is compared
+# strictly only on actuators that are the IK of a pose. Every other top FK solves
+# globally (all real modes, then a rule), as NumPy does.
+SEARCHES = {"top_fk_joints"}
 
 
 def _sensitive(fn, inputs, ref, rng, tries=1):
@@ -454,6 +442,7 @@ def compare(c, kin, rng, n, ref=None):
             "ill_posed": int(ill.sum()),
         }
     report["bottom_fk_all"] = _compare_all_modes(c, kin, ref["inputs"]["q"][:, :3])
+    report["top_fk_all"] = compare_top_modes(c, kin, ref["inputs"]["q"][:, 3:])
     return report
 
 
@@ -482,6 +471,55 @@ def _compare_all_modes(c, kin, d):
     }
 
 
+def _wrapped_gap(a, b):
+    """For each row of a (n, 3): the max-norm wrapped distance to the nearest row of b."""
+    if len(b) == 0:
+        return np.full(len(a), np.inf)
+    d = np.abs((a[:, None] - b[None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
+    return d.min(-1)
+
+
+def compare_top_modes(c, kin, theta1, tol=1e-7):
+    """C top_fk_all against NumPy's top_fk_modes, as sets of passive angles.
+
+    Counts rows whose status differs ("status_mismatch") or whose mode count differs
+    ("count_mismatch"), C modes with no NumPy mode within tol (rad, wrapped; "c_extra")
+    and NumPy modes with no C mode ("c_missing"). A C mode NumPy lacks that closes the
+    loop closures D_ij to TOP_RESIDUAL_TOL in NumPy's own kernel is a mode NumPy missed
+    ("numpy_missed", its row not a count mismatch), not a C error. "max_normwise": the
+    worst pose error of matched modes."""
+    b = c.batch("top_fk_all", theta1)
+    m = kin.top_fk_modes(theta1)
+    n = theta1.shape[0]
+    ok = (b.status == 0) & (m.status == 0)
+    c_count = b.values[3][:, 0]
+    out = {"status_mismatch": int((b.status != m.status).sum()), "ok_rows": int(ok.sum())}
+    counts = {"count_mismatch": 0, "c_extra": 0, "c_missing": 0, "numpy_missed": 0}
+    worst = worst_pose = 0.0
+    ct2 = b.values[1].reshape(n, -1, 3)
+    cp = b.values[0].reshape(n, -1, 3)
+    for i in np.flatnonzero(ok):
+        mine, theirs = ct2[i, : c_count[i]], m.theta2[i][m.valid[i]]
+        g1, g2 = _wrapped_gap(mine, theirs), _wrapped_gap(theirs, mine)
+        extra = g1 > tol
+        if extra.any():
+            th1 = np.broadcast_to(theta1[i], mine[extra].shape)
+            closes = np.abs(kin.top_constraints(th1, mine[extra])[0]).max(-1)
+            true = closes <= kin.TOP_RESIDUAL_TOL
+            counts["numpy_missed"] += int(true.sum())
+            counts["c_extra"] += int((~true).sum())
+            extra[extra] = ~true
+        counts["c_missing"] += int((g2 > tol).sum())
+        missed = int((g1 > tol).sum()) - int(extra.sum())
+        counts["count_mismatch"] += int(c_count[i] - missed != len(theirs))
+        worst = max(worst, float(g1[~(g1 > tol)].max(initial=0.0)))
+        for p, t in zip(cp[i, : c_count[i]][g1 <= tol], mine[g1 <= tol], strict=True):
+            j = int(np.argmin(_wrapped_gap(theirs, t[None])))
+            worst_pose = max(worst_pose, normwise_error(p[None], m.poses[i][m.valid[i]][j][None]))
+    out.update(counts, max_gap=worst, max_normwise=worst_pose, max_rel=worst_pose)
+    return out
+
+
 def check(folder, kin, rng, n):
     """``kinegen build``'s C check: compile (double) and compare every function with
     NumPy on n random rows; "failed" when an error exceeds 1e-11 (normwise) or a
@@ -500,6 +538,9 @@ def check(folder, kin, rng, n):
         mismatches = r.get("mismatch_from_ik", 0) if name in SEARCHES else r["status_mismatch"]
         out[f"{name}: max error (normwise)"] = r["max_normwise"]
         out[f"{name}: status mismatches"] = mismatches
+        if name == "top_fk_all":  # the sets of modes
+            mismatches += r["count_mismatch"] + r["c_extra"] + r["c_missing"]
+            out[f"{name}: status mismatches"] = mismatches
         failed |= r["max_normwise"] > 1e-11 or mismatches > 0
     out["failed"] = failed
     return out

@@ -32,7 +32,9 @@
 #define KG_NEWTON_SEEDED_MAX KG_CAT(KG_GEOMETRY_UC, NEWTON_SEEDED_MAX_ITER)
 #define KG_TOP_ITER_BOUND (10 * KG_NEWTON_MAX)
 #define KG_SENTINEL ((kg_real)-12345.0)
-#define KG_NFUNC 18
+#define KG_NFUNC 19
+#define KG_TOP_MODES KG_CAT(KG_GEOMETRY_UC, TOP_MODES)
+#define KG_STATUS_MAX 7 /* AMBIGUOUS, the last code */
 
 static void kg_fill(kg_real *x, int n)
 {
@@ -55,7 +57,7 @@ static void kg_expect(int status, const kg_real *x, int n)
 
 static void kg_expect_fail(int status, const KG_FN(fail) * f)
 {
-    if (status < 0 || status > 6 || f->leg < 0 || f->leg > 6 || f->limit < 0 || f->limit > 6) {
+    if (status < 0 || status > KG_STATUS_MAX || f->leg < 0 || f->leg > 6 || f->limit < 0 || f->limit > 6) {
         abort();
     }
     if (status == 0 && (f->leg != 0 || f->limit != 0)) {
@@ -84,7 +86,7 @@ static void kg_exercise(const kg_real *row, int *statuses)
         kg_fill(out, 36);           \
         s = call;                   \
         kg_expect(s, out, n_out);   \
-        if (s < 0 || s > 6) {       \
+        if (s < 0 || s > KG_STATUS_MAX) { \
             abort();                \
         }                           \
         statuses[k++] = s;          \
@@ -154,6 +156,32 @@ static void kg_exercise(const kg_real *row, int *statuses)
         if (js == 1 && s != 1) {
             abort(); /* jacobian's BAD_INPUT is non-finite input, singularity's too */
         }
+    }
+    {
+        /* top_fk_all: n_modes in 1..TOP_MODES and that many finite modes on success;
+         * nothing written on failure. */
+        kg_real tp[KG_TOP_MODES][3], tt[KG_TOP_MODES][3], ta[KG_TOP_MODES];
+        kg_fill(&tp[0][0], 3 * KG_TOP_MODES);
+        kg_fill(&tt[0][0], 3 * KG_TOP_MODES);
+        kg_fill(ta, KG_TOP_MODES);
+        n_modes = -1;
+        s = KG_FN(top_fk_all)(q + 3, tp, tt, ta, &n_modes, &f);
+        kg_expect_fail(s, &f);
+        if (s == 0) {
+            if (n_modes < 1 || n_modes > KG_TOP_MODES) {
+                abort();
+            }
+            kg_expect(0, &tp[0][0], 3 * n_modes);
+            kg_expect(0, &tt[0][0], 3 * n_modes);
+            kg_expect(0, ta, n_modes);
+        } else {
+            if (n_modes != -1) {
+                abort();
+            }
+            kg_expect(s, &tp[0][0], 3 * KG_TOP_MODES);
+            kg_expect(s, ta, KG_TOP_MODES);
+        }
+        statuses[k++] = s;
     }
 #undef KG_CALL
 #undef KG_CALL_NOFAIL
