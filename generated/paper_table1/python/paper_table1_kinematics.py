@@ -2507,30 +2507,6 @@ def top_fk6(theta1, previous=None, limits=True):
     return _finish(pick, status, leg, limit)
 
 
-def top_fk6_local(theta1, previous=None):
-    """Newton from a seed (the previous state's passive angles, else estimate_seed with a
-    continuation from home): the mode Newton reaches, checked against docs/conventions.md's rules.
-
-    The generated C's top FK is this algorithm until its global solve lands; kinegen's C
-    check compares the two. Not the module's FK: top_fk6 solves globally.
-    """
-    theta1 = _rows(theta1, "theta1", 3, "top_fk6_local")
-    previous = _rows(previous, "previous", 3, "top_fk6_local", optional=True)
-    seed = None
-    if previous is not None:
-        # A bad previous state: a NaN seed, BAD_INPUT after theta1's own checks (as C).
-        bad = ~_previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX, PREVIOUS_ANGLE_MAX)
-        prev = top_ik_full(numpy.where(bad[..., None], HOME_POSE[3:], previous))
-        guess = estimate_seed(numpy.where(numpy.isfinite(theta1), theta1, 0.0))
-        seed = numpy.where(prev.status[..., None] == OK, prev.value[..., 3:], guess)
-        seed = numpy.where(bad[..., None], numpy.nan, seed)
-    theta1, theta2, status, leg, limit = top_fk_joints(theta1, seed)
-    pose6, mode, cos_tilt, link_c = _top_terms(theta1, theta2)
-    _flag(status, leg, limit, ~mode, WRONG_MODE)
-    _flag_top_limits(status, leg, limit, cos_tilt, link_c)
-    return _finish(pose6, status, leg, limit)
-
-
 def top_distance(a6, b6):
     """docs/conventions.md's top metric |dq|^2 + (r_c dpsi)^2 over (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
     dq = a6[..., :3] - b6[..., :3]
