@@ -143,7 +143,7 @@ def test_target_matches_host(rows, which, tmp_path):
         t, h = out[name], target.host(host, name, a, b)
         n = len(h.status)
         assert len(t.status) == n and np.all(t.instructions > 0), name
-        assert set(np.unique(t.status)) <= set(range(7)), name
+        assert set(np.unique(t.status)) <= set(range(8)), name
         same = (t.status == h.status) & (t.leg == h.leg) & (t.limit == h.limit)
         ill = _ill_posed(host, name, a, b, h, eps, rng)
         both = (t.status == 0) & (h.status == 0) & ~ill

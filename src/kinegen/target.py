@@ -36,6 +36,7 @@ TARGETS = {
     "m7": {"machine": "mps2-an500", "real": "double", "cpu": "Cortex-M7 (double FPU)"},
 }
 FUNCTIONS = list(cbuild.SPECS)  # the harness's function numbers, in this order
+TOP_MODES_DEFAULT = 17  # TOP_POLY_DEGREE + 1: the top resultant's degree is 16 for every geometry
 QEMU = "qemu-system-arm"
 ARM_CC = "arm-none-eabi-gcc"
 TIMEOUT = 600.0  # seconds of host time for one qemu run
@@ -58,10 +59,12 @@ def missing_tools():
     return [t for t in (ARM_CC, QEMU, "make") if shutil.which(t) is None]
 
 
-def outputs(name, modes):
-    """Number of kg_real values the harness writes for function ``name``."""
+def outputs(name, modes, top_modes=TOP_MODES_DEFAULT):
+    """Number of kg_real values the harness writes for function ``name``; ``modes``,
+    ``top_modes``: the geometry's BOTTOM_MODES and TOP_MODES."""
     sizes = [s for _, s in cbuild.SPECS[name][1]]
-    return sum(modes * int(s[2:]) if s.startswith("M*") else int(s) for s in sizes)
+    scale = {"M": modes, "T": top_modes}
+    return sum(scale[s[0]] * int(s[2:]) if s[:2] in ("M*", "T*") else int(s) for s in sizes)
 
 
 def build(c_folder, out_dir, target="m4", opt="-O2"):
@@ -251,6 +254,7 @@ def calls(kin, rows, tracking=None):
         "top_ik": (pose[:, 3:], None),
         "top_ik_full": (pose[:, 3:], None),
         "top_fk_joints": (q[:, 3:], None),
+        "top_fk_all": (q[:, 3:], None),
         "top_fk": (q[:, 3:], None),
         "top_fk_nearest": (q[:, 3:], prev[:, 3:]),
         "top_fk6": (q[:, 3:], prev[:, 3:]),

@@ -45,10 +45,13 @@
 
 enum {
     F_BOTTOM_IK, F_BOTTOM_FK_ALL, F_BOTTOM_FK, F_BOTTOM_FK_NEAREST, F_TOP_IK, F_TOP_IK_FULL,
-    F_TOP_FK_JOINTS, F_TOP_FK, F_TOP_FK_NEAREST, F_TOP_FK6, F_PARASITIC, F_IK, F_FK,
-    F_FK_NEAREST, F_TRANSFORM, F_NEEDLE_TIP, F_JACOBIAN, F_SINGULARITY, F_COUNT
+    F_TOP_FK_JOINTS, F_TOP_FK_ALL, F_TOP_FK, F_TOP_FK_NEAREST, F_TOP_FK6, F_PARASITIC, F_IK,
+    F_FK, F_FK_NEAREST, F_TRANSFORM, F_NEEDLE_TIP, F_JACOBIAN, F_SINGULARITY, F_COUNT
 };
-static const int kg_outputs[F_COUNT] = {3, 3 * M + 1, 3, 3, 3, 6, 4, 3, 3, 6, 3, 6, 6, 6, 16, 3, 76, 4};
+#define T PAPER_TABLE1_TOP_MODES
+static const int kg_outputs[F_COUNT] = {3, 3 * M + 1, 3, 3, 3, 6, 4, 7 * T + 1, 3, 3, 6, 3, 6,
+                                        6, 6, 16, 3, 76, 4};
+#define KG_MAX_OUTPUTS (7 * T + 1)
 
 /* Wait for a SysTick edge: the counter value just after it. */
 static inline uint32_t kg_sync(void)
@@ -128,6 +131,13 @@ static int kg_run(int fn, const kg_real *a, const kg_real *b, kg_real *out, pape
         KG_TIMED(*count, s = paper_table1_top_fk_joints(a, b, out, &n, f));
         out[3] = (kg_real)n;
         break;
+    case F_TOP_FK_ALL:
+        KG_TIMED(*count, s = paper_table1_top_fk_all(a, (kg_real(*)[3])out, (kg_real(*)[3])(out + 3 * T),
+                                                out + 6 * T, &n, f));
+        if (s == PAPER_TABLE1_OK) {
+            out[7 * T] = (kg_real)n;
+        }
+        break;
     case F_TOP_FK: KG_TIMED(*count, s = paper_table1_top_fk(a, out, f)); break;
     case F_TOP_FK_NEAREST: KG_TIMED(*count, s = paper_table1_top_fk_nearest(a, b, out, f)); break;
     case F_TOP_FK6: KG_TIMED(*count, s = paper_table1_top_fk6(a, b, out, f)); break;
@@ -163,7 +173,7 @@ static int kg_rows(const char *in_path, const char *out_path)
         return 1;
     }
     while (fread(&row, sizeof row, 1, in) == 1) {
-        kg_real values[80];
+        kg_real values[KG_MAX_OUTPUTS > 80 ? KG_MAX_OUTPUTS : 80];
         int32_t head[4];
         paper_table1_fail f = {0, 0}; /* as the host shim (cbuild) */
         int i, k;
@@ -172,7 +182,7 @@ static int kg_rows(const char *in_path, const char *out_path)
             return 1;
         }
         k = kg_outputs[row.fn];
-        for (i = 0; i < 80; ++i) {
+        for (i = 0; i < (int)(sizeof values / sizeof values[0]); ++i) {
             values[i] = (kg_real)NAN;
         }
         head[0] = kg_run(row.fn, row.a, (row.flags & 1) ? 0 : row.b, values, &f, &head[3]);
