@@ -58,7 +58,8 @@ def lib(request, tmp_path_factory):
 
 def test_top_fk_all_equals_numpy_as_sets(lib, sample):
     robot, _, _, theta1 = sample
-    r = cbuild.compare_top_modes(lib, robot.kin, theta1, tol=1e-7 if lib.real == "double" else FLOAT_GAP)
+    tol = 1e-7 if lib.real == "double" else FLOAT_GAP
+    r = cbuild.compare_top_modes(lib, robot.kin, theta1, tol=tol)
     n = theta1.shape[0]
     print(lib.real, r)
     assert r["status_mismatch"] == 0, r

@@ -116,7 +116,8 @@ def shim_source(prefix):
             args.append(f"(in{k} != 0 ? {row} : 0)" if nullable else row)
         for k, (_, size) in enumerate(outputs):
             row = f"out{k} + ({size}) * i"
-            args.append(f"(kg_real (*)[3])({row})" if size.endswith("*3") and size[0] in "MT" else row)
+            modes3 = size.endswith("*3") and size[0] in "MT"  # kg_real poses[modes][3]
+            args.append(f"(kg_real (*)[3])({row})" if modes3 else row)
         if has_fail:
             args.append("&f")
         lines += [

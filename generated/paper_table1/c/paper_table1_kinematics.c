@@ -66,6 +66,7 @@
 #define KG_LEAD_TOL KG_C(1e-6)
 #define KG_POLISH_STEPS 6 /* float roots of the polynomial are rough: Newton finishes */
 #define KG_TRACK_STEPS 8  /* Newton from a previous state (fk_nearest) */
+#define KG_TRACK_TOL KG_C(1e-6) /* rad: a top tracking step this small is the last */
 #define KG_EPS FLT_EPSILON
 /* Top global FK (NumPy: TOP_*): float rounds P's coefficients to ~1e-6, so its roots
  * are rough starts; Newton on the loop closures finishes and the tests decide. */
@@ -85,6 +86,7 @@
 #define KG_LEAD_TOL KG_C(1e-12)
 #define KG_POLISH_STEPS 2
 #define KG_TRACK_STEPS 5
+#define KG_TRACK_TOL KG_C(1e-13)
 #define KG_EPS DBL_EPSILON
 #define KG_TOP_TOUCH_TOL KG_C(1e-2) /* near-double roots: relative imaginary part */
 #define KG_TOP_PAIR_TOL KG_C(1e-2)
@@ -142,6 +144,12 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define TOP_ROTATE_T KG_C(0.99999999999999989) /* tan(-TOP_OFFSET / 2): x = (u + t) / (1 - t u) */
 #define TOP_RESIDUAL_SCALE KG_C(265663.54913536005) /* mm^2: the size of D_ij's terms */
 #define KG_TOP_POLISH_MAX_ITER 24 /* Newton from a root converges in 3-6 steps */
+/* D's rounding error is below eps TOP_NOISE (its terms reach 4 x the scale, ~30 ops). */
+#define TOP_NOISE (KG_C(128.0) * TOP_RESIDUAL_SCALE)
+/* A joint change eta moves the pose by at most this x l_2 eta in the metric: each S joint
+ * by <= 2 l_2 eta, the platform (120-degree joints) then by |dq| <= 2 l_2 eta and
+ * r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; 32 keeps a factor 2 in hand. */
+#define TOP_POSE_PER_RAD KG_C(32.0)
 
 /* ---------------------------------------------------------------- derived kernels */
 
@@ -3919,6 +3927,101 @@ static kg_real paper_table1_top_distance(const kg_real a[6], const kg_real b[6])
     return s;
 }
 
+/* gamma: a Lipschitz constant of J = dD/dtheta_i2 in the inf-norm, from the pair forms
+ * D_ij = v_i^T M v_j (v = (1, cos, sin), v' and v'' unit vectors in the last two
+ * entries): a row's second derivatives are v_i''^T M v_j, v_i'^T M v_j' and
+ * v_i^T M v_j'', bounded by |M[1:, 0]| + s, s and |M[0, 1:]| + s (s: the spectral norm of
+ * M[1:, 1:]), and ||J(x) - J(y)||_inf <= max over rows of (|H_ii| + 2 |H_ij| + |H_jj|)
+ * ||x - y||_inf. */
+static kg_real paper_table1_top_gamma(const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
+{
+    const kg_real *ms[3] = {m12, m13, m23};
+    kg_real worst = KG_C(0.0);
+    int p;
+    for (p = 0; p < 3; ++p) {
+        const kg_real *M = ms[p];
+        const kg_real f2 = M[4] * M[4] + M[5] * M[5] + M[7] * M[7] + M[8] * M[8];
+        const kg_real dt = M[4] * M[8] - M[5] * M[7];
+        const kg_real disc = f2 * f2 - KG_C(4.0) * dt * dt;
+        const kg_real sigma = KG_SQRT(KG_C(0.5) * (f2 + KG_SQRT(disc > KG_C(0.0) ? disc : KG_C(0.0))));
+        const kg_real col = KG_SQRT(M[3] * M[3] + M[6] * M[6]);
+        const kg_real row = KG_SQRT(M[1] * M[1] + M[2] * M[2]);
+        /* 1e-6 relative: sigma's own rounding, on the safe side */
+        const kg_real g = (col + row + KG_C(4.0) * sigma) * (KG_C(1.0) + KG_C(1e-6));
+        worst = g > worst ? g : worst;
+    }
+    return worst;
+}
+
+/* The tracking fast path (NumPy: _top_tracked): Newton from the passive angles of the
+ * previous pose, certified a posteriori, answering only where it provably gives the
+ * global answer (the mode nearest previous among all). The certificate, in theta2 with
+ * the inf-norm: J, D at the iterate before the last step, beta = ||J^-1||,
+ * eta = ||step|| + beta TOP_NOISE eps (D's rounding), gamma (top_gamma); h = beta gamma
+ * eta <= 1/4 proves a root x* within eta of the returned iterate and no other within
+ * R = min(1 / (beta gamma), pi / 2) of it (pi / 2: the ball stays one on the torus).
+ * Any other mode then differs in some leg by >= R - eta, so its S joint, on a circle of
+ * radius l_2 about its knee, lies >= 2 l_2 sin((R - eta) / 2) away; and an S joint moves
+ * by at most |dq| + r_c (|dpsi_x| + |dpsi_y| + |dpsi_z|) <= 2 d (d: the metric's
+ * distance, Cauchy-Schwarz), so that mode is >= l_2 sin((R - eta) / 2) from x*'s pose.
+ * With d0 = d(previous, answer) and e = TOP_POSE_PER_RAD l_2 eta bounding the answer's
+ * own pose error, 2 (d0 + e) < l_2 sin((R - eta) / 2) leaves no other mode nearer.
+ * Returns 1 with pose6 and limits filled, else 0 (the global solve decides). */
+static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previous[3],
+                               const kg_real prev6[6], kg_real pose6[6], paper_table1_top_terms *limits)
+{
+    kg_real theta[6], cos1[3], sin1[3], cos2[3], sin2[3], D[3], J[9], det[1], step[3];
+    kg_real m12[9], m13[9], m23[9], knee[3], s_above[3], cos_sum[1];
+    kg_real beta, gamma, eta, radius, smax = KG_C(0.0), d0, e;
+    int it, i;
+    if (paper_table1_top_ik_full(previous, theta, 0) != PAPER_TABLE1_OK) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        cos1[i] = KG_COS(theta1[i]);
+        sin1[i] = KG_SIN(theta1[i]);
+        cos2[i] = KG_COS(theta[3 + i]);
+        sin2[i] = KG_SIN(theta[3 + i]);
+    }
+    for (it = 0; it < KG_TRACK_STEPS; ++it) {
+        paper_table1_k_top_constraints_trig(cos1, sin1, cos2, sin2, D, J, det);
+        if (!paper_table1_solve3(J, D, step)) {
+            return 0;
+        }
+        smax = KG_C(0.0);
+        for (i = 0; i < 3; ++i) {
+            paper_table1_step_trig(&theta[3 + i], step[i], &cos2[i], &sin2[i]);
+            smax = KG_FABS(step[i]) > smax ? KG_FABS(step[i]) : smax;
+        }
+        if (smax <= KG_TRACK_TOL) {
+            break; /* at the rounding floor: the certificate below decides */
+        }
+    }
+    paper_table1_k_top_pair_forms(cos1, sin1, m12, m13, m23);
+    gamma = paper_table1_top_gamma(m12, m13, m23);
+    beta = paper_table1_inv_norm3(J);
+    eta = smax + beta * KG_EPS * TOP_NOISE;
+    radius = KG_C(1.0) / (beta * gamma);
+    radius = radius < KG_C(0.5) * KG_PI ? radius : KG_C(0.5) * KG_PI;
+    if (!(beta * gamma * eta <= KG_C(0.25)) || !paper_table1_finite(cos2, 3) || !paper_table1_finite(sin2, 3)) {
+        return 0;
+    }
+    paper_table1_k_top_fk_terms(cos1, sin1, cos2, sin2, pose6, knee, s_above, limits->cos_tilt,
+                           limits->link_c, cos_sum);
+    if (KG_FABS(pose6[5]) > KG_C(0.5) * KG_PI) { /* the principal branch, as top_mode_pose */
+        pose6[3] = paper_table1_wrap(pose6[3] + KG_PI);
+        pose6[4] = paper_table1_wrap(KG_PI - pose6[4]);
+        pose6[5] = paper_table1_wrap(pose6[5] + KG_PI);
+    }
+    /* e's factor holds for |psi_y| <= pi / 3 (the Euler rates stay bounded). */
+    if (!paper_table1_finite(pose6, 6) || !(KG_FABS(pose6[4]) <= KG_C(1.0471975511965976))) {
+        return 0;
+    }
+    d0 = KG_SQRT(paper_table1_top_distance(pose6, prev6));
+    e = TOP_POSE_PER_RAD * L_2 * eta;
+    return KG_C(2.0) * (d0 + e) < L_2 * KG_SIN(KG_C(0.5) * (radius - eta));
+}
+
 /* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
  * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric.
  * Then the chosen mode's tilt and cone limits. */
@@ -3930,6 +4033,18 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
     kg_real prev6[6], out[6], best[6], best_score = (kg_real)INFINITY;
     int j, status, count = 0, chosen = -1;
     static const int lengths[3] = {1, 0, 0};
+    if (previous != 0 && paper_table1_check_top_inputs(theta1, 0, 0) == PAPER_TABLE1_OK &&
+        paper_table1_previous_ok(previous, lengths)) {
+        paper_table1_top_pose6_principal(previous, prev6);
+        if (paper_table1_top_tracked(theta1, previous, prev6, best, &best_limits)) {
+            status = paper_table1_top_limits(&best_limits, fail);
+            if (status != PAPER_TABLE1_OK) {
+                return status;
+            }
+            paper_table1_copy(pose6, best, 6);
+            return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+    }
     status = paper_table1_top_candidates(theta1, &set, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;

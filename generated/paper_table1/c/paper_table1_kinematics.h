@@ -204,6 +204,11 @@ int paper_table1_top_fk(const kg_real theta1[3], kg_real pose[3], paper_table1_f
 /* The real mode nearest the top pose `previous` (3) by docs/conventions.md's metric
  * |dq|^2 + (r_c dpsi)^2 over all six top pose values (angles wrapped, psi_z of every
  * mode and of previous on the principal branch), among all modes, then its limits.
+ * Fast path (tracking): Newton from previous's passive angles (at most 5 steps, 8 in
+ * float) with an a-posteriori Kantorovich certificate; it answers alone only where the
+ * certificate proves no other mode nearer previous (2 (d0 + e) < l_2 sin((R - eta)/2):
+ * d0 the distance from previous, R the certified uniqueness radius in theta_i2), else
+ * the global solve of top_fk_all decides. Both give the same mode (docs/top_fk.md).
  * Fails: as top_fk_all, BAD_INPUT (previous not finite or beyond 1e4 mm / 1e4 rad),
  * JOINT_LIMIT (0, TILT; leg, CONE). */
 int paper_table1_top_fk_nearest(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],

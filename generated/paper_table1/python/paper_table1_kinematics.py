@@ -2478,9 +2478,115 @@ def top_working_mode(theta1, theta2, pose6):
 
 def top_fk6(theta1, previous=None, limits=True):
     """top_fk with all six pose values; limits=False skips the tilt and cone tests (the
-    chosen mode is returned wherever it lies, e.g. to follow a mode beyond them)."""
+    chosen mode is returned wherever it lies, e.g. to follow a mode beyond them).
+
+    With previous, rows the tracking fast path certifies (_top_tracked: Newton from the
+    previous state, provably the global answer) skip the global solve."""
     theta1 = _rows(theta1, "theta1", 3, "top_fk6")
     previous = _rows(previous, "previous", 3, "top_fk6", optional=True)
+    if previous is None:
+        return _top_fk6_global(theta1, None, limits)
+    batch = numpy.broadcast_shapes(theta1.shape[:-1], previous.shape[:-1])
+    th1 = numpy.broadcast_to(theta1, batch + (3,)).reshape(-1, 3)
+    prev = numpy.broadcast_to(previous, batch + (3,)).reshape(-1, 3)
+    pose6, fast, cos_tilt, link_c = _top_tracked(th1, prev)
+    status, leg, limit = _new_status(fast.shape)
+    if limits:
+        _flag_top_limits(status, leg, limit, cos_tilt, link_c)
+    rest = ~fast
+    if rest.any():
+        r = _top_fk6_global(th1[rest], prev[rest], limits)
+        pose6[rest], status[rest], leg[rest], limit[rest] = r.value, r.status, r.leg, r.limit
+    r = _finish(pose6, status, leg, limit)
+    return Result(*(a.reshape(batch + a.shape[1:]) for a in r))
+
+
+# The tracking certificate's constants (the C backend's TOP_NOISE, TOP_POSE_PER_RAD):
+# D's rounding error is below EPS TOP_NOISE (terms up to 4 x the scale, ~30 operations);
+# a joint change eta moves the pose by at most TOP_POSE_PER_RAD L_2 eta in the metric
+# (each S joint by <= 2 L_2 eta; the 120-degree platform then by |dq| <= 2 L_2 eta and
+# r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; a factor 2 in hand).
+TOP_NOISE = 128.0 * TOP_RESIDUAL_SCALE
+TOP_POSE_PER_RAD = 32.0
+TOP_TRACK_TOL = 1e-13  # rad: a tracking step this small is the last
+
+
+def _top_gamma(m12, m13, m23):
+    """A Lipschitz constant of J = dD/dtheta_i2 (inf-norm) from the pair forms (C: top_gamma).
+
+    D_ij = v_i^T M v_j: its second derivatives are bounded by |M[1:, 0]| + s, s and
+    |M[0, 1:]| + s (s: the spectral norm of M[1:, 1:]); a row of J changes by at most
+    |H_ii| + 2 |H_ij| + |H_jj| per unit of ||dtheta||_inf."""
+    worst = 0.0
+    for M in (m12, m13, m23):
+        sub = M[..., 1:, 1:]
+        f2 = (sub**2).sum((-1, -2))
+        dt = sub[..., 0, 0] * sub[..., 1, 1] - sub[..., 0, 1] * sub[..., 1, 0]
+        sigma = numpy.sqrt(0.5 * (f2 + numpy.sqrt(numpy.maximum(f2 * f2 - 4.0 * dt * dt, 0.0))))
+        col = numpy.hypot(M[..., 1, 0], M[..., 2, 0])
+        row = numpy.hypot(M[..., 0, 1], M[..., 0, 2])
+        worst = numpy.maximum(worst, (col + row + 4.0 * sigma) * (1.0 + 1e-6))
+    return worst
+
+
+def _top_tracked(theta1, previous):
+    """The tracking fast path for rows (n, 3): (pose6, certified, cos_tilt, link_c).
+
+    Newton from the passive angles of the previous pose, certified a posteriori; a row
+    is certified only where the answer provably is the global one, the mode nearest
+    previous among all (docs/top_fk.md, "Tracking"). The Kantorovich test in theta2,
+    inf-norm, on the last step: beta = ||J^-1||, eta = ||step|| + beta EPS TOP_NOISE,
+    gamma = _top_gamma; h = beta gamma eta <= 1/4 proves a root within eta and no other
+    within R = min(1 / (beta gamma), pi / 2). Any other mode differs in some leg by
+    >= R - eta, its S joint by >= 2 L_2 sin((R - eta) / 2), so its pose by
+    >= L_2 sin((R - eta) / 2) in the metric (an S joint moves by at most twice the
+    metric's distance); 2 (d0 + e) < L_2 sin((R - eta) / 2), d0 the distance from
+    previous, e = TOP_POSE_PER_RAD L_2 eta, leaves no other mode nearer.
+    """
+    n = theta1.shape[0]
+    ok = numpy.isfinite(theta1).all(-1) & ((theta1 >= THETA_MIN) & (theta1 <= THETA_MAX)).all(-1)
+    ok &= _previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX, PREVIOUS_ANGLE_MAX)
+    safe_prev = numpy.where(ok[:, None], previous, HOME_POSE[3:])
+    prev_ik = top_ik_full(safe_prev)
+    ok &= prev_ik.status == OK
+    th1 = numpy.where(ok[:, None], theta1, HOME_ACTUATORS[3:])
+    theta2 = numpy.where(ok[:, None], prev_ik.value[:, 3:], HOME_THETA2)
+    done = ~ok
+    J = numpy.broadcast_to(numpy.eye(3), (n, 3, 3)).copy()
+    step = numpy.zeros((n, 3))
+    for _ in range(TRACK_STEPS):
+        live = numpy.flatnonzero(~done)
+        if live.size == 0:
+            break
+        D, J[live], _ = top_constraints(th1[live], theta2[live])
+        s = _solve3(J[live], D)
+        bad = ~numpy.isfinite(s).all(-1)
+        ok[live[bad]] = False
+        s = numpy.where(bad[:, None], 0.0, s)
+        theta2[live] -= s
+        step[live] = s
+        done[live] |= bad | (numpy.abs(s).max(-1) <= TOP_TRACK_TOL)
+    c1, s1 = numpy.cos(th1), numpy.sin(th1)
+    gamma = _top_gamma(*top_pair_forms(c1, s1))
+    beta = _inv_norm3(J)
+    with numpy.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        eta = numpy.abs(step).max(-1) + beta * EPS * TOP_NOISE
+        radius = numpy.minimum(1.0 / (beta * gamma), math.pi / 2)
+        ok &= beta * gamma * eta <= 0.25
+    trig = (c1, s1, numpy.cos(theta2), numpy.sin(theta2))
+    pose6, _, _, cos_tilt, link_c, _ = top_fk_terms(*trig)
+    pose6 = top_principal_branch(pose6)
+    ok &= numpy.isfinite(pose6).all(-1) & (numpy.abs(pose6[:, 4]) <= math.pi / 3)
+    prev6 = _top_pose6_principal(safe_prev)
+    with numpy.errstate(invalid="ignore"):
+        d0 = numpy.sqrt(top_distance(pose6, prev6))
+        e = TOP_POSE_PER_RAD * L_2 * eta
+        ok &= 2.0 * (d0 + e) < L_2 * numpy.sin(0.5 * (radius - eta))
+    return pose6, ok, cos_tilt, link_c
+
+
+def _top_fk6_global(theta1, previous, limits):
+    """top_fk6 by the global solve: every real mode, then the rule or the nearest."""
     modes, leg, limit, cos_tilt, link_c = _top_candidates(theta1)
     status = modes.status
     if previous is None:

@@ -205,8 +205,7 @@ SOLVER_COSTS = {
     "4 atan2 + 4 acos + 6 sqrt (back-substitution); per Newton iteration 1 adjugate 3x3 "
     "solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad); "
     "per mode 3 atan2",
-    "top_fk": "as top_fk_all without the atan2 per mode; 1 fmod per mode beyond "
-    "|psi_z| = pi/2",
+    "top_fk": "as top_fk_all without the atan2 per mode; 1 fmod per mode beyond |psi_z| = pi/2",
     "ik": "3 sqrt",
     "fk": "as bottom_fk and top_fk",
     "transform": "none",
