@@ -144,8 +144,9 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define TOP_ROTATE_T KG_C(0.99999999999999989) /* tan(-TOP_OFFSET / 2): x = (u + t) / (1 - t u) */
 #define TOP_RESIDUAL_SCALE KG_C(265663.54913536005) /* mm^2: the size of D_ij's terms */
 #define KG_TOP_POLISH_MAX_ITER 24 /* Newton from a root converges in 3-6 steps */
-/* D's rounding error is below eps TOP_NOISE (its terms reach 4 x the scale, ~30 ops). */
-#define TOP_NOISE (KG_C(128.0) * TOP_RESIDUAL_SCALE)
+/* D's rounding error is below eps TOP_NOISE: measured at most 5.3 eps x the scale (float
+ * kernel against double, 200,000 random joint sets); 16 keeps a factor 3. */
+#define TOP_NOISE (KG_C(16.0) * TOP_RESIDUAL_SCALE)
 /* A joint change eta moves the pose by at most this x l_2 eta in the metric: each S joint
  * by <= 2 l_2 eta, the platform (120-degree joints) then by |dq| <= 2 l_2 eta and
  * r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; 32 keeps a factor 2 in hand. */
@@ -4022,6 +4023,32 @@ static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previ
     return KG_C(2.0) * (d0 + e) < L_2 * KG_SIN(KG_C(0.5) * (radius - eta));
 }
 
+#ifdef KG_USE_FLOAT
+/* Passive angles of a top pose in whichever mode it lies (not only the working one, as
+ * top_ik_full): per leg the knee branch theta_i1 = +-acos(k1) - elev nearest the given
+ * theta1, and its theta_i2 = -+acos(k2) - elev (Eq. 20). Returns 0 where out of reach. */
+static int paper_table1_top_seed_of(const kg_real pose[3], const kg_real theta1[3], kg_real th2[3])
+{
+    kg_real k1[3], k2[3], elev[3], ce[3], se[3];
+    int i;
+    paper_table1_k_top_ik_terms(pose, k1, k2, elev, ce, se);
+    for (i = 0; i < 3; ++i) {
+        kg_real a1, a2;
+        if (!(KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0)) || !isfinite(elev[i])) {
+            return 0;
+        }
+        a1 = KG_ACOS(k1[i]);
+        a2 = KG_ACOS(k2[i]);
+        if (KG_FABS(paper_table1_wrap(a1 - elev[i] - theta1[i])) <= KG_FABS(paper_table1_wrap(-a1 - elev[i] - theta1[i]))) {
+            th2[i] = -a2 - elev[i];
+        } else {
+            th2[i] = a2 - elev[i];
+        }
+    }
+    return 1;
+}
+#endif
+
 /* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
  * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric.
  * Then the chosen mode's tilt and cone limits. */
@@ -4054,6 +4081,23 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
             return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
         }
         paper_table1_top_pose6_principal(previous, prev6);
+#ifdef KG_USE_FLOAT
+        {
+            /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
+             * one previous tracks is then found by Newton from previous's passive angles
+             * (as the bottom's Newton run from previous joins its roots). */
+            kg_real th2[3], c2[3], s2[3], det, acc;
+            if (paper_table1_top_seed_of(previous, theta1, th2)) {
+                for (j = 0; j < 3; ++j) {
+                    c2[j] = KG_COS(th2[j]);
+                    s2[j] = KG_SIN(th2[j]);
+                }
+                if (paper_table1_top_polish(&set, th2, c2, s2, &det, &acc)) {
+                    paper_table1_top_keep(&set, c2, s2, det, acc);
+                }
+            }
+        }
+#endif
     }
     for (j = 0; j < set.n; ++j) {
         const int mode = paper_table1_top_mode_pose(&set, j, out, &limits);

@@ -301,24 +301,25 @@ int paper_table1_real_size(void);
  * 8749 workspace rows (mean, worst) and 1186 adversarial ones (all):
  *                          Cortex-M4F float            Cortex-M7 double
  *   function              mean   worst  +hostile      mean   worst  +hostile
- *   bottom_ik               332      424    4,364       362      444    2,052
- *   bottom_fk_all         6,950   12,732   12,732     5,143    9,328    9,328
- *   bottom_fk             7,238   13,216   13,216     5,453    9,840    9,840
- *   bottom_fk_nearest     3,514   15,492   15,492     2,484   11,020   45,084
- *   top_ik                1,399    1,444    5,452     1,527    1,564    3,228
- *   top_ik_full           1,386    1,428    5,436     1,508    1,548    3,212
- *   top_fk_joints         9,807  194,404  417,252    10,811  150,060  464,204
- *   top_fk               10,007  195,180  417,260    11,007  150,724  464,212
- *   top_fk_nearest        4,910   16,420   16,788     5,469   15,584   17,860
- *   top_fk6               4,897   16,412   16,780     5,450   15,572   17,848
- *   parasitic               301      324    4,268       356      380    2,044
- *   ik                    1,724    1,876    5,740     1,917    2,036    3,568
- *   fk                   17,084  202,368  414,576    16,452  156,896  411,872
- *   fk_nearest            8,250   24,168   27,540     7,932   20,292   48,908
+ *   bottom_ik               332      424    4,364       360      444    2,048
+ *   bottom_fk_all         7,151   12,952   12,952     5,491    9,812    9,812
+ *   bottom_fk             7,438   13,436   13,436     5,802   10,328   10,328
+ *   bottom_fk_nearest     3,526   15,696   15,696     2,531   11,484   11,484
+ *   top_ik                1,399    1,444    5,452     1,524    1,564    3,228
+ *   top_ik_full           1,386    1,428    5,436     1,507    1,544    3,208
+ *   top_fk_joints         9,795  194,388  417,224    10,780  134,792  464,180
+ *   top_fk_all          204,507  410,676  410,676   222,960  477,352  477,352
+ *   top_fk              201,826  408,936  408,936   219,882  475,332  475,332
+ *   top_fk_nearest      204,699  415,176  415,176   144,307  482,716  482,716
+ *   top_fk6             204,685  415,160  415,160   144,288  482,700  482,700
+ *   parasitic               301      324    4,272       356      380    2,044
+ *   ik                    1,724    1,876    5,740     1,915    2,032    3,568
+ *   fk                  201,761  416,096  416,096   224,122  480,764  480,764
+ *   fk_nearest          200,477  417,572  417,572   146,445  484,472  484,472
  *   transform               570      676    4,544       634      732    2,336
- *   needle_tip              431      536    4,404       466      564    2,172
- *   jacobian              5,217    5,660   17,144     5,396    5,808   10,516
- *   singularity           1,488    1,832    9,440     1,577    1,896    4,992
+ *   needle_tip              431      536    4,404       467      564    2,172
+ *   jacobian              5,251    5,696   17,176     5,428    5,840   10,548
+ *   singularity           1,520    1,864    9,472     1,609    1,928    5,028
  * What bounds the worst case: every loop has a fixed cap. The top FK (top_fk_all and
  * every top or whole-robot FK): 9 Sylvester determinants, the root cascade's bounded
  * steps, at most 4 Newton polishes of at most 24 iterations per real root (two per
