@@ -113,6 +113,18 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
         ok = (got.status == 0) & (want.status == 0)
         err = np.abs(got.values[0][ok] - want.value[ok]) / np.maximum(1.0, np.abs(want.value[ok]))
         err = err.max(-1)
+        # Where C's answer differs, it may be a mode NumPy's global solve missed: then it
+        # is a true solution (its IK gives theta1 back) nearer previous than NumPy's.
+        idx = np.flatnonzero(ok)[err > tol]
+        if idx.size:
+            p6 = kin._top_pose6_principal(b[idx])
+            back = kin.top_ik(got.values[0][idx][:, 2:5])
+            true = (back.status == 0) & (np.abs(back.value - a[idx]).max(-1) < 1e-6)
+            nearer = kin.top_distance(got.values[0][idx], p6) < kin.top_distance(want.value[idx], p6)
+            missed = true & nearer
+            print(real, "NumPy missed the nearest mode on", int(missed.sum()), "rows")
+            assert missed.sum() <= 1e-3 * len(ok)
+            err[np.flatnonzero(err > tol)[missed]] = 0.0
         if real == "double":
             assert err.max() < tol, err.max()
         else:
