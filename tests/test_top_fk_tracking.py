@@ -120,7 +120,9 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
             p6 = kin._top_pose6_principal(b[idx])
             back = kin.top_ik(got.values[0][idx][:, 2:5])
             true = (back.status == 0) & (np.abs(back.value - a[idx]).max(-1) < 1e-6)
-            nearer = kin.top_distance(got.values[0][idx], p6) < kin.top_distance(want.value[idx], p6)
+            nearer = kin.top_distance(got.values[0][idx], p6) < kin.top_distance(
+                want.value[idx], p6
+            )
             missed = true & nearer
             print(real, "NumPy missed the nearest mode on", int(missed.sum()), "rows")
             assert missed.sum() <= 1e-3 * len(ok)

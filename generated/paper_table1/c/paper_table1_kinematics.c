@@ -3564,7 +3564,7 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
                        int *overflow)
 {
     const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real h[3][4], c = KG_C(1.0), s = KG_C(0.0); /* h[2]: this point, h[1], h[0]: before */
+    kg_real h[3][4] = {{KG_C(0.0)}}, c = KG_C(1.0), s = KG_C(0.0); /* h[2]: this point */
     int ok[3] = {0, 0, 0}, j, k, n = 0;
     *overflow = 0;
     for (j = 0; j <= KG_TG_SCAN + 1; ++j) { /* two more: the grid closes the circle */
