@@ -141,6 +141,8 @@ def test_target_matches_host(rows, which, tmp_path):
     lines, problems = [], []
     for name, (a, b) in calls.items():
         t, h = out[name], target.host(host, name, a, b)
+        if name == "top_fk_all":
+            t = t._replace(values=_match_modes(t.values, h.values))
         n = len(h.status)
         assert len(t.status) == n and np.all(t.instructions > 0), name
         assert set(np.unique(t.status)) <= set(range(8)), name
@@ -193,6 +195,32 @@ def test_target_matches_host(rows, which, tmp_path):
     problems += _against_header(which, out, from_ik)
     print("\n".join(lines))
     assert not problems, "\n".join(problems)
+
+
+def _match_modes(tv, hv, modes=target.TOP_MODES_DEFAULT):
+    """top_fk_all's rows with the target's modes reordered to the host's (each host mode
+    with the nearest target mode by passive angles): the list is a set, and an ulp of
+    libm can change which start reaches a mode first."""
+    tv = tv.copy()
+    for i in range(tv.shape[0]):
+        n_t, n_h = tv[i, 7 * modes], hv[i, 7 * modes]
+        if not (np.isfinite(n_t) and n_t == n_h):
+            continue
+        n = int(n_t)
+        poses, th2 = (
+            tv[i, : 3 * modes].reshape(modes, 3),
+            tv[i, 3 * modes : 6 * modes].reshape(modes, 3),
+        )
+        acc = tv[i, 6 * modes : 7 * modes]
+        ref = hv[i, 3 * modes : 6 * modes].reshape(modes, 3)[:n]
+        gap = np.abs((th2[:n, None] - ref[None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
+        order = np.argmin(gap, axis=0)  # for each host mode, the nearest target mode
+        if len(set(order.tolist())) != n:
+            continue
+        tv[i, : 3 * n] = poses[order].ravel()
+        tv[i, 3 * modes : 3 * modes + 3 * n] = th2[order].ravel()
+        tv[i, 6 * modes : 6 * modes + n] = acc[order]
+    return tv
 
 
 def _against_header(which, out, from_ik):
