@@ -17,7 +17,6 @@ ENTRIES = {
     "top_ik_full": (["pose"], [3]),
     "top_fk": (["theta1"], [3]),
     "top_fk6": (["theta1"], [3]),
-    "top_fk6_local": (["theta1"], [3]),
     "top_fk_all": (["theta1"], [3]),
     "top_fk_modes": (["theta1"], [3]),
     "top_fk_joints": (["theta1"], [3]),
