@@ -160,3 +160,28 @@ def test_fk_all_shapes(robot, shape):
     assert poses.shape == shape[:-1] + (kin.TOP_MODES, 3)
     assert valid.shape == shape[:-1] + (kin.TOP_MODES,) and status.shape == shape[:-1]
     assert (status == 0).all() and (valid.sum(-1) >= 1).all()
+
+
+# A cluster of four roots of P (eigenvalues -0.7864, -0.7832 +- 0.0021i, -0.7795): the
+# working mode's root, -0.7840, lies between the split pair's values, and top_fk said
+# WRONG_MODE for a pose that exists (found by the C double build, scipy confirms); with
+# previous 0.03 from it, fk returned another mode 0.3 away, status OK.
+CLUSTER = [0.11238285, 0.11238799, -0.07930153]
+
+
+def test_a_mode_inside_a_root_cluster_is_found(robot):
+    """Against scipy from a grid of starts: every mode listed, the working one chosen,
+    and the nearest of previous is the one near it (not a farther mode)."""
+    kin, g = robot.kin, robot.geometry
+    th1 = np.array(CLUSTER)
+    want = np.array(ref.scipy_top_modes(g, th1))
+    got = kin.top_fk_modes(th1)
+    assert _gap(want, got.theta2[got.valid]) < 1e-6
+    r = kin.top_fk(th1)
+    assert int(r.status) == kin.OK
+    true_pose = r.value
+    # the working mode is a scipy mode: its joints close the independent model's loops
+    six = kin.top_fk6(th1).value
+    assert np.abs(ref.leg_plane_offsets(ref.platform_points(g, six))).max() < 1e-8
+    r_near = kin.top_fk(th1, previous=true_pose + np.array([0.03, 0.0, 0.0]))
+    assert int(r_near.status) == kin.OK and np.abs(r_near.value - true_pose).max() < 1e-8

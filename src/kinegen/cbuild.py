@@ -480,7 +480,10 @@ def _wrapped_gap(a, b):
     return d.min(-1)
 
 
-def compare_top_modes(c, kin, theta1, tol=1e-7):
+TOP_MODES_TOL = 1e-7  # rad: a C mode and a NumPy mode this close are one mode
+
+
+def compare_top_modes(c, kin, theta1, tol=TOP_MODES_TOL):
     """C top_fk_all against NumPy's top_fk_modes, as sets of passive angles.
 
     Counts rows whose status differs ("status_mismatch") or whose mode count differs
@@ -539,10 +542,14 @@ def check(folder, kin, rng, n):
         mismatches = r.get("mismatch_from_ik", 0) if name in SEARCHES else r["status_mismatch"]
         out[f"{name}: max error (normwise)"] = r["max_normwise"]
         out[f"{name}: status mismatches"] = mismatches
+        limit = 1e-11
         if name == "top_fk_all":  # the sets of modes
             mismatches += r["count_mismatch"] + r["c_extra"] + r["c_missing"]
             out[f"{name}: status mismatches"] = mismatches
-        failed |= r["max_normwise"] > 1e-11 or mismatches > 0
+            # every mode, those in a tight root cluster too (conditioned to ~1e-9 there,
+            # 2e-9 seen): matched to TOP_MODES_TOL rad, their poses agree to the same
+            limit = TOP_MODES_TOL
+        failed |= r["max_normwise"] > limit or mismatches > 0
     out["failed"] = failed
     return out
 

@@ -1698,31 +1698,44 @@ def _real_roots(coeffs, imag_tol=ROOT_IMAG_TOL, split_pairs=False):
     rows whose leading coefficient vanishes fall back to numpy.roots on the trimmed
     polynomial, and a vanishing leading coefficient means a root at t = inf (phi = pi).
     split_pairs: a near-real pair a +- ib is returned as a + b and a - b (a near-double
-    real pair a +- d rounds to a +- i d' with d' ~ d: one Newton start per root).
+    real pair a +- d rounds to a +- i d' with d' ~ d: one Newton start per root), and
+    (..., 2 n) more slots hold a +- b/2 and a +- 2b: in a cluster of three or four real
+    roots the eigenvalues are only good to ~1e-3 of the cluster's width and a mode
+    between the split values was missed (theta1 = (0.11238, 0.11239, -0.07930)).
     """
     n = coeffs.shape[-1] - 1
     flat = coeffs.reshape(-1, n + 1)
     roots = numpy.full((flat.shape[0], n + 1), numpy.nan)  # slot n: the root at infinity
+    if split_pairs:
+        roots = numpy.full((flat.shape[0], 3 * n + 1), numpy.nan)  # + the cluster starts
     scale = numpy.abs(flat).max(-1)
     regular = numpy.abs(flat[:, 0]) > 1e-12 * scale
 
     def pick(ev):
         real = numpy.abs(ev.imag) <= imag_tol * (1.0 + numpy.abs(ev.real))
         value = ev.real + ev.imag if split_pairs else ev.real
-        return numpy.where(real, value, numpy.nan)
+        out = numpy.where(real, value, numpy.nan)
+        if split_pairs:  # the cluster's starts: only for pairs (imag != 0)
+            pair = real & (ev.imag != 0.0)
+            more = [numpy.where(pair, ev.real + f * ev.imag, numpy.nan) for f in (0.5, 2.0)]
+            out = numpy.concatenate([out, *more], -1)
+        return out
 
     if regular.any():
         c = flat[regular]
         comp = numpy.zeros((c.shape[0], n, n))
         comp[:, 0, :] = -c[:, 1:] / c[:, :1]
         comp[:, numpy.arange(1, n), numpy.arange(n - 1)] = 1.0
-        roots[regular, :n] = pick(numpy.linalg.eigvals(comp))
+        picked = pick(numpy.linalg.eigvals(comp))
+        roots[regular, :n] = picked[:, :n]
+        roots[regular, n + 1 :] = picked[:, n:]
     for r in numpy.flatnonzero(~regular & (scale > 0)):
         ev = pick(numpy.roots(flat[r]).astype(complex))
         ev = ev[numpy.isfinite(ev)]
-        roots[r, : ev.size] = ev
+        free = numpy.r_[0:n, n + 1 : roots.shape[1]]  # every slot but the one at inf
+        roots[r, free[: ev.size]] = ev
         roots[r, n] = numpy.inf
-    return roots.reshape(coeffs.shape[:-1] + (n + 1,))
+    return roots.reshape(coeffs.shape[:-1] + roots.shape[-1:])
 
 
 # A candidate's verdict after its polish (the C backend's KG_NOT_A_SOLUTION, ...).
@@ -2402,12 +2415,16 @@ def top_fk_modes(theta1):
     return _top_candidates(_rows(theta1, "theta1", 3, "top_fk_modes"))[0]
 
 
-def _top_candidates(theta1):
+def _top_candidates(theta1, extra=None):
     """TopModes of theta1 (..., 3), and leg, limit, cos_tilt, link_c per mode slot.
 
     Flat over the real roots: the polynomial's roots for every row, then only real
     roots, their kept back-substituted pairs and the polished modes go on, as flat
     (K, ...) arrays with the row of each; they fill the (..., M) slots at the end.
+    Newton also starts from estimate_seed and from ``extra`` (..., k, 3) passive angles
+    (the previous state's): where two or three modes share nearly one theta_22 the
+    roots of P are only good to ~1e-4 and a mode can be missed; a start near the mode
+    sought finds it (a start only ever adds a mode that passes the same tests).
     """
     batch = theta1.shape[:-1]
     theta1 = theta1.reshape(-1, 3)
@@ -2430,6 +2447,15 @@ def _top_candidates(theta1):
     cand, d13 = top_back_substitute(theta22, m12[row], m13[row], m23[row])  # (K, 4, 3), (K, 4)
     keep = (d13 <= d13.min(-1, keepdims=True)) | (d13 <= TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)
     row, start = numpy.repeat(row, 4)[keep.ravel()], cand[keep]
+    seeds = estimate_seed(safe)[:, None, :]
+    if extra is not None:
+        more = numpy.broadcast_to(extra, batch + extra.shape[-2:]).reshape(-1, extra.shape[-2], 3)
+        seeds = numpy.concatenate([seeds, more], 1)
+    live = (status == OK)[:, None] & numpy.isfinite(seeds).all(-1)
+    row = numpy.concatenate([row, numpy.nonzero(live)[0]])
+    start = numpy.concatenate([start, seeds[live]])
+    order = numpy.argsort(row, kind="stable")  # rows ascending, as the slots need
+    row, start = row[order], start[order]
     # Newton (Eq. 25) on the original D from each kept pair, accepted by its residual
     # and its next step (TOP_RESIDUAL_TOL, TOP_ACCURACY_TOL).
     good = numpy.isfinite(start).all(-1)
@@ -2588,7 +2614,13 @@ def _top_tracked(theta1, previous):
 
 def _top_fk6_global(theta1, previous, limits):
     """top_fk6 by the global solve: every real mode, then the rule or the nearest."""
-    modes, leg, limit, cos_tilt, link_c = _top_candidates(theta1)
+    extra = None
+    if previous is not None:  # Newton from the previous state's passive angles too
+        ok_prev = _previous_ok(previous, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX, PREVIOUS_ANGLE_MAX)
+        prev_ik = top_ik_full(numpy.where(ok_prev[..., None], previous, HOME_POSE[3:]))
+        extra = numpy.where((prev_ik.status == OK)[..., None], prev_ik.value[..., 3:], numpy.nan)
+        extra = extra[..., None, :]
+    modes, leg, limit, cos_tilt, link_c = _top_candidates(theta1, extra)
     status = modes.status
     if previous is None:
         count = modes.in_mode.sum(-1)
