@@ -3,7 +3,8 @@
     python benchmarks/bench_planning.py [time|jerk ...] [fatrop|ipopt ...] [knots ...]
     python benchmarks/bench_planning.py tasks [fatrop|ipopt ...] [knots ...]
 
-Table 1, one row per (solver, objective, knots, call): wall time of ``plan`` split
+Table 1, one row per (solver, objective, knots, call): wall time of ``plan`` (and
+its CPU time, which a loaded machine inflates less) split
 into build (problem set-up and CasADi's set-up of the NLP Functions and the solver:
 paid on the first call of a geometry, knot count and objective, then cached), solve
 (the solver's own wall time) and, within solve, eval (evaluating the NLP's functions
@@ -31,7 +32,7 @@ from kinegen.planning import PlanningError, PlanOptions, Task, default_task, pla
 from kinegen.robot import Robot
 
 HEAD = (
-    f"{'solver':6} {'obj':4} {'knots':>5} {'call':>6} {'plan s':>7} {'build s':>7} "
+    f"{'solver':6} {'obj':4} {'knots':>5} {'call':>6} {'plan s':>7} {'cpu s':>7} {'build s':>7} "
     f"{'solve s':>7} {'eval s':>6} {'iterations':>10} {'T_a s':>6} {'T_i s':>6} "
     f"{'knots dev mm':>12} {'1kHz dev mm':>11} {'v/vmax':>6} {'viol':>4}"
 )
@@ -62,19 +63,19 @@ def main(knots, objectives, solvers):
 
 def row(robot, task, opts, call, previous=None):
     head = f"{opts.solver:6} {opts.objective:4} {opts.knots:5d} {call:>6}"
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         p = plan(task, options=opts, robot=robot, previous=previous)
     except PlanningError as err:
         print(f"{head} {time.perf_counter() - t0:7.2f} failed: {err}", flush=True)
         return None
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     r = replay(p, robot, use_c=False)
     s = p.stats
     its = "+".join(str(i) for i in s["iterations_all"])
     v = max(r["approach_max_velocity_ratio_1kHz"], r["insertion_max_velocity_ratio_1kHz"])
     print(
-        f"{head} {seconds:7.2f} {s['build_seconds']:7.2f} {s['solve_seconds']:7.2f} "
+        f"{head} {seconds:7.2f} {cpu:7.2f} {s['build_seconds']:7.2f} {s['solve_seconds']:7.2f} "
         f"{s['eval_seconds']:6.2f} {its:>10} {p.approach.duration:6.3f} "
         f"{p.insertion.duration:6.3f} {r['numpy_max_line_deviation_knots_mm']:12.2e} "
         f"{r['numpy_max_line_deviation_1kHz_mm']:11.2e} {v:6.3f} "
@@ -120,9 +121,11 @@ def convergence(knots, solvers):
                     )
                     continue
                 its = "+".join(str(i) for i in p.stats["iterations_all"])
+                # refine: a plan crossing a limit between knots is made again with 2 n
+                more = f" (refined to {p.options.knots} knots)" if p.options.knots != n else ""
                 print(
                     f"{solver:6} {n:5d} {time.perf_counter() - t0:7.2f} {its:>10} "
-                    f"{p.approach.duration:6.3f} {p.insertion.duration:6.3f}  {name}",
+                    f"{p.approach.duration:6.3f} {p.insertion.duration:6.3f}  {name}{more}",
                     flush=True,
                 )
 

@@ -7,8 +7,8 @@ stages, N = 2n intervals. Per stage, in scaled units (POSE_SCALE, ACTUATOR_SCALE
   accelerations a (6) (tau = t / T of the phase), the two phase durations T_a, T_i
   (global variables, carried from stage to stage by T_{k+1} = T_k, as FATROP needs),
   and the needle's advance s along the insertion axis (mm / 10);
-- control u_k (13; the last stage 6): the pose at the knot (6), the constant jerk of
-  interval k (6) and the advance step (1).
+- control u_k (13; the last stage 6): the pose at the knot (6), the acceleration step
+  of interval k (6; its constant jerk times 1 / n) and the advance step (1).
 
 The dynamics are linear (the constant-jerk cubic, equal to the Hermite cubic of
 (q, q') at the two knots that a PVT servo drive interpolates); all the kinematics is in
@@ -166,7 +166,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         for expr, bound in ((v, vmax), (v + dt / 2 * a, vmax), (a, amax)):
             r.add(expr - bound, -np.inf, 0.0)
             r.add(expr + bound, 0.0, np.inf)
-        j, ds = u[6:12], u[12]
+        j, ds = u[6:12] * n, u[12]  # the control is the acceleration step j / n
         if insertion:
             speed = ds * n - P["speed"] / S_SCALE * Ti
             r.add(casadi.vertcat(ds, speed), [0.0, -np.inf], [np.inf, 0.0])
@@ -174,6 +174,14 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
             r.eq(ds)
         smooth = casadi.sumsqr(qs / P["amax"] * j) / n
         cost += smooth / T**5 if fixed_time else P["jerk_weight"] * smooth
+    if not fixed_time and options.solver == "fatrop":
+        # The barrier of the 36 rate rows per knot pulls T up by about mu 72 n / T
+        # (their slacks grow with T), against the objective's 1: from 50 knots on it
+        # won (FATROP's T_a + T_i wandered from 10 s to 20 s at 200 knots and it failed
+        # to come back; scaled, it converges there). Minimum time scaled by n keeps the
+        # ratio the same at every knot count. (IPOPT scales its NLP itself: scaled
+        # here, it needed 16+164 iterations at 100 knots instead of 16+41.)
+        cost = cost * n
     g, lb, ub = r.done()
     return g, cost, lb, ub
 
@@ -191,11 +199,16 @@ def _dynamics(n):
     """x_{k+1} = F(x_k, u_k): the constant-jerk cubic over one normalized interval."""
     x, u = casadi.SX.sym("x", NX), casadi.SX.sym("u", NU)
     dt = 1.0 / n
-    q, v, a, j = x[0:6], x[6:12], x[12:18], u[6:12]
+    # The control is the interval's acceleration step da = j dt, not the jerk j: with j
+    # the actuators moved by dt^3 / 6 j (1.7e-7 j at 100 knots), and FATROP, pushing the
+    # entry's and the target's rest conditions back through the stages by these
+    # coefficients, lost the accuracy of its steps (the constraint violation then fell
+    # by a few percent per full step: 150-220 iterations of crawling at 100 knots).
+    q, v, a, da = x[0:6], x[6:12], x[12:18], u[6:12]
     nxt = casadi.vertcat(
-        q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j,
-        v + dt * a + dt**2 / 2 * j,
-        a + dt * j,
+        q + dt * v + dt**2 / 2 * a + dt**2 / 6 * da,
+        v + dt * a + dt / 2 * da,
+        a + da,
         x[18:20],
         x[20] + u[12],
     )
@@ -421,6 +434,11 @@ class Staged:
             }
             if not self.fixed_time:  # always warm-started: a small barrier keeps it near
                 inner["mu_init"] = 1e-3
+                # FATROP reaches the minimum time in about 30 iterations, then crawls on
+                # the constraint violation (1e-7 -> 1e-8 took 220 of 247 iterations at 100
+                # knots, full steps along the nearly flat free roll); 1e-6 mm / rad is
+                # far below anything the replay or a drive resolves
+                inner["constr_viol_tol"] = 1e-6
             inner.update(extra)
             plugin["fatrop"] = inner
             plugin["expand"] = expand
@@ -433,6 +451,15 @@ class Staged:
                 "constr_viol_tol": 1e-10,
                 "max_iter": max_iter,
                 "mu_strategy": "adaptive",
+                # MUMPS's own row/column scalings (its defaults) of this KKT matrix (barrier
+                # terms up to 1e10 beside O(1) kinematics) spoil its inertia count: IPOPT
+                # then regularizes with delta_w up to 1e8 and crawls (minimum jerk at 50
+                # knots: 453 iterations, 470 ms each, against 16 and 30 ms without them)
+                "mumps_scaling": 0,
+                "mumps_permuting_scaling": 0,
+                # approximate minimum fill: 2 x less factorization time than MUMPS's
+                # automatic choice at 200 knots (which picks METIS there)
+                "mumps_pivot_order": 2,
             }
             inner.update(extra)
             plugin["ipopt"] = inner
@@ -477,25 +504,25 @@ class Staged:
             a[[0, -1]] = 0.0
             cols = slice(i * n, i * n + n + 1)
             P[:, cols] = B / POSE_SCALE[:, None]
-            J[:, i * n : i * n + n] = (np.diff(a, axis=0) / dt).T
+            J[:, i * n : i * n + n] = np.diff(a, axis=0).T
         # The states by the dynamics themselves (every gap closed, only the IK rows
         # off by the difference of the integrated and the blended actuators).
         X[0:6, 0] = _finite_rows(robot.kin.ik(start_pose[None]).value)[0] / ACTUATOR_SCALE
         for k in range(2 * n):
-            q, v, a, j = X[0:6, k], X[6:12, k], X[12:18, k], J[:, k]
-            X[0:6, k + 1] = q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j
-            X[6:12, k + 1] = v + dt * a + dt**2 / 2 * j
-            X[12:18, k + 1] = a + dt * j
+            q, v, a, da = X[0:6, k], X[6:12, k], X[12:18, k], J[:, k]
+            X[0:6, k + 1] = q + dt * v + dt**2 / 2 * a + dt**2 / 6 * da
+            X[6:12, k + 1] = v + dt * a + dt / 2 * da
+            X[12:18, k + 1] = a + da
         X[18], X[19] = durations
         X[20, n:] = task.progress(robot.needle_tip((P[:, n:] * POSE_SCALE[:, None]).T)) / S_SCALE
         self.initial(X, P, J)
 
     def initial(self, X, P, J=None, lam_g=None):
-        """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the jerks J
-        (6, 2n; default: those that reach each next acceleration)."""
+        """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the
+        acceleration steps J (6, 2n; default: those that reach each next acceleration)."""
         N = 2 * self.n
         if J is None:
-            J = np.diff(X[12:18], axis=1) * self.n
+            J = np.diff(X[12:18], axis=1)
         ds = np.diff(X[20])
         U = np.vstack([P[:, :N], J, ds[None]])
         XU = np.vstack([X[:, :N], U])

@@ -33,7 +33,9 @@ class PlanOptions:
       least this fraction of its home magnitude.
     max_duration: upper bound of each phase (s); a plan needing longer is refused.
     jerk_weight: weight of the normalized jerk in the minimum-time objective.
-    solver: "fatrop" (structure-exploiting, the default) or "ipopt" (MUMPS).
+    solver: "ipopt" (MUMPS, the compiled knot derivatives; the default: it converges
+      on every task and knot count measured, and its set-up is 0.1-2 s) or "fatrop"
+      (structure-exploiting; its expanded set-up takes 5-60 s per knot count).
     fallback: when FATROP fails, retry the same solve with IPOPT (``stats["fallbacks"]``).
     tolerance, max_iter: the solver's convergence tolerance and iteration bound.
     verbose: print the solver's iterations (and CasADi's warnings).
@@ -59,7 +61,7 @@ class PlanOptions:
     max_iter: int = 500
     verbose: bool = False
     expand: bool = True
-    solver: str = "fatrop"
+    solver: str = "ipopt"
     fallback: bool = True
     refine: int = 1
     solver_options: dict = field(default_factory=dict)

@@ -259,7 +259,7 @@ def _phases(problem, X, U, P):
                 (x[0:6] * AS[:, None]).T,
                 (x[6:12] * AS[:, None]).T / T,
                 (x[12:18] * AS[:, None]).T / T**2,
-                (U[6:12, i * n : i * n + n] * AS[:, None]).T / T**3,
+                (U[6:12, i * n : i * n + n] * n * AS[:, None]).T / T**3,
             )
         )
     return phases
