@@ -7,8 +7,8 @@ stages, N = 2n intervals. Per stage, in scaled units (POSE_SCALE, ACTUATOR_SCALE
   accelerations a (6) (tau = t / T of the phase), the two phase durations T_a, T_i
   (global variables, carried from stage to stage by T_{k+1} = T_k, as FATROP needs),
   and the needle's advance s along the insertion axis (mm / 10);
-- control u_k (13; the last stage 6): the pose at the knot (6), the acceleration step
-  of interval k (6; its constant jerk times 1 / n) and the advance step (1).
+- control u_k (13; the last stage 6): the pose at the knot (6), the constant jerk of
+  interval k (6) and the advance step (1).
 
 The dynamics are linear (the constant-jerk cubic, equal to the Hermite cubic of
 (q, q') at the two knots that a PVT servo drive interpolates); all the kinematics is in
@@ -37,6 +37,17 @@ ACTUATOR_SCALE = np.array([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
 S_SCALE = 10.0
 NX, NU, NU_LAST = 21, 13, 6
 SOLVERS = ("fatrop", "ipopt")
+# IPOPT from a previous solution: its multipliers, a small barrier, the point kept
+# where it is (the previous solution sits on its active bounds)
+WARM_IPOPT = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-5,
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+}
 # Parameters p, in this order: the task, the fixed durations and the option values.
 PARAMS = (
     ("start_pose", 6),
@@ -166,7 +177,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         for expr, bound in ((v, vmax), (v + dt / 2 * a, vmax), (a, amax)):
             r.add(expr - bound, -np.inf, 0.0)
             r.add(expr + bound, 0.0, np.inf)
-        j, ds = u[6:12] * n, u[12]  # the control is the acceleration step j / n
+        j, ds = u[6:12], u[12]
         if insertion:
             speed = ds * n - P["speed"] / S_SCALE * Ti
             r.add(casadi.vertcat(ds, speed), [0.0, -np.inf], [np.inf, 0.0])
@@ -199,16 +210,11 @@ def _dynamics(n):
     """x_{k+1} = F(x_k, u_k): the constant-jerk cubic over one normalized interval."""
     x, u = casadi.SX.sym("x", NX), casadi.SX.sym("u", NU)
     dt = 1.0 / n
-    # The control is the interval's acceleration step da = j dt, not the jerk j: with j
-    # the actuators moved by dt^3 / 6 j (1.7e-7 j at 100 knots), and FATROP, pushing the
-    # entry's and the target's rest conditions back through the stages by these
-    # coefficients, lost the accuracy of its steps (the constraint violation then fell
-    # by a few percent per full step: 150-220 iterations of crawling at 100 knots).
-    q, v, a, da = x[0:6], x[6:12], x[12:18], u[6:12]
+    q, v, a, j = x[0:6], x[6:12], x[12:18], u[6:12]
     nxt = casadi.vertcat(
-        q + dt * v + dt**2 / 2 * a + dt**2 / 6 * da,
-        v + dt * a + dt / 2 * da,
-        a + da,
+        q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j,
+        v + dt * a + dt**2 / 2 * j,
+        a + dt * j,
         x[18:20],
         x[20] + u[12],
     )
@@ -249,6 +255,7 @@ class Staged:
         self.lbg, self.ubg = self._bounds()
         self._build()
         self.solver = self.solver_key = None
+        self.solvers = {}
         self.x0 = np.zeros(self.nw)
         self.lam_g0 = None
         self.p = np.zeros(NP)
@@ -413,10 +420,14 @@ class Staged:
             "ng": self.ng,
         }
 
-    def configure(self, solver, tolerance, max_iter, verbose, extra, expand=False):
-        """Create the solver (once per problem and option set)."""
-        key = (solver, tolerance, max_iter, verbose, tuple(sorted(extra.items())))
+    def configure(self, solver, tolerance, max_iter, verbose, extra, expand=False, warm=False):
+        """Create the solver (once per problem and option set; kept, so that cold plans
+        and re-plans, ``warm``, do not rebuild each other's)."""
+        key = (solver, tolerance, max_iter, verbose, tuple(sorted(extra.items())), expand, warm)
         if self.solver_key == key:
+            return
+        if key in self.solvers:
+            self.solver, self.solver_key = self.solvers[key], key
             return
         plugin = {
             "print_time": False,
@@ -461,11 +472,14 @@ class Staged:
                 # automatic choice at 200 knots (which picks METIS there)
                 "mumps_pivot_order": 2,
             }
+            if warm:  # a re-plan: from the previous solution and its multipliers
+                inner.update(WARM_IPOPT)
             inner.update(extra)
             plugin["ipopt"] = inner
             plugin.update(self.derivatives["ipopt"])
             self.solver = casadi.nlpsol("staged", "ipopt", self.nlp, plugin)
         self.solver_key = key
+        self.solvers[key] = self.solver
 
     def set_task(self, task, start_pose, start_q, durations, options):
         e1, e2 = task.normals()
@@ -504,25 +518,25 @@ class Staged:
             a[[0, -1]] = 0.0
             cols = slice(i * n, i * n + n + 1)
             P[:, cols] = B / POSE_SCALE[:, None]
-            J[:, i * n : i * n + n] = np.diff(a, axis=0).T
+            J[:, i * n : i * n + n] = (np.diff(a, axis=0) / dt).T
         # The states by the dynamics themselves (every gap closed, only the IK rows
         # off by the difference of the integrated and the blended actuators).
         X[0:6, 0] = _finite_rows(robot.kin.ik(start_pose[None]).value)[0] / ACTUATOR_SCALE
         for k in range(2 * n):
-            q, v, a, da = X[0:6, k], X[6:12, k], X[12:18, k], J[:, k]
-            X[0:6, k + 1] = q + dt * v + dt**2 / 2 * a + dt**2 / 6 * da
-            X[6:12, k + 1] = v + dt * a + dt / 2 * da
-            X[12:18, k + 1] = a + da
+            q, v, a, j = X[0:6, k], X[6:12, k], X[12:18, k], J[:, k]
+            X[0:6, k + 1] = q + dt * v + dt**2 / 2 * a + dt**3 / 6 * j
+            X[6:12, k + 1] = v + dt * a + dt**2 / 2 * j
+            X[12:18, k + 1] = a + dt * j
         X[18], X[19] = durations
         X[20, n:] = task.progress(robot.needle_tip((P[:, n:] * POSE_SCALE[:, None]).T)) / S_SCALE
         self.initial(X, P, J)
 
     def initial(self, X, P, J=None, lam_g=None):
-        """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the
-        acceleration steps J (6, 2n; default: those that reach each next acceleration)."""
+        """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the jerks J
+        (6, 2n; default: those that reach each next acceleration)."""
         N = 2 * self.n
         if J is None:
-            J = np.diff(X[12:18], axis=1)
+            J = np.diff(X[12:18], axis=1) * self.n
         ds = np.diff(X[20])
         U = np.vstack([P[:, :N], J, ds[None]])
         XU = np.vstack([X[:, :N], U])

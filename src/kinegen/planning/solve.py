@@ -168,7 +168,8 @@ def staged_problem(robot, module, f, options, fixed_time):
 def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, durations, warm=None):
     """Solve the staged problem with the chosen solver; if FATROP fails, with IPOPT from
     the same start (recorded as ``fallback``). ``guess`` = (x_entry, x_target,
-    durations guess) for a cold start, or ``warm`` a previous (X, P)."""
+    durations guess) for a cold start, or ``warm`` a previous (X, P) (a start point)
+    or (X, P, lam_g) (a previous solution of this problem: a re-plan)."""
     from dataclasses import replace
 
     phases, stats = _trajectory_with(
@@ -190,6 +191,7 @@ def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, dur
 def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess, durations, warm):
     t0 = time.perf_counter()
     problem = staged_problem(robot, module, f, options, durations is not None)
+    replan = warm is not None and len(warm) == 3
     problem.configure(
         options.solver,
         options.tolerance,
@@ -197,10 +199,11 @@ def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess
         options.verbose,
         options.solver_options,
         options.expand,
+        replan,
     )
     problem.set_task(task, start_pose, start_q, durations, options)
     if warm is not None:
-        problem.initial(*warm)
+        problem.initial(warm[0], warm[1], lam_g=warm[2] if replan else None)
     else:
         x_entry, x_target, t_guess = guess
         problem.guess(robot, task, start_pose, x_entry, x_target, t_guess)
@@ -233,7 +236,8 @@ def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess
     if not ok:
         return None, stats
     X, U, P = problem.read(sol)
-    return _phases(problem, X, U, P), {**stats, "state": (X, P)}
+    lam_g = np.asarray(sol["lam_g"], dtype=float).ravel()
+    return _phases(problem, X, U, P), {**stats, "state": (X, P, lam_g)}
 
 
 def _status_text(solver, status):
@@ -259,7 +263,7 @@ def _phases(problem, X, U, P):
                 (x[0:6] * AS[:, None]).T,
                 (x[6:12] * AS[:, None]).T / T,
                 (x[12:18] * AS[:, None]).T / T**2,
-                (U[6:12, i * n : i * n + n] * n * AS[:, None]).T / T**3,
+                (U[6:12, i * n : i * n + n] * AS[:, None]).T / T**3,
             )
         )
     return phases
@@ -455,7 +459,8 @@ def _cold(robot, module, f, options, task, start_pose, start_q, x_entry, x_targe
         runs.append(stats)
         if feasible is None:
             _diagnose(*diag, slow, _failed(stats))
-        fastest, stats = _trajectory(*args, None, None, warm=stats["state"])
+        # the start point only: the multipliers belong to the minimum-jerk objective
+        fastest, stats = _trajectory(*args, None, None, warm=stats["state"][:2])
         runs.append(stats)
         if fastest is None:
             _diagnose(*diag, None, _failed(stats))
