@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from kinegen import cbuild, paths
+from kinegen.plain.linalg3 import inv_norm3, solve3
 from kinegen.robot import Robot
 
 pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
@@ -40,7 +41,7 @@ def setup(tmp_path_factory):
     r = kin.bottom_ik(pose)
     pose, d = pose[r.status == 0], r.value[r.status == 0]
     J = kin.bottom_residual(d, pose)[1] * np.array([1.0, 1.0, 1.0 / kin.METRIC_B])
-    beta = kin._inv_norm3(J)
+    beta = inv_norm3(J)
     near = (beta > 0.05) & (beta < 50.0)  # near the singularity, not on it
     q = np.c_[d[near], np.tile(kin.HOME_ACTUATORS[3:], (near.sum(), 1))]
     return kin, c, q, pose[near]
@@ -51,7 +52,7 @@ def _true_solution(kin, d, pose):
     x = pose.copy()
     for _ in range(30):
         F, J = kin.bottom_residual(d, x)
-        x = x - np.where(np.isfinite(s := kin._solve3(J, F)), s, 0.0)
+        x = x - np.where(np.isfinite(s := solve3(J, F)), s, 0.0)
     F, _ = kin.bottom_residual(d, x)
     dist = np.abs(x - pose) * np.array([1.0, 1.0, kin.METRIC_B])
     return x, dist.max(-1), np.abs(F).max(-1)

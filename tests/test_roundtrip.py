@@ -7,6 +7,7 @@ Compares: the generated NumPy IK/FK with each other, and both with kinegen.refer
 import numpy as np
 
 from kinegen import reference as ref
+from kinegen.plain.top_terms import top_pose6
 
 
 def test_ik_then_fk_recovers_10000_poses(robot, rng):
@@ -34,7 +35,7 @@ def test_fk_with_previous_recovers_poses(robot, rng):
 
     def dist(a, b):
         return kin.bottom_distance(a[:, :3], b[:, :3]) + kin.top_distance(
-            kin._top_pose6(a[:, 3:]), kin._top_pose6(b[:, 3:])
+            top_pose6(kin, a[:, 3:]), top_pose6(kin, b[:, 3:])
         )
 
     assert (dist(back, nearby) <= dist(pose, nearby) + 1e-9).all()
@@ -76,7 +77,7 @@ def test_second_geometry_round_trip(asym_robot, rng):
 
 
 def test_long_batches_run_in_blocks_with_the_same_answers(robot, rng):
-    """Batches beyond BLOCK_ROWS are solved block by block (kinematics._in_blocks): the
+    """Batches beyond BLOCK_ROWS are solved block by block (plain.results.in_blocks): the
     answers, statuses and shapes must be those of separate calls on small slices, also
     with a (..., 6) batch shape and a single previous pose broadcast over all rows."""
     kin = robot.kin

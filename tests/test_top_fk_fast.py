@@ -16,6 +16,7 @@ import pytest
 
 from kinegen import reference as ref
 from kinegen.plain import top_global
+from kinegen.plain.results import wrap
 
 # theta_i1 whose polynomial has tight root clusters: a mode there was missed by the
 # previous pipeline (default: 7 of the 8 scipy modes) or, in one batch's rounding, by
@@ -140,16 +141,17 @@ def test_capped_newton_leaves_a_fold_start(asym_robot):
     c1, s1 = np.cos(th1)[None], np.sin(th1)[None]
     m12, m13, m23 = kin.top_pair_forms(c1, s1)
     theta22 = kin.TOP_OFFSET + 2.0 * np.arctan(np.array([-0.246152808822]))
-    cand, _ = kin.top_back_substitute(theta22, m12, m13, m23)
+    cand, _ = top_global.top_back_substitute(theta22, m12, m13, m23)
     start = cand[0, :1]
     args = (kin.TOP_POLISH_MAX_ITER + 1, kin.TOP_RESIDUAL_TOL, kin.TOP_ACCURACY_TOL)
-    out, _, _, ok = kin.top_polish(kin.top_constraints_trig, c1, s1, start, *args, kin.TOP_STEP_MAX)
+    polish = top_global.top_polish
+    out, _, _, ok = polish(kin.top_constraints_trig, c1, s1, start, *args, kin.TOP_STEP_MAX)
     theirs = ref.scipy_top_modes(g, th1, grid=4)
     nearest = theirs[np.argmin(np.abs(theirs - start).max(-1))]
-    assert ok[0] and np.abs(kin._wrap(out[0]) - nearest).max() < 1e-9
+    assert ok[0] and np.abs(wrap(out[0]) - nearest).max() < 1e-9
     assert np.abs(nearest - start[0]).max() < 1e-2
-    full, _, _, ok = kin.top_polish(kin.top_constraints_trig, c1, s1, start, *args, np.inf)
-    assert not ok[0] or np.abs(kin._wrap(full[0]) - nearest).max() > 1e-3
+    full, _, _, ok = polish(kin.top_constraints_trig, c1, s1, start, *args, np.inf)
+    assert not ok[0] or np.abs(wrap(full[0]) - nearest).max() > 1e-3
 
 
 @pytest.mark.parametrize("shape", [(0, 3), (3,), (2, 3, 3)])

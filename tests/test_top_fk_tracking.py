@@ -16,6 +16,9 @@ import pytest
 
 from kinegen import cbuild, paths
 from kinegen import reference as ref
+from kinegen.plain.top_fk import top_fk6_global
+from kinegen.plain.top_terms import top_pose6_principal
+from kinegen.plain.top_tracking import top_tracked
 from kinegen.robot import Robot
 
 FOLDER = paths.GENERATED / "paper_table1" / "c"
@@ -57,17 +60,17 @@ def test_numpy_fast_path_is_the_global_answer(setup):
     # previous = the pose one tick before (the sequence's own previous point)
     prev = np.roll(path, 1, axis=0)
     prev[::30] = path[::30]
-    _, fast, _, _ = kin._top_tracked(th1, prev)
+    _, fast, _, _ = top_tracked(kin, th1, prev)
     got = kin.top_fk6(th1, prev)
-    want = kin._top_fk6_global(th1, prev, True)
+    want = top_fk6_global(kin, th1, prev, True)
     assert fast.mean() > 0.8, fast.mean()  # the fast path does answer while tracking
     np.testing.assert_array_equal(got.status, want.status)
     ok = got.status == 0
     assert np.abs(got.value[ok] - want.value[ok]).max() < 1e-7  # the global mode: to 1e-9 rad
     rng = np.random.default_rng(5)
     rows, prevs = _modes_near(kin, th1[::97], rng)
-    _, fast, _, _ = kin._top_tracked(rows, prevs)
-    got, want = kin.top_fk6(rows, prevs), kin._top_fk6_global(rows, prevs, True)
+    _, fast, _, _ = top_tracked(kin, rows, prevs)
+    got, want = kin.top_fk6(rows, prevs), top_fk6_global(kin, rows, prevs, True)
     np.testing.assert_array_equal(got.status, want.status)
     ok = got.status == 0
     assert np.abs(got.value[ok] - want.value[ok]).max() < 1e-7  # the global mode: to 1e-9 rad
@@ -89,7 +92,7 @@ def test_numpy_fast_path_declines_between_close_modes(setup):
                 rows.append(th1[::7][i])
                 prevs.append(0.5 * (poses[a] + poses[b]))
     assert len(rows) >= 10
-    _, fast, _, _ = kin._top_tracked(np.array(rows), np.array(prevs))
+    _, fast, _, _ = top_tracked(kin, np.array(rows), np.array(prevs))
     assert not fast.any()
 
 
@@ -106,7 +109,7 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
     tol = 1e-7 if real == "double" else 2e-3
     for a, b in ((th1, prev), (rows, prevs)):
         got = c.batch("top_fk6", a, b)
-        want = kin._top_fk6_global(a, b, True)
+        want = top_fk6_global(kin, a, b, True)
         same = got.status == want.status
         # float: statuses equal but where float misses a mode (test_c_backend's bound)
         assert same.mean() >= (1.0 if real == "double" else 0.999), np.flatnonzero(~same)[:5]
@@ -117,7 +120,7 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
         # is a true solution (its IK gives theta1 back) nearer previous than NumPy's.
         idx = np.flatnonzero(ok)[err > tol]
         if idx.size:
-            p6 = kin._top_pose6_principal(b[idx])
+            p6 = top_pose6_principal(kin, b[idx])
             back = kin.top_ik(got.values[0][idx][:, 2:5])
             true = (back.status == 0) & (np.abs(back.value - a[idx]).max(-1) < 1e-6)
             nearer = kin.top_distance(got.values[0][idx], p6) < kin.top_distance(

@@ -24,7 +24,9 @@ root sets (bottom_fk_all, top_fk_all) and chooses among them. Units: mm and rad.
 """
 
 import casadi
-import numpy
+
+from kinegen import plain as _plain
+from kinegen.plain import casadi_model as _casadi_model
 
 # Status codes (kinegen.status), the same numbers in every backend.
 OK = 0  # success
@@ -1486,341 +1488,185 @@ def robot_twist_map(pose):
 
 
 
-# ---------------------------------------------------------------- composed expressions
-def bottom_ik_expr(pose):
-    """Slider displacements d of the working mode (rule 1's rod sides) and disc >= 0."""
-    proj, disc = bottom_ik_terms(pose)
-    sides = casadi.DM(ROD_SIDES)
-    return proj - sides * casadi.sqrt(disc), disc
-
-
-def top_ik_expr(pose):
-    """Active and passive angles of a top pose (Eq. 20, closed form) and k1, k2."""
-    k1, k2, elev, _, _ = top_ik_terms(pose)
-    return casadi.acos(k1) - elev, -casadi.acos(k2) - elev, k1, k2
-
-
-def ik_expr(pose6):
-    d, _ = bottom_ik_expr(pose6[0:3])
-    theta1, _, _, _ = top_ik_expr(pose6[3:6])
-    return casadi.vertcat(d, theta1)
-
-
-def bottom_fk_expr(d, seed):
-    """Newton on the loop closures F(d, pose) = 0 from the seed pose."""
-    pose = seed
-    for _ in range(BOTTOM_NEWTON_STEPS):
-        F, F_pose = bottom_residual(d, pose)
-        pose = pose - casadi.solve(F_pose, F)
-    return pose, bottom_residual(d, pose)[0]
-
-
-def top_fk_expr(theta1, theta2_seed):
-    """Newton on Eq. 25 (D(theta1, theta2) = 0) from the seed passive angles.
-
-    Local: the mode Newton reaches from the seed (not the global root set of NumPy's
-    top_fk_all); the seed must lie near the wanted mode, as a previous state does.
-    """
-    theta2 = theta2_seed
-    for _ in range(TOP_NEWTON_STEPS):
-        D, D_theta2, _ = top_constraints(theta1, theta2)
-        theta2 = theta2 - casadi.solve(D_theta2, D)
-    pose6 = top_pose_from_joints(theta1, theta2)[0]
-    return pose6, theta2, top_constraints(theta1, theta2)[0]
-
-
-def fk_expr(q, seed):
-    """Pose of actuators q by Newton from the seed pose (both modules)."""
-    bottom, F = bottom_fk_expr(q[0:3], seed[0:3])
-    theta2_seed = top_ik_expr(seed[3:6])[1]
-    top6, _, D = top_fk_expr(q[3:6], theta2_seed)
-    return casadi.vertcat(bottom, top6[2:5]), casadi.vertcat(F, D)
-
-
-def limit_terms_expr(pose6):
-    """Everything a limit or the working mode constrains, as functions of the pose."""
-    d, disc = bottom_ik_expr(pose6[0:3])
-    theta1, theta2, k1, k2 = top_ik_expr(pose6[3:6])
-    psi = casadi.vertcat(pose6[4:6], top_parasitic(pose6[3:6])[0][2])
-    knee, s_above, cos_tilt, link_c = top_mode_terms(theta1, theta2, psi)
-    home_link = casadi.DM(HOME_LINK_C).reshape((3, 3)).T
-    cos_cone = casadi.sum2(link_c * home_link)
-    side, det_a, offset = bottom_mode_terms(d, pose6[0:3])
-    _, det_bx, det_bd = bottom_jacobian(d, pose6[0:3])
-    _, det_tx, det_tt = top_jacobian(theta1, pose6[3:6])
-    dets = casadi.vertcat(det_bx, det_bd, det_tx, det_tt)
-    return {
-        "d": d,
-        "theta1": theta1,
-        "disc": disc,
-        "k1": k1,
-        "k2": k2,
-        "cos_tilt": cos_tilt,
-        "cos_cone": cos_cone,
-        "knee": knee,
-        "s_above": s_above,
-        "side": side,
-        "det_a": det_a,
-        "offset": offset,
-        "dets": dets,
-    }
-
-
-def jacobian_expr(q, pose6):
-    """(J_pose, J_twist, dets) as the NumPy module's ``jacobian``."""
-    jb, db_x, db_d = bottom_jacobian(q[0:3], pose6[0:3])
-    jt, dt_x, dt_t = top_jacobian(q[3:6], pose6[3:6])
-    zero = casadi.SX.zeros(3, 3) if isinstance(q, casadi.SX) else casadi.MX.zeros(3, 3)
-    j_pose = casadi.vertcat(casadi.horzcat(jb, zero), casadi.horzcat(zero, jt))
-    j_twist = casadi.mtimes(robot_twist_map(pose6)[0], j_pose)
-    return j_pose, j_twist, casadi.vertcat(db_x, db_d, dt_x, dt_t)
-
-
 # ---------------------------------------------------------------- casadi.Function objects
-def _sym(name, n):
-    return casadi.SX.sym(name, n)
-
-
-def _function(name, inputs, outputs, doc=""):
-    """A Function from {name: SX} dicts, keeping the order and the names."""
-    return casadi.Function(
-        name, list(inputs.values()), list(outputs.values()), list(inputs), list(outputs)
-    )
-
-
 def kernel_functions():
     """One Function per derived kernel, named after it, ports named as in the kernel."""
     out = {}
     ins = {
-        "pose": _sym("pose", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = bottom_ik_terms(*ins.values())
     names = ["proj", "disc", ]
-    out["bottom_ik_terms"] = _function("bottom_ik_terms", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_ik_terms"] = _casadi_model.named_function("bottom_ik_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
+        "d": _casadi_model.sym("d", 3),
     }
     outs = bottom_poly(*ins.values())
     names = ["coeffs", "content", ]
-    out["bottom_poly"] = _function("bottom_poly", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_poly"] = _casadi_model.named_function("bottom_poly", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "tan_half": _sym("tan_half", 1),
+        "d": _casadi_model.sym("d", 3),
+        "tan_half": _casadi_model.sym("tan_half", 1),
     }
     outs = bottom_from_t(*ins.values())
     names = ["num", "den", ]
-    out["bottom_from_t"] = _function("bottom_from_t", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_from_t"] = _casadi_model.named_function("bottom_from_t", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "pose": _sym("pose", 3),
+        "d": _casadi_model.sym("d", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = bottom_residual(*ins.values())
     names = ["F", "F_pose", ]
-    out["bottom_residual"] = _function("bottom_residual", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_residual"] = _casadi_model.named_function("bottom_residual", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "pose_cs": _sym("pose_cs", 4),
+        "d": _casadi_model.sym("d", 3),
+        "pose_cs": _casadi_model.sym("pose_cs", 4),
     }
     outs = bottom_residual_trig(*ins.values())
     names = ["F", "F_pose", ]
-    out["bottom_residual_trig"] = _function("bottom_residual_trig", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_residual_trig"] = _casadi_model.named_function("bottom_residual_trig", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "pose": _sym("pose", 3),
+        "d": _casadi_model.sym("d", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = bottom_mode_terms(*ins.values())
     names = ["side", "det_a", "offset", ]
-    out["bottom_mode_terms"] = _function("bottom_mode_terms", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_mode_terms"] = _casadi_model.named_function("bottom_mode_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "pose_cs": _sym("pose_cs", 4),
+        "d": _casadi_model.sym("d", 3),
+        "pose_cs": _casadi_model.sym("pose_cs", 4),
     }
     outs = bottom_mode_terms_trig(*ins.values())
     names = ["side", "det_a", "offset", ]
-    out["bottom_mode_terms_trig"] = _function("bottom_mode_terms_trig", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_mode_terms_trig"] = _casadi_model.named_function("bottom_mode_terms_trig", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "d": _sym("d", 3),
-        "pose": _sym("pose", 3),
+        "d": _casadi_model.sym("d", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = bottom_jacobian(*ins.values())
     names = ["J", "det_pose", "det_d", ]
-    out["bottom_jacobian"] = _function("bottom_jacobian", ins, dict(zip(names, outs, strict=True)))
+    out["bottom_jacobian"] = _casadi_model.named_function("bottom_jacobian", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = top_parasitic(*ins.values())
     names = ["parasitic", ]
-    out["top_parasitic"] = _function("top_parasitic", ins, dict(zip(names, outs, strict=True)))
+    out["top_parasitic"] = _casadi_model.named_function("top_parasitic", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 3),
-        "yaw": _sym("yaw", 1),
+        "pose": _casadi_model.sym("pose", 3),
+        "yaw": _casadi_model.sym("yaw", 1),
     }
     outs = top_parasitic_q(*ins.values())
     names = ["q", ]
-    out["top_parasitic_q"] = _function("top_parasitic_q", ins, dict(zip(names, outs, strict=True)))
+    out["top_parasitic_q"] = _casadi_model.named_function("top_parasitic_q", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = top_ik_terms(*ins.values())
     names = ["k1", "k2", "elev", "cos_elev", "sin_elev", ]
-    out["top_ik_terms"] = _function("top_ik_terms", ins, dict(zip(names, outs, strict=True)))
+    out["top_ik_terms"] = _casadi_model.named_function("top_ik_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "theta1": _sym("theta1", 3),
-        "theta2": _sym("theta2", 3),
+        "theta1": _casadi_model.sym("theta1", 3),
+        "theta2": _casadi_model.sym("theta2", 3),
     }
     outs = top_constraints(*ins.values())
     names = ["D", "D_theta2", "det", ]
-    out["top_constraints"] = _function("top_constraints", ins, dict(zip(names, outs, strict=True)))
+    out["top_constraints"] = _casadi_model.named_function("top_constraints", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "theta1": _sym("theta1", 3),
-        "theta2": _sym("theta2", 3),
+        "theta1": _casadi_model.sym("theta1", 3),
+        "theta2": _casadi_model.sym("theta2", 3),
     }
     outs = top_pose_from_joints(*ins.values())
     names = ["pose6", ]
-    out["top_pose_from_joints"] = _function("top_pose_from_joints", ins, dict(zip(names, outs, strict=True)))
+    out["top_pose_from_joints"] = _casadi_model.named_function("top_pose_from_joints", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "theta1": _sym("theta1", 3),
-        "theta2": _sym("theta2", 3),
-        "psi": _sym("psi", 3),
+        "theta1": _casadi_model.sym("theta1", 3),
+        "theta2": _casadi_model.sym("theta2", 3),
+        "psi": _casadi_model.sym("psi", 3),
     }
     outs = top_mode_terms(*ins.values())
     names = ["knee", "s_above", "cos_tilt", "link_c", ]
-    out["top_mode_terms"] = _function("top_mode_terms", ins, dict(zip(names, outs, strict=True)))
+    out["top_mode_terms"] = _casadi_model.named_function("top_mode_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "theta1": _sym("theta1", 3),
-        "pose": _sym("pose", 3),
+        "theta1": _casadi_model.sym("theta1", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = top_jacobian(*ins.values())
     names = ["J", "det_pose", "det_theta", ]
-    out["top_jacobian"] = _function("top_jacobian", ins, dict(zip(names, outs, strict=True)))
+    out["top_jacobian"] = _casadi_model.named_function("top_jacobian", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 3),
+        "pose": _casadi_model.sym("pose", 3),
     }
     outs = top_ik_solution(*ins.values())
     names = ["k1", "k2", "theta", "knee", "s_above", "cos_tilt", "link_c", "det", ]
-    out["top_ik_solution"] = _function("top_ik_solution", ins, dict(zip(names, outs, strict=True)))
+    out["top_ik_solution"] = _casadi_model.named_function("top_ik_solution", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "cos1": _sym("cos1", 3),
-        "sin1": _sym("sin1", 3),
-        "cos2": _sym("cos2", 3),
-        "sin2": _sym("sin2", 3),
+        "cos1": _casadi_model.sym("cos1", 3),
+        "sin1": _casadi_model.sym("sin1", 3),
+        "cos2": _casadi_model.sym("cos2", 3),
+        "sin2": _casadi_model.sym("sin2", 3),
     }
     outs = top_fk_terms(*ins.values())
     names = ["pose6", "knee", "s_above", "cos_tilt", "link_c", "cos_sum", ]
-    out["top_fk_terms"] = _function("top_fk_terms", ins, dict(zip(names, outs, strict=True)))
+    out["top_fk_terms"] = _casadi_model.named_function("top_fk_terms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "cos1": _sym("cos1", 3),
-        "sin1": _sym("sin1", 3),
-        "cos2": _sym("cos2", 3),
-        "sin2": _sym("sin2", 3),
+        "cos1": _casadi_model.sym("cos1", 3),
+        "sin1": _casadi_model.sym("sin1", 3),
+        "cos2": _casadi_model.sym("cos2", 3),
+        "sin2": _casadi_model.sym("sin2", 3),
     }
     outs = top_constraints_trig(*ins.values())
     names = ["D", "D_theta2", "det", ]
-    out["top_constraints_trig"] = _function("top_constraints_trig", ins, dict(zip(names, outs, strict=True)))
+    out["top_constraints_trig"] = _casadi_model.named_function("top_constraints_trig", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "cos1": _sym("cos1", 3),
-        "sin1": _sym("sin1", 3),
+        "cos1": _casadi_model.sym("cos1", 3),
+        "sin1": _casadi_model.sym("sin1", 3),
     }
     outs = top_pair_forms(*ins.values())
     names = ["m12", "m13", "m23", ]
-    out["top_pair_forms"] = _function("top_pair_forms", ins, dict(zip(names, outs, strict=True)))
+    out["top_pair_forms"] = _casadi_model.named_function("top_pair_forms", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "cos1": _sym("cos1", 3),
-        "sin1": _sym("sin1", 3),
+        "cos1": _casadi_model.sym("cos1", 3),
+        "sin1": _casadi_model.sym("sin1", 3),
     }
     outs = top_biquadratic(*ins.values())
     names = ["e12", "e13", "e23", ]
-    out["top_biquadratic"] = _function("top_biquadratic", ins, dict(zip(names, outs, strict=True)))
+    out["top_biquadratic"] = _casadi_model.named_function("top_biquadratic", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "e12": _sym("e12", 9),
-        "e13": _sym("e13", 9),
+        "e12": _casadi_model.sym("e12", 9),
+        "e13": _casadi_model.sym("e13", 9),
     }
     outs = top_resultant_x1(*ins.values())
     names = ["R", ]
-    out["top_resultant_x1"] = _function("top_resultant_x1", ins, dict(zip(names, outs, strict=True)))
+    out["top_resultant_x1"] = _casadi_model.named_function("top_resultant_x1", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 6),
+        "pose": _casadi_model.sym("pose", 6),
     }
     outs = robot_transform(*ins.values())
     names = ["T_sc", "tip", ]
-    out["robot_transform"] = _function("robot_transform", ins, dict(zip(names, outs, strict=True)))
+    out["robot_transform"] = _casadi_model.named_function("robot_transform", ins, dict(zip(names, outs, strict=True)))
     ins = {
-        "pose": _sym("pose", 6),
+        "pose": _casadi_model.sym("pose", 6),
     }
     outs = robot_twist_map(*ins.values())
     names = ["M", ]
-    out["robot_twist_map"] = _function("robot_twist_map", ins, dict(zip(names, outs, strict=True)))
+    out["robot_twist_map"] = _casadi_model.named_function("robot_twist_map", ins, dict(zip(names, outs, strict=True)))
     return out
 
 
-def functions():
-    """The robot's Functions (plus every kernel's), by name.
 
-    ik(pose[6]) -> q[6]; bottom_ik(pose[3]) -> d[3], disc[3];
-    top_ik(pose[3]) -> theta1[3], theta2[3]; fk(q[6], seed[6]) -> pose[6], residual[6];
-    bottom_fk(d[3], seed[3]) -> pose[3], residual[3];
-    top_fk(theta1[3], theta2_seed[3]) -> pose[3], pose6[6], theta2[3], residual[3];
-    constraints(q[6], x[6]) -> residual[6], residual_x[6x6], residual_q[6x6] with
-    x = (p_x, p_y, phi, theta_12, theta_22, theta_32) (CasADi's own derivatives);
-    parasitic(pose[6]) -> parasitic[3] (q_x, q_y, psi_z);
-    needle_tip(pose[6]) -> tip[3], axis[3]; transform(pose[6]) -> T_sc[4x4];
-    jacobian(q[6], pose[6]) -> J_pose[6x6], J_twist[6x6], dets[4];
-    limit_terms(pose[6]) -> see ``limit_terms_expr``.
-    """
-    f = kernel_functions()
-    pose6, pose3, q6, q3, seed3 = _sym("pose", 6), _sym("pose", 3), _sym("q", 6), _sym("d", 3), _sym("seed", 3)
-    f["ik"] = _function("ik", {"pose": pose6}, {"q": ik_expr(pose6)})
-    d, disc = bottom_ik_expr(pose3)
-    f["bottom_ik"] = _function("bottom_ik", {"pose": pose3}, {"d": d, "disc": disc})
-    theta1, theta2, _, _ = top_ik_expr(pose3)
-    f["top_ik"] = _function("top_ik", {"pose": pose3}, {"theta1": theta1, "theta2": theta2})
-    seed6 = _sym("seed", 6)
-    pose, residual = fk_expr(q6, seed6)
-    f["fk"] = _function("fk", {"q": q6, "seed": seed6}, {"pose": pose, "residual": residual})
-    pose, residual = bottom_fk_expr(q3, seed3)
-    f["bottom_fk"] = _function(
-        "bottom_fk", {"d": q3, "seed": seed3}, {"pose": pose, "residual": residual}
-    )
-    theta1 = _sym("theta1", 3)
-    top6, theta2, residual = top_fk_expr(theta1, seed3)
-    f["top_fk"] = _function(
-        "top_fk",
-        {"theta1": theta1, "theta2_seed": seed3},
-        {"pose": top6[2:5], "pose6": top6, "theta2": theta2, "residual": residual},
-    )
-    x6 = _sym("x", 6)
-    res = casadi.vertcat(bottom_residual(q6[0:3], x6[0:3])[0], top_constraints(q6[3:6], x6[3:6])[0])
-    f["constraints"] = _function(
-        "constraints",
-        {"q": q6, "x": x6},
-        {"residual": res, "residual_x": casadi.jacobian(res, x6), "residual_q": casadi.jacobian(res, q6)},
-    )
-    f["parasitic"] = _function("parasitic", {"pose": pose6}, {"parasitic": top_parasitic(pose6[3:6])[0]})
-    t_sc, tip = robot_transform(pose6)
-    f["needle_tip"] = _function("needle_tip", {"pose": pose6}, {"tip": tip, "axis": t_sc[0:3, 2]})
-    f["transform"] = _function("transform", {"pose": pose6}, {"T_sc": t_sc})
-    j_pose, j_twist, dets = jacobian_expr(q6, pose6)
-    f["jacobian"] = _function(
-        "jacobian", {"q": q6, "pose": pose6}, {"J_pose": j_pose, "J_twist": j_twist, "dets": dets}
-    )
-    f["limit_terms"] = _function("limit_terms", {"pose": pose6}, limit_terms_expr(pose6))
-    return f
+# ---------------------------------------------------------------- composed expressions
+# Plain, geometry-independent source (src/kinegen/plain/casadi_model.py), bound to this
+# module's kernels and constants (_KIN, a live view of its globals).
+_KIN = _plain.Kernels(globals())
 
-
-def batch(function, *arrays):
-    """Evaluate ``function`` on rows: inputs (n, size) arrays, outputs (n, rows[, cols]).
-
-    Uses ``Function.map`` (one call for all rows): a test and benchmark helper.
-    """
-    arrays = [numpy.atleast_2d(numpy.asarray(a, dtype=float)) for a in arrays]
-    n = max(a.shape[0] for a in arrays)
-    args = [numpy.broadcast_to(a, (n, a.shape[1])).T for a in arrays]
-    outs = function.map(n)(*args)
-    outs = outs if isinstance(outs, tuple) else (outs,)
-    result = []
-    for i, out in enumerate(outs):
-        rows, cols = function.size_out(i)
-        # map concatenates the outputs horizontally: column c of row k is c + cols k
-        arr = numpy.asarray(out).reshape(rows, cols, n, order="F").transpose(2, 0, 1)
-        result.append(arr[..., 0] if cols == 1 else arr)
-    return tuple(result)
+bottom_ik_expr = _plain.bind(_KIN, _casadi_model.bottom_ik_expr)
+top_ik_expr = _plain.bind(_KIN, _casadi_model.top_ik_expr)
+ik_expr = _plain.bind(_KIN, _casadi_model.ik_expr)
+bottom_fk_expr = _plain.bind(_KIN, _casadi_model.bottom_fk_expr)
+top_fk_expr = _plain.bind(_KIN, _casadi_model.top_fk_expr)
+fk_expr = _plain.bind(_KIN, _casadi_model.fk_expr)
+limit_terms_expr = _plain.bind(_KIN, _casadi_model.limit_terms_expr)
+jacobian_expr = _plain.bind(_KIN, _casadi_model.jacobian_expr)
+functions = _plain.bind(_KIN, _casadi_model.functions)
+batch = _casadi_model.batch

@@ -16,8 +16,4 @@ class KinegenNumPyPrinter(NumPyPrinter):
 
 
 def context(desc):
-    from ..plain import python_source
-
-    ctx = base_context(desc, KinegenNumPyPrinter())
-    ctx["plain_top_global"] = python_source("top_global")
-    return ctx
+    return base_context(desc, KinegenNumPyPrinter())

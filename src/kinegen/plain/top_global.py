@@ -7,7 +7,7 @@ numerics: the second resultant P(x2) = Res_x3(R, D_23) from its values at the 17
 roots of unity (6x6 complex Sylvester determinants, conjugate symmetry, one DFT: well
 conditioned where the roots lie, near the unit circle), the back-substitution of the
 other two angles from the bilinear forms D_ij = v_i^T M_ij v_j, v = (1, cos, sin), and
-deduplication. Inlined into the generated NumPy module; imports only math and numpy.
+deduplication. Used by plain.top_fk; imports only math and numpy.
 """
 
 import math
