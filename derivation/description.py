@@ -56,6 +56,7 @@ class Kernel:
     inputs: list
     outputs: list
     body: list = field(default_factory=list)  # [(temporary symbol, expression)]
+    backends: tuple = ()  # the backends that call it (KERNEL_BACKENDS)
 
     def op_count(self):
         """Counts of each operation (ADD, MUL, DIV, POW, SIN, ...) over the body."""
@@ -445,6 +446,38 @@ def top_elimination_facts(values, cos_sin1=None):
     return top.elimination(per_leg, cos_sin1)
 
 
+# Every kernel, in the order of emission, with the backends whose solvers call it: a
+# backend renders only its own (emission by use; tests/test_registry.py checks each
+# entry against the calls in src/kinegen/plain/ and the C template). The C solvers take
+# the *_trig forms of bottom_residual and top_constraints and fused top_ik_solution /
+# top_fk_terms; CasADi's Newton takes the angle forms and top_pose_from_joints.
+KERNEL_BACKENDS = {
+    "bottom_ik_terms": ("c", "python", "casadi"),
+    "bottom_poly": ("c", "python"),
+    "bottom_from_t": ("c", "python"),
+    "bottom_residual": ("python", "casadi"),
+    "bottom_residual_trig": ("c",),
+    "bottom_mode_terms": ("c", "python", "casadi"),
+    "bottom_mode_terms_trig": ("c",),
+    "bottom_jacobian": ("c", "python", "casadi"),
+    "top_parasitic": ("c", "python", "casadi"),
+    "top_parasitic_q": ("c", "python"),
+    "top_ik_terms": ("c", "python", "casadi"),
+    "top_constraints": ("python", "casadi"),
+    "top_pose_from_joints": ("casadi",),
+    "top_mode_terms": ("python", "casadi"),
+    "top_jacobian": ("c", "python", "casadi"),
+    "top_ik_solution": ("c", "python"),
+    "top_fk_terms": ("c", "python"),
+    "top_constraints_trig": ("c", "python"),
+    "top_pair_forms": ("c", "python"),
+    "top_biquadratic": ("c", "python"),
+    "top_resultant_x1": ("c", "python"),
+    "robot_transform": ("c", "python", "casadi"),
+    "robot_twist_map": ("c", "python", "casadi"),
+}
+
+
 def describe(geometry):
     """The full description of ``geometry`` (a kinegen.geometry.Geometry)."""
     import copy
@@ -455,32 +488,10 @@ def describe(geometry):
     geo_kernels, uni = _geometry_kernels(values)
     kernels = [copy.deepcopy(k) for k in symbolic_kernels()] + geo_kernels
     kernels = [_lower(k, values) for k in kernels]
-    order = [
-        "bottom_ik_terms",
-        "bottom_poly",
-        "bottom_from_t",
-        "bottom_residual",
-        "bottom_residual_trig",
-        "bottom_mode_terms",
-        "bottom_mode_terms_trig",
-        "bottom_jacobian",
-        "top_parasitic",
-        "top_parasitic_q",
-        "top_ik_terms",
-        "top_constraints",
-        "top_pose_from_joints",
-        "top_mode_terms",
-        "top_jacobian",
-        "top_ik_solution",
-        "top_fk_terms",
-        "top_constraints_trig",
-        "top_pair_forms",
-        "top_biquadratic",
-        "top_resultant_x1",
-        "robot_transform",
-        "robot_twist_map",
-    ]
+    order = list(KERNEL_BACKENDS)
     kernels.sort(key=lambda k: order.index(k.name))
+    for k in kernels:
+        k.backends = KERNEL_BACKENDS[k.name]
     top_elim = top_elimination_facts(values)
     info = {
         "top_poly_degree": top_elim["degree"],

@@ -7,7 +7,7 @@ Compares: the generated NumPy IK/FK with each other, and both with kinegen.refer
 import numpy as np
 
 from kinegen import reference as ref
-from kinegen.plain.top_terms import top_pose6
+from kinegen.plain.top_terms import top_pose6_principal
 
 
 def test_ik_then_fk_recovers_10000_poses(robot, rng):
@@ -34,9 +34,8 @@ def test_fk_with_previous_recovers_poses(robot, rng):
     kin, g = robot.kin, robot.geometry
 
     def dist(a, b):
-        return kin.bottom_distance(a[:, :3], b[:, :3]) + kin.top_distance(
-            top_pose6(kin, a[:, 3:]), top_pose6(kin, b[:, 3:])
-        )
+        six = [top_pose6_principal(kin, x[:, 3:]) for x in (a, b)]  # as top_fk's choice
+        return kin.bottom_distance(a[:, :3], b[:, :3]) + kin.top_distance(*six)
 
     assert (dist(back, nearby) <= dist(pose, nearby) + 1e-9).all()
     same = np.abs(back - pose).max(-1) <= 1e-9

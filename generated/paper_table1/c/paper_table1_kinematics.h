@@ -336,7 +336,6 @@ int paper_table1_real_size(void);
  *   bottom_ik_terms: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
  *   bottom_poly: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_from_t: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *   bottom_residual: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 2 (sin 1, cos 1)
  *   bottom_residual_trig: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
  *   bottom_mode_terms: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *   bottom_mode_terms_trig: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
@@ -344,9 +343,6 @@ int paper_table1_real_size(void);
  *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
  *   top_parasitic_q: add/sub 4, mul 10, div 0, sqrt 0, pow 0 (as mul), trig 6 (sin 3, cos 3)
  *   top_ik_terms: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *   top_constraints: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 12 (sin 6, cos 6)
- *   top_pose_from_joints: add/sub 50, mul 52, div 4, sqrt 3, pow 6 (as mul), trig 15 (sin 6, cos 6, atan2 3)
- *   top_mode_terms: add/sub 28, mul 48, div 3, sqrt 0, pow 0 (as mul), trig 15 (sin 9, cos 6)
  *   top_jacobian: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
  *   top_ik_solution: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *   top_fk_terms: add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)

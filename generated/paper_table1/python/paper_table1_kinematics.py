@@ -284,45 +284,6 @@ def bottom_residual(d, pose):
     )
 
 
-def bottom_residual_trig(d, pose_cs):
-    """bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).
-
-    d: (..., 3) slider displacements d_1..d_3 [mm]
-    pose_cs: (..., 4) p_x, p_y [mm], cos(phi), sin(phi)
-    Returns F (..., 3), F_pose (..., 3, 3).
-    Operations: ADD 9, MUL 19, NEG 7, POW 5, SUB 17.
-    """
-    d = numpy.asarray(d, dtype=float)
-    d_1 = d[..., 0]
-    d_2 = d[..., 1]
-    d_3 = d[..., 2]
-    pose_cs = numpy.asarray(pose_cs, dtype=float)
-    p_x = pose_cs[..., 0]
-    p_y = pose_cs[..., 1]
-    cos_phi = pose_cs[..., 2]
-    sin_phi = pose_cs[..., 3]
-    batch = numpy.broadcast_shapes(d.shape[:-1], pose_cs.shape[:-1], )
-    w0 = 50.0*cos_phi
-    w1 = p_x + w0 - 160.0
-    w2 = 50.0*sin_phi
-    w3 = -1.0*d_1 + p_y + w2
-    w4 = -p_y + w2
-    w5 = -1.0*d_2 - w4
-    w6 = p_x - w0 + 160.0
-    w7 = w6**2 - 40000.0
-    w8 = -1.0*d_3 - w4
-    w9 = 2*p_x
-    w10 = 100.0*cos_phi
-    w11 = 100.0*sin_phi
-    w12 = -w10 + w9 + 320.0
-    w13 = -2*p_y + w11
-    w14 = -100.0*sin_phi*w6
-    return (
-        _stack(batch, (3,), [w1**2 + w3**2 - 62500.0, w5**2 + w7, w7 + w8**2]),
-        _stack(batch, (3, 3,), [w10 + w9 - 320.0, -2.0*d_1 + 2*p_y + w11, -w1*w11 + w10*w3, w12, -2.0*d_2 - w13, -w10*w5 - w14, w12, -2.0*d_3 - w13, -w10*w8 - w14]),
-    )
-
-
 def bottom_mode_terms(d, pose):
     """docs/conventions.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
 
@@ -364,48 +325,6 @@ def bottom_mode_terms(d, pose):
         _stack(batch, (3,), [1.0*p_y + w2, -w3 - w4, -w4 - w5]),
         _stack(batch, (1,), [w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7]),
         _stack(batch, (3,), [w18 + w8, w19, w19]),
-    )
-
-
-def bottom_mode_terms_trig(d, pose_cs):
-    """bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.
-
-    d: (..., 3) slider displacements d_1..d_3 [mm]
-    pose_cs: (..., 4) p_x, p_y [mm], cos(phi), sin(phi)
-    Returns side (..., 3), det_a (..., 1), offset (..., 3).
-    Operations: ADD 7, MUL 27, NEG 7, SUB 16.
-    """
-    d = numpy.asarray(d, dtype=float)
-    d_1 = d[..., 0]
-    d_2 = d[..., 1]
-    d_3 = d[..., 2]
-    pose_cs = numpy.asarray(pose_cs, dtype=float)
-    p_x = pose_cs[..., 0]
-    p_y = pose_cs[..., 1]
-    cos_phi = pose_cs[..., 2]
-    sin_phi = pose_cs[..., 3]
-    batch = numpy.broadcast_shapes(d.shape[:-1], pose_cs.shape[:-1], )
-    w0 = 50.0*sin_phi
-    w1 = -1.0*d_1 + w0
-    w2 = 1.0*d_2
-    w3 = -1.0*p_y + w0
-    w4 = 1.0*d_3
-    w5 = -p_y + w0
-    w6 = -w2 - w5
-    w7 = p_y + w1
-    w8 = 50.0*cos_phi
-    w9 = p_x + w8 - 160.0
-    w10 = -w0*w9 + w7*w8
-    w11 = p_x - w8 + 160.0
-    w12 = -50.0*sin_phi*w11
-    w13 = -w12 - w6*w8
-    w14 = -w4 - w5
-    w15 = -w12 - w14*w8
-    w16 = 1.0*p_x - w8
-    return (
-        _stack(batch, (3,), [1.0*p_y + w1, -w2 - w3, -w3 - w4]),
-        _stack(batch, (1,), [w10*w11*w14 - w10*w11*w6 + w11*w13*w7 - w11*w15*w7 - w13*w14*w9 + w15*w6*w9]),
-        _stack(batch, (3,), [1.0*p_x + w8, w16, w16]),
     )
 
 
@@ -636,65 +555,6 @@ def top_constraints(theta1, theta2):
         _stack(batch, (3,), [w13**2 + w3**2 + w9**2 - 10800.0, w17**2 + w20**2 + w21**2 - 10800.0, w22**2 + w23**2 + w24**2 - 10800.0]),
         _stack(batch, (3, 3,), [w27, w29, 0, w30, 0, w33, 0, w34, w35]),
         _stack(batch, (1,), [-w27*w33*w34 - w29*w30*w35]),
-    )
-
-
-def top_pose_from_joints(theta1, theta2):
-    """(q, psi) of the platform from the spherical joints O_i3 of the legs.
-
-    theta1: (..., 3) active angles theta_11..theta_31 [rad]
-    theta2: (..., 3) passive angles theta_12..theta_32 [rad]
-    Returns pose6 (..., 6).
-    Operations: ADD 21, ATAN2 3, COS 6, DIV 4, MUL 52, NEG 8, POW 9, SIN 6, SUB 21.
-    """
-    theta1 = numpy.asarray(theta1, dtype=float)
-    theta_11 = theta1[..., 0]
-    theta_21 = theta1[..., 1]
-    theta_31 = theta1[..., 2]
-    theta2 = numpy.asarray(theta2, dtype=float)
-    theta_12 = theta2[..., 0]
-    theta_22 = theta2[..., 1]
-    theta_32 = theta2[..., 2]
-    batch = numpy.broadcast_shapes(theta1.shape[:-1], theta2.shape[:-1], )
-    w0 = numpy.cos(theta_11)
-    w1 = numpy.cos(theta_12)
-    w2 = numpy.cos(theta_21)
-    w3 = numpy.cos(theta_22)
-    w4 = numpy.cos(theta_31)
-    w5 = numpy.cos(theta_32)
-    w6 = 33.333333333333333*w2 + 33.333333333333333*w3 + 33.333333333333333*w4 + 33.333333333333333*w5
-    w7 = 57.735026918962577*w2 + 57.735026918962577*w3 - 57.735026918962577*w4 - 57.735026918962577*w5
-    w8 = numpy.sin(theta_11)
-    w9 = numpy.sin(theta_12)
-    w10 = numpy.sin(theta_21)
-    w11 = numpy.sin(theta_22)
-    w12 = numpy.sin(theta_31)
-    w13 = numpy.sin(theta_32)
-    w14 = 66.666666666666667*w10 + 66.666666666666667*w11 + 66.666666666666667*w12 + 66.666666666666667*w13
-    w15 = 173.20508075688773*w2 + 173.20508075688773*w3 + 47.999977619994785
-    w16 = 200.0*w8 + 200.0*w9
-    w17 = -200.0*w12 - 200.0*w13 + w16
-    w18 = -173.20508075688773*w4 - 173.20508075688773*w5 - 47.999977619994785
-    w19 = -200.0*w10 - 200.0*w11 + w16
-    w20 = w15*w17 - w18*w19
-    w21 = 200.0*w0 + 200.0*w1 + 83.138400000000004
-    w22 = -w21 - 100.0*w4 - 100.0*w5
-    w23 = -100.0*w2 - w21 - 100.0*w3
-    w24 = -w15*w22 + w18*w23
-    w25 = w24**2
-    w26 = -w17*w23 + w19*w22
-    w27 = w26**2
-    w28 = w20**2 + w25 + w27
-    w29 = 1/numpy.sqrt(w28)
-    w30 = w26*w29
-    w31 = w24*w29
-    w32 = w28**(-1.0)
-    w33 = -w7
-    w34 = w14 - 133.33333333333333*w8 - 133.33333333333333*w9
-    w35 = 133.33333333333333*w0 + 133.33333333333333*w1 + w6 + 55.425600000000003
-    w36 = 1/numpy.sqrt(w33**2 + w34**2 + w35**2)
-    return (
-        _stack(batch, (6,), [66.666666666666667*w0 + 66.666666666666667*w1 - w6, w7, -w14 - 66.666666666666667*w8 - 66.666666666666667*w9, numpy.arctan2(-w30, w31), numpy.arctan2(w20*w29, numpy.sqrt(w25*w32 + w27*w32)), numpy.arctan2(-w30*w34*w36 + w31*w33*w36, w35*w36)]),
     )
 
 

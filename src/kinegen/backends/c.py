@@ -13,7 +13,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from ..plain import c_source
-from .common import base_context
+from .common import base_context, used_kernels
 
 NAME = "c"
 TEMPLATES = {
@@ -177,17 +177,6 @@ PUBLIC_COSTS = {
 }
 
 
-# Kernels the C solvers do not call (fused into top_ik_solution / top_fk_terms; the FK
-# takes the *_trig forms of bottom_residual and top_constraints): left out of the C
-# file, where an unused static function would fail -Werror.
-UNUSED_KERNELS = (
-    "top_pose_from_joints",
-    "top_mode_terms",
-    "bottom_residual",
-    "top_constraints",
-)
-
-
 # Kernels only the double build calls (the float top FK scans theta_22 instead of
 # finding the resultant's roots): compiled #ifndef KG_USE_FLOAT.
 DOUBLE_ONLY_KERNELS = ("top_biquadratic", "top_resultant_x1")
@@ -249,8 +238,8 @@ def _with_sqrt(kernel, ops):
 
 def context(desc):
     printer = KinegenCPrinter()
-    ctx = base_context(desc, printer)
-    for kernel, printed in zip(desc.kernels, ctx["kernels"], strict=True):
+    ctx = base_context(desc, printer, NAME)
+    for kernel, printed in zip(used_kernels(desc, NAME), ctx["kernels"], strict=True):
         _kernel_extra(kernel, printed)
         printed["ops"] = _with_sqrt(kernel, printed["ops"])
         printed["ops_text"] = _ops_text(printed["ops"])
@@ -262,7 +251,6 @@ def context(desc):
         PREFIX=desc.name.upper(),
         modes=c["poly_degree"] + 1,
         costs=_costs(ops),
-        unused_kernels=UNUSED_KERNELS,
         target_counts=_target_counts(desc),
         lit={
             k: ([c_real(x) for x in v] if isinstance(v, list) else c_real(v))

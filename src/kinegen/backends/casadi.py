@@ -79,7 +79,7 @@ def build_module(ctx, source="<kinegen casadi backend>"):
 
 
 def context(desc):
-    ctx = base_context(desc, CasadiPrinter())
+    ctx = base_context(desc, CasadiPrinter(), NAME)
     ctx["saved"] = list(SAVED)
     functions = build_module(ctx).functions()
     ctx["serialized"] = {f: _saved_text(functions[f]) for f in SAVED}

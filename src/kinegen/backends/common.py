@@ -29,11 +29,16 @@ def print_kernel(kernel, printer):
     }
 
 
-def base_context(desc, printer):
+def used_kernels(desc, backend):
+    """The kernels ``backend``'s solvers call, in the Description's order (by use)."""
+    return [k for k in desc.kernels if backend in k.backends]
+
+
+def base_context(desc, printer, backend):
     return {
         "name": desc.name,
         "geometry_sha256": desc.geometry_sha256,
-        "kernels": [print_kernel(k, printer) for k in desc.kernels],
+        "kernels": [print_kernel(k, printer) for k in used_kernels(desc, backend)],
         "constants": desc.constants,
         "info": desc.info,
         "status": [{"name": n, "code": i, "doc": d} for i, (n, d) in enumerate(STATUS)],

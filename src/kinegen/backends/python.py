@@ -16,4 +16,4 @@ class KinegenNumPyPrinter(NumPyPrinter):
 
 
 def context(desc):
-    return base_context(desc, KinegenNumPyPrinter())
+    return base_context(desc, KinegenNumPyPrinter(), NAME)

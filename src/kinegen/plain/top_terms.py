@@ -11,16 +11,11 @@ import numpy
 from .results import JOINT_LIMIT, LIMIT_CONE, LIMIT_TILT, flag, flag_legs, previous_ok, wrap
 
 
-def top_pose6(kin, pose):
-    q_x, q_y, psi_z = numpy.moveaxis(kin.top_parasitic(pose)[0], -1, 0)
-    return numpy.stack([q_x, q_y, pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
-
-
 def top_pose6_principal(kin, pose):
     """(q_x, q_y, q_z, psi_x, psi_y, psi_z) of top poses with psi_z = atan(...), the
     principal branch of Eq. 15 (docs/conventions.md rule 3) whatever the sign of cos psi_x + cos
-    psi_y: the form top_fk_all returns every mode in. Equal to _top_pose6 where that sum
-    is positive (the working mode)."""
+    psi_y: the form top_fk_all returns every mode in. Where that sum is positive (the
+    working mode) psi_z is top_parasitic's."""
     sx, cx, sy, cy = (f(pose[..., k]) for k in (1, 2) for f in (numpy.sin, numpy.cos))
     with numpy.errstate(divide="ignore", invalid="ignore"):
         psi_z = numpy.arctan(-sx * sy / (cx + cy))
