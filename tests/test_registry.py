@@ -6,7 +6,10 @@ never calls it would be dead code in the generated files (an unused static funct
 plain solver sources and the C templates, not from the registry.
 """
 
+import inspect
 import re
+
+import numpy as np
 
 from kinegen import paths
 from kinegen.derivation.description import KERNEL_BACKENDS
@@ -42,6 +45,29 @@ def test_generated_modules_define_exactly_the_listed_kernels(robot):
     own = {
         name
         for name, v in vars(robot.kin).items()
-        if callable(v) and getattr(v, "__module__", None) == robot.kin.__name__
+        if inspect.isfunction(v) and v.__module__ == robot.kin.__name__
     }
     assert own - {"_stack"} == _listed("python")
+
+
+def test_kernel_outputs_are_named_as_their_ports(robot):
+    """Each NumPy kernel returns a NamedTuple of its ports, in the order its doc lists."""
+    kin = robot.kin
+    for name in _listed("python"):
+        kernel = getattr(kin, name)
+        listed = re.search(r"Returns (.*?)\.\n", kernel.__doc__, re.S).group(1)
+        ports = re.findall(r"(\w+) \(\.\.\.", listed)
+        sizes = [int(n) for n in re.findall(r"^    \w+: \(\.\.\., (\d+)\)", kernel.__doc__, re.M)]
+        with np.errstate(all="ignore"):  # only the names matter here
+            out = kernel(*[np.full(n, 0.1) for n in sizes])
+        assert type(out)._fields == tuple(ports), name
+
+
+def test_plain_solvers_read_kernel_outputs_by_name():
+    """No kin.<kernel>(...)[i]: a reordered port would silently change such a read."""
+    for p in sorted(PLAIN.glob("*.py")):
+        for k in KERNEL_BACKENDS:
+            assert not re.search(rf"\bkin\.{k}\([^()]*(\([^()]*\)[^()]*)*\)\[", p.read_text()), (
+                p.name,
+                k,
+            )

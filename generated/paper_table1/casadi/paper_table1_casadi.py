@@ -23,6 +23,8 @@ seed need not be the working mode or the nearest one. The NumPy backend has the 
 root sets (bottom_fk_all, top_fk_all) and chooses among them. Units: mm and rad.
 """
 
+from typing import NamedTuple
+
 import casadi
 
 from kinegen import plain as _plain
@@ -88,6 +90,13 @@ def _array(shape, items):
 
 # ---------------------------------------------------------------- derived kernels
 
+class BottomIkTerms(NamedTuple):
+    """The outputs of bottom_ik_terms, by port name."""
+
+    proj: casadi.SX  # (3) w_i . u [mm]
+    disc: casadi.SX  # (3) rho^2 - (w x u)^2
+
+
 def bottom_ik_terms(pose):
     """Per leg, d_i = proj_i - side_i sqrt(disc_i) (Eqs. 3-5); disc < 0: unreachable.
 
@@ -104,10 +113,17 @@ def bottom_ik_terms(pose):
     w3 = 1.0*p_x
     w4 = 50.0*casadi.cos(phi)
     w5 = 40000.0 - (w3 - w4 + 160.0)**2
-    return (
+    return BottomIkTerms(
         _array((3,), [w0 + w1, w2, w2]),
         _array((3,), [62500.0 - (w3 + w4 - 160.0)**2, w5, w5]),
     )
+
+
+class BottomResidual(NamedTuple):
+    """The outputs of bottom_residual, by port name."""
+
+    F: casadi.SX  # (3) residuals [mm^2]
+    F_pose: casadi.SX  # (3, 3) dF/d(p_x, p_y, phi)
 
 
 def bottom_residual(d, pose):
@@ -141,10 +157,18 @@ def bottom_residual(d, pose):
     w14 = w11 - w12 + 320.0
     w15 = -2*p_y + w13
     w16 = -100.0*w3*w8
-    return (
+    return BottomResidual(
         _array((3,), [w2**2 + w5**2 - 62500.0, w7**2 + w9, w10**2 + w9]),
         _array((3, 3,), [w11 + w12 - 320.0, -2.0*d_1 + 2*p_y + w13, w12*w5 - w13*w2, w14, -2.0*d_2 - w15, -w12*w7 - w16, w14, -2.0*d_3 - w15, -w10*w12 - w16]),
     )
+
+
+class BottomModeTerms(NamedTuple):
+    """The outputs of bottom_mode_terms, by port name."""
+
+    side: casadi.SX  # (3) (B_i - s_i) . u [mm]
+    det_a: casadi.SX  # (1) det A
+    offset: casadi.SX  # (3) B_i across the rails [mm]
 
 
 def bottom_mode_terms(d, pose):
@@ -181,11 +205,19 @@ def bottom_mode_terms(d, pose):
     w17 = -w1*w13 + w16*w8
     w18 = 1.0*p_x
     w19 = w18 + w9
-    return (
+    return BottomModeTerms(
         _array((3,), [1.0*p_y + w2, -w3 - w4, -w4 - w5]),
         _array((1,), [w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7]),
         _array((3,), [w18 + w8, w19, w19]),
     )
+
+
+class BottomJacobian(NamedTuple):
+    """The outputs of bottom_jacobian, by port name."""
+
+    J: casadi.SX  # (3, 3) d(p_x, p_y, phi)/d(d_1, d_2, d_3)
+    det_pose: casadi.SX  # (1) det dF/dpose
+    det_d: casadi.SX  # (1) det dF/dd
 
 
 def bottom_jacobian(d, pose):
@@ -238,11 +270,17 @@ def bottom_jacobian(d, pose):
     w33 = w25*w32
     w34 = w18*w22
     w35 = w18*w20
-    return (
+    return BottomJacobian(
         _array((3, 3,), [-w28*(-w12 + w13*w15), -w31*(w11*w22 - w21), -w33*(w20*w7 - w23), -w28*(-w13*w18 + w18*w7), -w31*(w13*w17 - w34), -w33*(-w17*w7 + w34), -w28*(w11*w18 - w15*w18), -w31*(-w11*w17 + w35), -w33*(w15*w17 - w35)]),
         _array((1,), [w24]),
         _array((1,), [w27*w30*w32]),
     )
+
+
+class TopParasitic(NamedTuple):
+    """The outputs of top_parasitic, by port name."""
+
+    parasitic: casadi.SX  # (3) q_x, q_y, psi_z
 
 
 def top_parasitic(pose):
@@ -264,9 +302,19 @@ def top_parasitic(pose):
     w6 = 1/casadi.sqrt(w2 + w5**2)
     w7 = 30.0*w6
     w8 = w0*w1
-    return (
+    return TopParasitic(
         _array((3,), [-w2*w7 - w3*w5*w7 + 30.0*w4*w5*w6, 60.0*w0*w1*w3*w6 - 60.0*w5*w6*w8, casadi.atan2(-w8, w5)]),
     )
+
+
+class TopIkTerms(NamedTuple):
+    """The outputs of top_ik_terms, by port name."""
+
+    k1: casadi.SX  # (3) law-of-cosines argument, knee
+    k2: casadi.SX  # (3) law-of-cosines argument, S joint
+    elev: casadi.SX  # (3) atan2(h, rho)
+    cos_elev: casadi.SX  # (3) rho / |(rho, h)|
+    sin_elev: casadi.SX  # (3) h / |(rho, h)|
 
 
 def top_ik_terms(pose):
@@ -317,13 +365,21 @@ def top_ik_terms(pose):
     w35 = 1/w17
     w36 = 1/w29
     w37 = 1/w33
-    return (
+    return TopIkTerms(
         _array((3,), [w18, w30, w34]),
         _array((3,), [w18, w30, w34]),
         _array((3,), [casadi.atan2(w12, w16), casadi.atan2(w24, w28), casadi.atan2(w31, w32)]),
         _array((3,), [w16*w35, w28*w36, w32*w37]),
         _array((3,), [w12*w35, w24*w36, w31*w37]),
     )
+
+
+class TopConstraints(NamedTuple):
+    """The outputs of top_constraints, by port name."""
+
+    D: casadi.SX  # (3) squared S-joint distances - 3 r_c^2 [mm^2]
+    D_theta2: casadi.SX  # (3, 3) dD/dtheta_i2
+    det: casadi.SX  # (1) det dD/dtheta_i2
 
 
 def top_constraints(theta1, theta2):
@@ -376,11 +432,17 @@ def top_constraints(theta1, theta2):
     w33 = 400.0*w15*w20 - w17*w32 - w21*w31
     w34 = -400.0*w1*w23 + 200.0*w22*w5 - w24*w28
     w35 = 400.0*w15*w23 - w22*w31 - w24*w32
-    return (
+    return TopConstraints(
         _array((3,), [w13**2 + w3**2 + w9**2 - 10800.0, w17**2 + w20**2 + w21**2 - 10800.0, w22**2 + w23**2 + w24**2 - 10800.0]),
         _array((3, 3,), [w27, w29, 0, w30, 0, w33, 0, w34, w35]),
         _array((1,), [-w27*w33*w34 - w29*w30*w35]),
     )
+
+
+class TopPoseFromJoints(NamedTuple):
+    """The outputs of top_pose_from_joints, by port name."""
+
+    pose6: casadi.SX  # (6) q_x, q_y, q_z [mm], psi_x, psi_y, psi_z
 
 
 def top_pose_from_joints(theta1, theta2):
@@ -434,9 +496,18 @@ def top_pose_from_joints(theta1, theta2):
     w34 = w14 - 133.33333333333333*w8 - 133.33333333333333*w9
     w35 = 133.33333333333333*w0 + 133.33333333333333*w1 + w6 + 55.425600000000003
     w36 = 1/casadi.sqrt(w33**2 + w34**2 + w35**2)
-    return (
+    return TopPoseFromJoints(
         _array((6,), [66.666666666666667*w0 + 66.666666666666667*w1 - w6, w7, -w14 - 66.666666666666667*w8 - 66.666666666666667*w9, casadi.atan2(-w30, w31), casadi.atan2(w20*w29, casadi.sqrt(w25*w32 + w27*w32)), casadi.atan2(-w30*w34*w36 + w31*w33*w36, w35*w36)]),
     )
+
+
+class TopModeTerms(NamedTuple):
+    """The outputs of top_mode_terms, by port name."""
+
+    knee: casadi.SX  # (3) sin(theta_i1 - theta_i2), > 0: outward
+    s_above: casadi.SX  # (3) O_i3 above O_i2 [mm]
+    cos_tilt: casadi.SX  # (1) z_c . z_b
+    link_c: casadi.SX  # (3, 3) r_i2 / l_2 in {c}
 
 
 def top_mode_terms(theta1, theta2, psi):
@@ -482,12 +553,20 @@ def top_mode_terms(theta1, theta2, psi):
     w22 = (1/2)*w9
     w23 = casadi.cos(theta_32)
     w24 = 0.86602540378443865*w23
-    return (
+    return TopModeTerms(
         _array((3,), [casadi.sin(theta_11 - theta_12), casadi.sin(theta_21 - theta_22), casadi.sin(theta_31 - theta_32)]),
         _array((3,), [-200.0*w0, -200.0*w1, -200.0*w2]),
         _array((1,), [w5]),
         _array((3, 3,), [-w0*w11 + w10*w12*w4, -w0*w15 - w12*w4*w7, -w0*w5 + w12*w9, -w1*w11 - w10*w19 + 0.86602540378443865*w16*w17, -w1*w15 + w19*w7 + w20*w21, -w1*w5 - w17*w22 - w21*w4*w6, -w10*w18*w23 - w11*w2 - w16*w24, -w15*w2 - w20*w24 + (1/2)*w23*w4*w7, -w2*w5 - w22*w23 + 0.86602540378443865*w23*w4*w6]),
     )
+
+
+class TopJacobian(NamedTuple):
+    """The outputs of top_jacobian, by port name."""
+
+    J: casadi.SX  # (3, 3) d(q_z, psi_x, psi_y)/d(theta_11, theta_21, theta_31)
+    det_pose: casadi.SX  # (1) det dG/dpose
+    det_theta: casadi.SX  # (1) det dG/dtheta1
 
 
 def top_jacobian(theta1, pose):
@@ -655,11 +734,18 @@ def top_jacobian(theta1, pose):
     w148 = w144*w147
     w149 = -346.41016151377546*w114*w99 - w115*w87 + 400.0*w116*w85
     w150 = w144*w149
-    return (
+    return TopJacobian(
         _array((3, 3,), [-w146*(w119 - w123), -w148*(w122*w138 - w141), -w150*(w136 - w142), -w146*(-w118*w137 + w120*w129), -w148*(w118*w140 - w129*w138), -w150*(-w120*w140 + w137*w138), -w146*(w122*w137 - w129*w84), -w148*(-w122*w140 + w129*w135), -w150*(-w135*w137 + w140*w84)]),
         _array((1,), [w143]),
         _array((1,), [w145*w147*w149]),
     )
+
+
+class RobotTransform(NamedTuple):
+    """The outputs of robot_transform, by port name."""
+
+    T_sc: casadi.SX  # (4, 4) end-effector pose in {s}
+    tip: casadi.SX  # (3) needle tip in {s} [mm]
 
 
 def robot_transform(pose):
@@ -704,10 +790,16 @@ def robot_transform(pose):
     w26 = w16*w20
     w27 = p_y + w14*w22 - 60.0*w24
     w28 = w2*w3
-    return (
+    return RobotTransform(
         _array((4, 4,), [-w15 + w16*w3*w4*w8, w0*w1*w16*w3*w8 - w14*w18, w19 + w21, w23, w14*w3*w9 + w24, w16*w18 + w20*w25*w8, w25 - w26, w27, -w0*w17 - w11*w5, w10 - w12*w6*w8, w28, q_z, 0, 0, 0, 1]),
         _array((3,), [120.0*w19 + 120.0*w21 + w23, 120.0*w25 - 120.0*w26 + w27, q_z + 120.0*w28]),
     )
+
+
+class RobotTwistMap(NamedTuple):
+    """The outputs of robot_twist_map, by port name."""
+
+    M: casadi.SX  # (6, 6) twist of {c} per pose rate
 
 
 def robot_twist_map(pose):
@@ -810,7 +902,7 @@ def robot_twist_map(pose):
     w84 = 120.0*w34
     w85 = w1*w2*w23*w43 - w1*w29 - w62 - w67
     w86 = 120.0*w40
-    return (
+    return RobotTwistMap(
         _array((6, 6,), [0, 0, 0, 0, -w16*w42 + w18*(w12 - w19 - w21*w6 - w25*w27 + w28) + w36*(w2*w3*w5*w9 - w27*w37 - w27*w39 - w31), w18*(-2*w16*w45 + w2*w23*w3*w43 - w25*w44 - w29*w3) + w36*(w0*w6*w9 - w1*w11 - w37*w44 - w39*w44 - w46) - w42*w47, 0, 0, -w18*w50 - w36*w52 - w42*w53, 0, w20*w61 + w50*(-w14*w55 + w27*w56 + w40*w45) + w52*(w1*w13*w2*w23*w26 - w41*w9 - w59), w50*(w13*w60*w63 - w13*w64 - w14*w62 + w44*w56) + w52*(w1*w13*w2*w23*w43 - w13*w67 - w29*w40 - w66) + w53*(w1*w13 - w68), 0, 0, w71**2 + w72**2 + w74**2, 0, -w0*w40*w71 + w72*(w10*w75 + w13*w55 + w27*w76) + w74*(w27*w78 - w70*w9 + w77), w71*(w34 + w79) + w72*(w13*w62 - w14*w64 + w44*w76 + w61*w63) + w74*(-w15*w35 + w44*w78 - w75*w9 + w80), 1, 0, -w14*w81 - 120.0*w15 + 60.0*w33 + 120.0*w41, 0, w0*w84 + 60.0*w59 + w82*w83, 60.0*w66 - 120.0*w68 + w83*w85 + w86, 0, 1, w13*w81 + 120.0*w69 + 120.0*w70 + 60.0*w73, 0, -w0*w86 + 30.0*w14*w82 - 60.0*w77, 30.0*w14*w85 + 120.0*w79 - 60.0*w80 + w84, 0, 0, 0, 1, -120.0*w16, -120.0*w47]),
     )
 
@@ -823,83 +915,71 @@ def kernel_functions():
     ins = {
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = bottom_ik_terms(*ins.values())
-    names = ["proj", "disc", ]
-    out["bottom_ik_terms"] = _casadi_model.named_function("bottom_ik_terms", ins, dict(zip(names, outs, strict=True)))
+    outs = bottom_ik_terms(*ins.values())._asdict()
+    out["bottom_ik_terms"] = _casadi_model.named_function("bottom_ik_terms", ins, outs)
     ins = {
         "d": _casadi_model.sym("d", 3),
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = bottom_residual(*ins.values())
-    names = ["F", "F_pose", ]
-    out["bottom_residual"] = _casadi_model.named_function("bottom_residual", ins, dict(zip(names, outs, strict=True)))
+    outs = bottom_residual(*ins.values())._asdict()
+    out["bottom_residual"] = _casadi_model.named_function("bottom_residual", ins, outs)
     ins = {
         "d": _casadi_model.sym("d", 3),
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = bottom_mode_terms(*ins.values())
-    names = ["side", "det_a", "offset", ]
-    out["bottom_mode_terms"] = _casadi_model.named_function("bottom_mode_terms", ins, dict(zip(names, outs, strict=True)))
+    outs = bottom_mode_terms(*ins.values())._asdict()
+    out["bottom_mode_terms"] = _casadi_model.named_function("bottom_mode_terms", ins, outs)
     ins = {
         "d": _casadi_model.sym("d", 3),
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = bottom_jacobian(*ins.values())
-    names = ["J", "det_pose", "det_d", ]
-    out["bottom_jacobian"] = _casadi_model.named_function("bottom_jacobian", ins, dict(zip(names, outs, strict=True)))
+    outs = bottom_jacobian(*ins.values())._asdict()
+    out["bottom_jacobian"] = _casadi_model.named_function("bottom_jacobian", ins, outs)
     ins = {
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = top_parasitic(*ins.values())
-    names = ["parasitic", ]
-    out["top_parasitic"] = _casadi_model.named_function("top_parasitic", ins, dict(zip(names, outs, strict=True)))
+    outs = top_parasitic(*ins.values())._asdict()
+    out["top_parasitic"] = _casadi_model.named_function("top_parasitic", ins, outs)
     ins = {
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = top_ik_terms(*ins.values())
-    names = ["k1", "k2", "elev", "cos_elev", "sin_elev", ]
-    out["top_ik_terms"] = _casadi_model.named_function("top_ik_terms", ins, dict(zip(names, outs, strict=True)))
+    outs = top_ik_terms(*ins.values())._asdict()
+    out["top_ik_terms"] = _casadi_model.named_function("top_ik_terms", ins, outs)
     ins = {
         "theta1": _casadi_model.sym("theta1", 3),
         "theta2": _casadi_model.sym("theta2", 3),
     }
-    outs = top_constraints(*ins.values())
-    names = ["D", "D_theta2", "det", ]
-    out["top_constraints"] = _casadi_model.named_function("top_constraints", ins, dict(zip(names, outs, strict=True)))
+    outs = top_constraints(*ins.values())._asdict()
+    out["top_constraints"] = _casadi_model.named_function("top_constraints", ins, outs)
     ins = {
         "theta1": _casadi_model.sym("theta1", 3),
         "theta2": _casadi_model.sym("theta2", 3),
     }
-    outs = top_pose_from_joints(*ins.values())
-    names = ["pose6", ]
-    out["top_pose_from_joints"] = _casadi_model.named_function("top_pose_from_joints", ins, dict(zip(names, outs, strict=True)))
+    outs = top_pose_from_joints(*ins.values())._asdict()
+    out["top_pose_from_joints"] = _casadi_model.named_function("top_pose_from_joints", ins, outs)
     ins = {
         "theta1": _casadi_model.sym("theta1", 3),
         "theta2": _casadi_model.sym("theta2", 3),
         "psi": _casadi_model.sym("psi", 3),
     }
-    outs = top_mode_terms(*ins.values())
-    names = ["knee", "s_above", "cos_tilt", "link_c", ]
-    out["top_mode_terms"] = _casadi_model.named_function("top_mode_terms", ins, dict(zip(names, outs, strict=True)))
+    outs = top_mode_terms(*ins.values())._asdict()
+    out["top_mode_terms"] = _casadi_model.named_function("top_mode_terms", ins, outs)
     ins = {
         "theta1": _casadi_model.sym("theta1", 3),
         "pose": _casadi_model.sym("pose", 3),
     }
-    outs = top_jacobian(*ins.values())
-    names = ["J", "det_pose", "det_theta", ]
-    out["top_jacobian"] = _casadi_model.named_function("top_jacobian", ins, dict(zip(names, outs, strict=True)))
+    outs = top_jacobian(*ins.values())._asdict()
+    out["top_jacobian"] = _casadi_model.named_function("top_jacobian", ins, outs)
     ins = {
         "pose": _casadi_model.sym("pose", 6),
     }
-    outs = robot_transform(*ins.values())
-    names = ["T_sc", "tip", ]
-    out["robot_transform"] = _casadi_model.named_function("robot_transform", ins, dict(zip(names, outs, strict=True)))
+    outs = robot_transform(*ins.values())._asdict()
+    out["robot_transform"] = _casadi_model.named_function("robot_transform", ins, outs)
     ins = {
         "pose": _casadi_model.sym("pose", 6),
     }
-    outs = robot_twist_map(*ins.values())
-    names = ["M", ]
-    out["robot_twist_map"] = _casadi_model.named_function("robot_twist_map", ins, dict(zip(names, outs, strict=True)))
+    outs = robot_twist_map(*ins.values())._asdict()
+    out["robot_twist_map"] = _casadi_model.named_function("robot_twist_map", ins, outs)
     return out
 
 

@@ -9,6 +9,8 @@ status codes are ``STATUS`` below; a failed row has NaN values and a nonzero sta
 Units: mm and rad. Bottom polynomial degree in t = tan(phi/2): 4.
 """
 
+from typing import NamedTuple
+
 import numpy
 
 from kinegen import plain as _plain
@@ -125,6 +127,13 @@ def _stack(batch, shape, items):
 
 # ---------------------------------------------------------------- derived kernels
 
+class BottomIkTerms(NamedTuple):
+    """The outputs of bottom_ik_terms, by port name."""
+
+    proj: numpy.ndarray  # (..., 3) w_i . u [mm]
+    disc: numpy.ndarray  # (..., 3) rho^2 - (w x u)^2
+
+
 def bottom_ik_terms(pose):
     """Per leg, d_i = proj_i - side_i sqrt(disc_i) (Eqs. 3-5); disc < 0: unreachable.
 
@@ -143,10 +152,17 @@ def bottom_ik_terms(pose):
     w3 = 1.0*p_x
     w4 = 50.0*numpy.cos(phi)
     w5 = 40000.0 - (w3 - w4 + 160.0)**2
-    return (
+    return BottomIkTerms(
         _stack(batch, (3,), [w0 + w1, w2, w2]),
         _stack(batch, (3,), [62500.0 - (w3 + w4 - 160.0)**2, w5, w5]),
     )
+
+
+class BottomPoly(NamedTuple):
+    """The outputs of bottom_poly, by port name."""
+
+    coeffs: numpy.ndarray  # (..., 5) polynomial coefficients
+    content: numpy.ndarray  # (..., 1) removed factor
 
 
 def bottom_poly(d):
@@ -184,10 +200,17 @@ def bottom_poly(d):
     w20 = 8*w2
     w21 = 16*d_1
     w22 = 207200*d_1
-    return (
+    return BottomPoly(
         _stack(batch, (5,), [-d_2*w3 - d_3*w3 + 705600*w0 + 705600*w1 + w14 + 1231200*w2 - 18155160000, -492480000*d_1 + 246240000*d_2 + 246240000*d_3 + w17, -d_2*w18 - d_2*w19 - d_3*w18 - d_3*w19 + w0*w20 + 899200*w0 + w1*w20 + 899200*w1 - w10*w21 - w12*w21 + 32*w13 + 2078400*w2 + 8*w4 + 280000*w5 + 8*w9 - 86383920000, -82880000*d_1 + 41440000*d_2 + 41440000*d_3 + w17, -d_2*w22 - d_3*w22 + 193600*w0 + 193600*w1 + w14 + 207200*w2 - 28292760000]),
         _stack(batch, (1,), [(d_2 - d_3)**2]),
     )
+
+
+class BottomFromT(NamedTuple):
+    """The outputs of bottom_from_t, by port name."""
+
+    num: numpy.ndarray  # (..., 2) N_x, N_y
+    den: numpy.ndarray  # (..., 1) Delta
 
 
 def bottom_from_t(d, tan_half):
@@ -238,10 +261,17 @@ def bottom_from_t(d, tan_half):
     w30 = 840*w2
     w31 = 2560*w3
     w32 = 1680*w2
-    return (
+    return BottomFromT(
         _stack(batch, (2,), [-d_2*w4 + d_3*w4 + t*w19 - t*w21 + t*w26 - t*w6 - w0*w2 - w0 + w1*w2 + w1 - w10*w2 - w10 - w12*w2 - w12 + w13*w24 - w13*w25 - w15*w2 - w15 + w16*w2 + w16 + w17*w2 + w17 + w18*w2 + w18 + w19*w7 - w21*w7 + w23*w5 - w23*w8 - w24*w5 + w25*w8 + w26*w7 - w6*w7, d_2*w27 + d_2*w28 - d_3*w27 - d_3*w28 - w29*w5 + w29*w8 - w30*w5 + w30*w8 - 440*w5 + 440*w8]),
         _stack(batch, (1,), [d_2*w31 + d_2*w32 + 880*d_2 - d_3*w31 - d_3*w32 - 880*d_3]),
     )
+
+
+class BottomResidual(NamedTuple):
+    """The outputs of bottom_residual, by port name."""
+
+    F: numpy.ndarray  # (..., 3) residuals [mm^2]
+    F_pose: numpy.ndarray  # (..., 3, 3) dF/d(p_x, p_y, phi)
 
 
 def bottom_residual(d, pose):
@@ -278,10 +308,18 @@ def bottom_residual(d, pose):
     w14 = w11 - w12 + 320.0
     w15 = -2*p_y + w13
     w16 = -100.0*w3*w8
-    return (
+    return BottomResidual(
         _stack(batch, (3,), [w2**2 + w5**2 - 62500.0, w7**2 + w9, w10**2 + w9]),
         _stack(batch, (3, 3,), [w11 + w12 - 320.0, -2.0*d_1 + 2*p_y + w13, w12*w5 - w13*w2, w14, -2.0*d_2 - w15, -w12*w7 - w16, w14, -2.0*d_3 - w15, -w10*w12 - w16]),
     )
+
+
+class BottomModeTerms(NamedTuple):
+    """The outputs of bottom_mode_terms, by port name."""
+
+    side: numpy.ndarray  # (..., 3) (B_i - s_i) . u [mm]
+    det_a: numpy.ndarray  # (..., 1) det A
+    offset: numpy.ndarray  # (..., 3) B_i across the rails [mm]
 
 
 def bottom_mode_terms(d, pose):
@@ -321,11 +359,19 @@ def bottom_mode_terms(d, pose):
     w17 = -w1*w13 + w16*w8
     w18 = 1.0*p_x
     w19 = w18 + w9
-    return (
+    return BottomModeTerms(
         _stack(batch, (3,), [1.0*p_y + w2, -w3 - w4, -w4 - w5]),
         _stack(batch, (1,), [w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7]),
         _stack(batch, (3,), [w18 + w8, w19, w19]),
     )
+
+
+class BottomJacobian(NamedTuple):
+    """The outputs of bottom_jacobian, by port name."""
+
+    J: numpy.ndarray  # (..., 3, 3) d(p_x, p_y, phi)/d(d_1, d_2, d_3)
+    det_pose: numpy.ndarray  # (..., 1) det dF/dpose
+    det_d: numpy.ndarray  # (..., 1) det dF/dd
 
 
 def bottom_jacobian(d, pose):
@@ -381,11 +427,17 @@ def bottom_jacobian(d, pose):
     w33 = w25*w32
     w34 = w18*w22
     w35 = w18*w20
-    return (
+    return BottomJacobian(
         _stack(batch, (3, 3,), [-w28*(-w12 + w13*w15), -w31*(w11*w22 - w21), -w33*(w20*w7 - w23), -w28*(-w13*w18 + w18*w7), -w31*(w13*w17 - w34), -w33*(-w17*w7 + w34), -w28*(w11*w18 - w15*w18), -w31*(-w11*w17 + w35), -w33*(w15*w17 - w35)]),
         _stack(batch, (1,), [w24]),
         _stack(batch, (1,), [w27*w30*w32]),
     )
+
+
+class TopParasitic(NamedTuple):
+    """The outputs of top_parasitic, by port name."""
+
+    parasitic: numpy.ndarray  # (..., 3) q_x, q_y, psi_z
 
 
 def top_parasitic(pose):
@@ -409,9 +461,15 @@ def top_parasitic(pose):
     w6 = 1/numpy.sqrt(w2 + w5**2)
     w7 = 30.0*w6
     w8 = w0*w1
-    return (
+    return TopParasitic(
         _stack(batch, (3,), [-w2*w7 - w3*w5*w7 + 30.0*w4*w5*w6, 60.0*w0*w1*w3*w6 - 60.0*w5*w6*w8, numpy.arctan2(-w8, w5)]),
     )
+
+
+class TopParasiticQ(NamedTuple):
+    """The outputs of top_parasitic_q, by port name."""
+
+    q: numpy.ndarray  # (..., 2) q_x, q_y [mm]
 
 
 def top_parasitic_q(pose, yaw):
@@ -434,9 +492,19 @@ def top_parasitic_q(pose, yaw):
     w2 = numpy.cos(psi_x)
     w3 = numpy.sin(psi_z)
     w4 = numpy.sin(psi_x)*numpy.sin(psi_y)
-    return (
+    return TopParasiticQ(
         _stack(batch, (2,), [-w1*w2 + w1*numpy.cos(psi_y) + 30.0*w3*w4, -60.0*w0*w4 - 60.0*w2*w3]),
     )
+
+
+class TopIkTerms(NamedTuple):
+    """The outputs of top_ik_terms, by port name."""
+
+    k1: numpy.ndarray  # (..., 3) law-of-cosines argument, knee
+    k2: numpy.ndarray  # (..., 3) law-of-cosines argument, S joint
+    elev: numpy.ndarray  # (..., 3) atan2(h, rho)
+    cos_elev: numpy.ndarray  # (..., 3) rho / |(rho, h)|
+    sin_elev: numpy.ndarray  # (..., 3) h / |(rho, h)|
 
 
 def top_ik_terms(pose):
@@ -489,13 +557,21 @@ def top_ik_terms(pose):
     w35 = w17**(-1.0)
     w36 = w29**(-1.0)
     w37 = w33**(-1.0)
-    return (
+    return TopIkTerms(
         _stack(batch, (3,), [w18, w30, w34]),
         _stack(batch, (3,), [w18, w30, w34]),
         _stack(batch, (3,), [numpy.arctan2(w12, w16), numpy.arctan2(w24, w28), numpy.arctan2(w31, w32)]),
         _stack(batch, (3,), [w16*w35, w28*w36, w32*w37]),
         _stack(batch, (3,), [w12*w35, w24*w36, w31*w37]),
     )
+
+
+class TopConstraints(NamedTuple):
+    """The outputs of top_constraints, by port name."""
+
+    D: numpy.ndarray  # (..., 3) squared S-joint distances - 3 r_c^2 [mm^2]
+    D_theta2: numpy.ndarray  # (..., 3, 3) dD/dtheta_i2
+    det: numpy.ndarray  # (..., 1) det dD/dtheta_i2
 
 
 def top_constraints(theta1, theta2):
@@ -551,11 +627,20 @@ def top_constraints(theta1, theta2):
     w33 = 400.0*w15*w20 - w17*w32 - w21*w31
     w34 = -400.0*w1*w23 + 200.0*w22*w5 - w24*w28
     w35 = 400.0*w15*w23 - w22*w31 - w24*w32
-    return (
+    return TopConstraints(
         _stack(batch, (3,), [w13**2 + w3**2 + w9**2 - 10800.0, w17**2 + w20**2 + w21**2 - 10800.0, w22**2 + w23**2 + w24**2 - 10800.0]),
         _stack(batch, (3, 3,), [w27, w29, 0, w30, 0, w33, 0, w34, w35]),
         _stack(batch, (1,), [-w27*w33*w34 - w29*w30*w35]),
     )
+
+
+class TopModeTerms(NamedTuple):
+    """The outputs of top_mode_terms, by port name."""
+
+    knee: numpy.ndarray  # (..., 3) sin(theta_i1 - theta_i2), > 0: outward
+    s_above: numpy.ndarray  # (..., 3) O_i3 above O_i2 [mm]
+    cos_tilt: numpy.ndarray  # (..., 1) z_c . z_b
+    link_c: numpy.ndarray  # (..., 3, 3) r_i2 / l_2 in {c}
 
 
 def top_mode_terms(theta1, theta2, psi):
@@ -605,12 +690,20 @@ def top_mode_terms(theta1, theta2, psi):
     w22 = (1/2)*w9
     w23 = numpy.cos(theta_32)
     w24 = 0.86602540378443865*w23
-    return (
+    return TopModeTerms(
         _stack(batch, (3,), [numpy.sin(theta_11 - theta_12), numpy.sin(theta_21 - theta_22), numpy.sin(theta_31 - theta_32)]),
         _stack(batch, (3,), [-200.0*w0, -200.0*w1, -200.0*w2]),
         _stack(batch, (1,), [w5]),
         _stack(batch, (3, 3,), [-w0*w11 + w10*w12*w4, -w0*w15 - w12*w4*w7, -w0*w5 + w12*w9, -w1*w11 - w10*w19 + 0.86602540378443865*w16*w17, -w1*w15 + w19*w7 + w20*w21, -w1*w5 - w17*w22 - w21*w4*w6, -w10*w18*w23 - w11*w2 - w16*w24, -w15*w2 - w20*w24 + (1/2)*w23*w4*w7, -w2*w5 - w22*w23 + 0.86602540378443865*w23*w4*w6]),
     )
+
+
+class TopJacobian(NamedTuple):
+    """The outputs of top_jacobian, by port name."""
+
+    J: numpy.ndarray  # (..., 3, 3) d(q_z, psi_x, psi_y)/d(theta_11, theta_21, theta_31)
+    det_pose: numpy.ndarray  # (..., 1) det dG/dpose
+    det_theta: numpy.ndarray  # (..., 1) det dG/dtheta1
 
 
 def top_jacobian(theta1, pose):
@@ -781,11 +874,24 @@ def top_jacobian(theta1, pose):
     w148 = w144*w147
     w149 = -346.41016151377546*w114*w99 - w115*w87 + 400.0*w116*w85
     w150 = w144*w149
-    return (
+    return TopJacobian(
         _stack(batch, (3, 3,), [-w146*(w119 - w123), -w148*(w122*w138 - w141), -w150*(w136 - w142), -w146*(-w118*w137 + w120*w129), -w148*(w118*w140 - w129*w138), -w150*(-w120*w140 + w137*w138), -w146*(w122*w137 - w129*w84), -w148*(-w122*w140 + w129*w135), -w150*(-w135*w137 + w140*w84)]),
         _stack(batch, (1,), [w143]),
         _stack(batch, (1,), [w145*w147*w149]),
     )
+
+
+class TopIkSolution(NamedTuple):
+    """The outputs of top_ik_solution, by port name."""
+
+    k1: numpy.ndarray  # (..., 3) law-of-cosines argument, knee
+    k2: numpy.ndarray  # (..., 3) law-of-cosines argument, S joint
+    theta: numpy.ndarray  # (..., 6) theta_11..theta_31, theta_12..theta_32 [rad]
+    knee: numpy.ndarray  # (..., 3) sin(theta_i1 - theta_i2), > 0: outward
+    s_above: numpy.ndarray  # (..., 3) O_i3 above O_i2 [mm]
+    cos_tilt: numpy.ndarray  # (..., 1) z_c . z_b
+    link_c: numpy.ndarray  # (..., 3, 3) r_i2 / l_2 in {c}
+    det: numpy.ndarray  # (..., 1) det dD/dtheta_i2
 
 
 def top_ik_solution(pose):
@@ -911,7 +1017,7 @@ def top_ik_solution(pose):
     w108 = 51.961524227066319*w15
     w109 = 51.961524227066319*w17
     w110 = 22.5*w32 + 67.5*w33 - 67.5*w34
-    return (
+    return TopIkSolution(
         _stack(batch, (3,), [w22, w40, w46]),
         _stack(batch, (3,), [w22, w40, w46]),
         _stack(batch, (6,), [-w47 + w48, -w49 + w50, -w51 + w52, -w47 - w48, -w49 - w50, -w51 - w52]),
@@ -921,6 +1027,17 @@ def top_ik_solution(pose):
         _stack(batch, (3, 3,), [w67*w69 + w70*w71, w31*w73*w8 + w69*w72, w66*w69 + w73, w67*w77 + w78*w81 - w80*w82, w72*w77 - w80*w84 + w81*w83, w3*w4*w77 - w31*w81 - w80*w85, w67*w86 - w78*w88 - w82*w87, w72*w86 - w83*w88 - w84*w87, w31*w88 + w66*w86 - w85*w87]),
         _stack(batch, (1,), [-(w105*w94 - w107*w99)*(-w100*w106 - w102*w80 + 346.41016151377546*w103*w77)*(w101*w93 + w104*(w108 + w109 + w110 - 5.5511151231257827e-17) + 400.0*w87*w98) - (w93*w94 - w98*w99)*(w100*w101 + w102*w87 + w103*w104)*(w105*w106 + 400.0*w107*w80 - 346.41016151377546*w77*(-w108 - w109 + w110 + 5.5511151231257827e-17))]),
     )
+
+
+class TopFkTerms(NamedTuple):
+    """The outputs of top_fk_terms, by port name."""
+
+    pose6: numpy.ndarray  # (..., 6) q_x, q_y, q_z [mm], psi_x, psi_y, psi_z
+    knee: numpy.ndarray  # (..., 3) sin(theta_i1 - theta_i2), > 0: outward
+    s_above: numpy.ndarray  # (..., 3) O_i3 above O_i2 [mm]
+    cos_tilt: numpy.ndarray  # (..., 1) z_c . z_b
+    link_c: numpy.ndarray  # (..., 3, 3) r_i2 / l_2 in {c}
+    cos_sum: numpy.ndarray  # (..., 1) cos(psi_x) + cos(psi_y)
 
 
 def top_fk_terms(cos1, sin1, cos2, sin2):
@@ -993,7 +1110,7 @@ def top_fk_terms(cos1, sin1, cos2, sin2):
     w40 = w16*w21*w30*w31 - w24*w33
     w41 = (1/2)*cos_theta_32
     w42 = 0.86602540378443865*cos_theta_32
-    return (
+    return TopFkTerms(
         _stack(batch, (6,), [66.666666666666667*cos_theta_11 + 66.666666666666667*cos_theta_12 - w0, w1, -66.666666666666667*sin_theta_11 - 66.666666666666667*sin_theta_12 - w2, numpy.arctan2(-w22, w23), numpy.arctan2(w24, w27), numpy.arctan2(w34, w35)]),
         _stack(batch, (3,), [-cos_theta_11*sin_theta_12 + cos_theta_12*sin_theta_11, -cos_theta_21*sin_theta_22 + cos_theta_22*sin_theta_21, -cos_theta_31*sin_theta_32 + cos_theta_32*sin_theta_31]),
         _stack(batch, (3,), [-w5, w9, w4]),
@@ -1001,6 +1118,14 @@ def top_fk_terms(cos1, sin1, cos2, sin2):
         _stack(batch, (3, 3,), [cos_theta_12*w35 - sin_theta_12*w33, cos_theta_12*w36 - sin_theta_12*w37, cos_theta_12*w24 - sin_theta_12*w23, 0.86602540378443865*cos_theta_22*w28*w31 - sin_theta_22*w33 - w35*w38, -cos_theta_22*w39 + 0.86602540378443865*cos_theta_22*w40 - sin_theta_22*w37, 0.86602540378443865*cos_theta_22*w18*w21 - sin_theta_22*w23 - w24*w38, -sin_theta_32*w33 - w32*w42 - w35*w41, -cos_theta_32*w39 - 0.86602540378443865*cos_theta_32*w40 - sin_theta_32*w37, -sin_theta_32*w23 - w22*w42 - w24*w41]),
         _stack(batch, (1,), [w23/w27 + w27/numpy.sqrt(w12*w25 + w26)]),
     )
+
+
+class TopConstraintsTrig(NamedTuple):
+    """The outputs of top_constraints_trig, by port name."""
+
+    D: numpy.ndarray  # (..., 3) squared S-joint distances - 3 r_c^2 [mm^2]
+    D_theta2: numpy.ndarray  # (..., 3, 3) dD/dtheta_i2
+    det: numpy.ndarray  # (..., 1) det dD/dtheta_i2
 
 
 def top_constraints_trig(cos1, sin1, cos2, sin2):
@@ -1058,11 +1183,19 @@ def top_constraints_trig(cos1, sin1, cos2, sin2):
     w25 = 400.0*cos_theta_32*w12 - w10*w24 - w13*w23
     w26 = -400.0*cos_theta_22*w15 + 200.0*sin_theta_22*w14 - w16*w20
     w27 = 400.0*cos_theta_32*w15 - w14*w23 - w16*w24
-    return (
+    return TopConstraintsTrig(
         _stack(batch, (3,), [w1**2 + w5**2 + w8**2 - 10800.0, w10**2 + w12**2 + w13**2 - 10800.0, w14**2 + w15**2 + w16**2 - 10800.0]),
         _stack(batch, (3, 3,), [w19, w21, 0, w22, 0, w25, 0, w26, w27]),
         _stack(batch, (1,), [-w19*w25*w26 - w21*w22*w27]),
     )
+
+
+class TopPairForms(NamedTuple):
+    """The outputs of top_pair_forms, by port name."""
+
+    m12: numpy.ndarray  # (..., 3, 3) M_12
+    m13: numpy.ndarray  # (..., 3, 3) M_13
+    m23: numpy.ndarray  # (..., 3, 3) M_23
 
 
 def top_pair_forms(cos1, sin1):
@@ -1098,11 +1231,19 @@ def top_pair_forms(cos1, sin1):
     w13 = w12 + w6
     w14 = 40000.0*cos_theta_31
     w15 = w1 + w12
-    return (
+    return TopPairForms(
         _stack(batch, (3, 3,), [cos_theta_21*w0 - sin_theta_11*w1 + w2 + w3, w4 + w5, -w7, w8 + w9, 40000.000000000000, 0, w7, 0, -80000.000000000000]),
         _stack(batch, (3, 3,), [cos_theta_31*w0 - sin_theta_31*w6 + w10 + w2, w11 + w5, -w13, w14 + w9, 40000.000000000000, 0, w13, 0, -80000.000000000000]),
         _stack(batch, (3, 3,), [cos_theta_31*w8 - sin_theta_31*w1 + w10 + w3 + 78415.991406080001, w11 + w8 + 33255.360000000002, -w15, w14 + w4 + 33255.360000000002, 40000.000000000000, 0, w15, 0, -80000.000000000000]),
     )
+
+
+class TopBiquadratic(NamedTuple):
+    """The outputs of top_biquadratic, by port name."""
+
+    e12: numpy.ndarray  # (..., 3, 3) E_12
+    e13: numpy.ndarray  # (..., 3, 3) E_13
+    e23: numpy.ndarray  # (..., 3, 3) E_23
 
 
 def top_biquadratic(cos1, sin1):
@@ -1156,11 +1297,17 @@ def top_biquadratic(cos1, sin1):
     w31 = w15 + w22 + 66510.720000000003
     w32 = w29 + 158415.99140608
     w33 = w26 + w7 + 66510.720000000003
-    return (
+    return TopBiquadratic(
         _stack(batch, (3, 3,), [w6, w9, w10 + w12 + w14, w17, 160000.00000000000, w17, w11 + w14 + w18, w9, w6]),
         _stack(batch, (3, 3,), [w21, w23, w12 + w24 + w25, w27, 160000.00000000000, w27, w11 + w25 + w28, w23, w21]),
         _stack(batch, (3, 3,), [w30, w31, w18 + w24 + w32, w33, 160000.00000000000, w33, w10 + w28 + w32, w31, w30]),
     )
+
+
+class TopResultantX1(NamedTuple):
+    """The outputs of top_resultant_x1, by port name."""
+
+    R: numpy.ndarray  # (..., 5, 5) 5x5 coefficients
 
 
 def top_resultant_x1(e12, e13):
@@ -1289,9 +1436,16 @@ def top_resultant_x1(e12, e13):
     w94 = e12_02*w70
     w95 = e13_02*w91
     w96 = e12_02*w75
-    return (
+    return TopResultantX1(
         _stack(batch, (5, 5,), [-e13_20*w12 + e13_20*w7 + w0*w1 - w10*w8 + w2*w3 + w4*w5 - w8*w9, 2*e12_00*e12_20*e13_10*e13_11 + 2*e13_00*e13_01*w2 + e13_00*e13_21*w6 + e13_01*e13_20*w6 - e13_01*w17 + 2*e13_20*e13_21*w0 - e13_21*w12 - e13_21*w13 - w10*w14 - w14*w9 - w15*w8, e13_01*e13_21*w6 + e13_02*w11*w2 - e13_02*w17 + e13_10*e13_12*w27 + e13_20*w21 - e13_21*w22 - e13_21*w26 + e13_22*w0*w16 - e13_22*w12 - e13_22*w13 + e13_22*w7 + w0*w18 - w10*w23 - w14*w15 + w19*w2 + w20*w5 - w23*w9 - w24*w8, 2*e12_00*e12_20*e13_11*e13_12 + 2*e13_01*e13_02*w2 + e13_01*e13_22*w6 + e13_02*e13_21*w6 + 2*e13_21*e13_22*w0 - e13_21*w28 - e13_22*w22 - e13_22*w26 - w14*w24 - w15*w23 - w29*w5, e13_22*w21 - e13_22*w28 + w0*w30 + w2*w31 - w23*w24 - w27*w33 + w32*w5, 2*e12_00*e12_01*w1 + e12_00*e12_21*w4 + e12_01*e12_20*w4 + 2*e12_10*e12_11*e13_00*e13_20 + 2*e12_20*e12_21*w3 - e13_20*w35 - w10*w34 - w34*w9 - w36*w8 - w37*w38 - w38*w39, 4*e12_00*e12_01*e13_20*e13_21 + 2*e12_00*e12_21*e13_10*e13_11 + 2*e12_01*e12_20*e13_10*e13_11 + 2*e12_10*e12_11*e13_00*e13_21 + 2*e12_10*e12_11*e13_01*e13_20 + 4*e12_20*e12_21*e13_00*e13_01 - e13_20*w42 - e13_21*w35 - e13_21*w40 - w10*w41 - w14*w36 - w15*w34 - w37*w44 - w37*w45 - w39*w44 - w39*w45 - w41*w9 - w43*w8, 4*e12_00*e12_01*e13_20*e13_22 + 2*e12_00*e12_01*w18 + 2*e12_00*e12_21*e13_10*e13_12 + e12_00*e12_21*w20 + 2*e12_01*e12_20*e13_10*e13_12 + e12_01*e12_20*w20 + 2*e12_10*e12_11*e13_00*e13_22 + 2*e12_10*e12_11*e13_01*e13_21 + 2*e12_10*e12_11*e13_02*e13_20 + 4*e12_20*e12_21*e13_00*e13_02 + 2*e12_20*e12_21*w19 - e13_20*w48 - e13_21*w42 - e13_21*w46 - e13_22*w35 - e13_22*w40 - w10*w47 - w14*w43 - w15*w41 - w23*w36 - w24*w34 - w37*w50 - w37*w51 - w37*w52 - w39*w50 - w39*w51 - w39*w52 - w47*w9 - w49*w8, 4*e12_00*e12_01*e13_21*e13_22 + 2*e12_00*e12_21*e13_11*e13_12 + 2*e12_01*e12_20*e13_11*e13_12 + 2*e12_10*e12_11*e13_01*e13_22 + 2*e12_10*e12_11*e13_02*e13_21 + 4*e12_20*e12_21*e13_01*e13_02 - e13_21*w48 - e13_21*w53 - e13_22*w42 - e13_22*w46 - w14*w49 - w15*w47 - w23*w43 - w24*w41 - w29*w37 - w29*w39 - w37*w54 - w39*w54, 2*e12_00*e12_01*w30 + e12_00*e12_21*w32 + e12_01*e12_20*w32 + 2*e12_10*e12_11*e13_02*e13_22 + 2*e12_20*e12_21*w31 - e13_22*w48 - e13_22*w53 - w23*w49 - w24*w47 - w37*w55 - w39*w55, e13_00*e13_20*w61 - e13_20*w65 - e13_20*w66 + w1*w56 + w1*w62 - w10*w64 + w3*w57 + w3*w63 - w34*w36 - w38*w58 - w38*w59 - w38*w60 + w38*w68 + w4*w58 + w4*w59 + w4*w60 - w64*w9 - w67*w8, 4*e12_00*e12_02*e13_20*e13_21 + 2*e12_00*e12_22*e13_10*e13_11 + 2*e12_01*e12_21*e13_10*e13_11 + 2*e12_02*e12_20*e13_10*e13_11 + 2*e12_10*e12_12*e13_00*e13_21 + 2*e12_10*e12_12*e13_01*e13_20 + 4*e12_20*e12_22*e13_00*e13_01 + 2*e13_00*e13_01*w57 + e13_00*e13_21*w61 + e13_01*e13_20*w61 + 2*e13_20*e13_21*w56 - e13_20*w71 - e13_20*w72 - e13_21*w65 - e13_21*w66 - e13_21*w69 - w10*w70 - w14*w67 - w15*w64 - w34*w43 - w36*w41 - w44*w58 - w44*w59 - w44*w60 - w45*w58 - w45*w59 - w45*w60 - w70*w9 - w73*w8, 4*e12_00*e12_02*e13_20*e13_22 + 2*e12_00*e12_02*w18 + 2*e12_00*e12_22*e13_10*e13_12 + e12_00*e12_22*w20 + 2*e12_01*e12_21*e13_10*e13_12 + e12_01*e12_21*w20 + 2*e12_02*e12_20*e13_10*e13_12 + e12_02*e12_20*w20 + 2*e12_10*e12_12*e13_00*e13_22 + 2*e12_10*e12_12*e13_01*e13_21 + 2*e12_10*e12_12*e13_02*e13_20 + 4*e12_20*e12_22*e13_00*e13_02 + 2*e12_20*e12_22*w19 + 2*e13_00*e13_02*w57 + e13_00*e13_22*w61 + e13_01*e13_21*w61 + e13_02*e13_20*w61 + 2*e13_20*e13_22*w56 - e13_20*w76 - e13_20*w77 - e13_21*w71 - e13_21*w72 - e13_21*w74 - e13_22*w65 - e13_22*w66 - e13_22*w69 - w10*w75 - w14*w73 - w15*w70 + w18*w56 + w19*w57 - w23*w67 - w24*w64 - w34*w49 - w36*w47 - w41*w43 - w50*w58 - w50*w59 - w50*w60 - w51*w58 - w51*w59 - w51*w60 - w52*w58 - w52*w59 - w52*w60 - w75*w9 - w78*w8, 4*e12_00*e12_02*e13_21*e13_22 + 2*e12_00*e12_22*e13_11*e13_12 + 2*e12_01*e12_21*e13_11*e13_12 + 2*e12_02*e12_20*e13_11*e13_12 + 2*e12_10*e12_12*e13_01*e13_22 + 2*e12_10*e12_12*e13_02*e13_21 + 4*e12_20*e12_22*e13_01*e13_02 + 2*e13_01*e13_02*w57 + e13_01*e13_22*w61 + e13_02*e13_21*w61 + 2*e13_21*e13_22*w56 - e13_21*w76 - e13_21*w77 - e13_21*w79 - e13_22*w71 - e13_22*w72 - e13_22*w74 - w14*w78 - w15*w75 - w23*w73 - w24*w70 - w29*w58 - w29*w59 - w29*w60 - w41*w49 - w43*w47 - w54*w58 - w54*w59 - w54*w60, e13_02*e13_22*w61 - e13_22*w76 - e13_22*w77 - e13_22*w79 - w23*w78 - w24*w75 + w30*w56 + w30*w62 + w31*w57 + w31*w63 + w32*w58 + w32*w59 + w32*w60 - w47*w49 - w55*w58 - w55*w59 - w55*w60 + w55*w68, 2*e12_01*e12_02*w1 + e12_01*e12_22*w4 + e12_02*e12_21*w4 + 2*e12_11*e12_12*e13_00*e13_20 + 2*e12_21*e12_22*w3 - e13_20*w80 - e13_20*w81 - w34*w67 - w36*w64 - w38*w82 - w38*w83, 4*e12_01*e12_02*e13_20*e13_21 + 2*e12_01*e12_22*e13_10*e13_11 + 2*e12_02*e12_21*e13_10*e13_11 + 2*e12_11*e12_12*e13_00*e13_21 + 2*e12_11*e12_12*e13_01*e13_20 + 4*e12_21*e12_22*e13_00*e13_01 - e13_20*w84 - e13_20*w85 - e13_21*w80 - e13_21*w81 - w34*w73 - w36*w70 - w41*w67 - w43*w64 - w44*w82 - w44*w83 - w45*w82 - w45*w83, 4*e12_01*e12_02*e13_20*e13_22 + 2*e12_01*e12_02*w18 + 2*e12_01*e12_22*e13_10*e13_12 + e12_01*e12_22*w20 + 2*e12_02*e12_21*e13_10*e13_12 + e12_02*e12_21*w20 + 2*e12_11*e12_12*e13_00*e13_22 + 2*e12_11*e12_12*e13_01*e13_21 + 2*e12_11*e12_12*e13_02*e13_20 + 4*e12_21*e12_22*e13_00*e13_02 + 2*e12_21*e12_22*w19 - e13_20*w86 - e13_20*w87 - e13_21*w84 - e13_21*w85 - e13_22*w80 - e13_22*w81 - w34*w78 - w36*w75 - w41*w73 - w43*w70 - w47*w67 - w49*w64 - w50*w82 - w50*w83 - w51*w82 - w51*w83 - w52*w82 - w52*w83, 4*e12_01*e12_02*e13_21*e13_22 + 2*e12_01*e12_22*e13_11*e13_12 + 2*e12_02*e12_21*e13_11*e13_12 + 2*e12_11*e12_12*e13_01*e13_22 + 2*e12_11*e12_12*e13_02*e13_21 + 4*e12_21*e12_22*e13_01*e13_02 - e13_21*w86 - e13_21*w87 - e13_22*w84 - e13_22*w85 - w29*w82 - w29*w83 - w41*w78 - w43*w75 - w47*w73 - w49*w70 - w54*w82 - w54*w83, 2*e12_01*e12_02*w30 + e12_01*e12_22*w32 + e12_02*e12_21*w32 + 2*e12_11*e12_12*e13_02*e13_22 + 2*e12_21*e12_22*w31 - e13_22*w86 - e13_22*w87 - w47*w78 - w49*w75 - w55*w82 - w55*w83, e13_20*w92 - e13_20*w93 + w1*w88 + w3*w89 - w38*w90 + w4*w90 - w64*w67, 2*e12_02*e12_22*e13_10*e13_11 + 2*e13_00*e13_01*w89 + e13_00*e13_21*w91 + e13_01*e13_20*w91 + 2*e13_20*e13_21*w88 - e13_20*w94 - e13_21*w93 - w44*w90 - w45*w90 - w64*w73 - w67*w70, e13_01*e13_21*w91 + e13_02*w11*w89 + 2*e13_10*e13_12*w90 + e13_20*w95 - e13_20*w96 - e13_21*w94 + e13_22*w16*w88 + e13_22*w92 - e13_22*w93 + w18*w88 + w19*w89 + w20*w90 - w50*w90 - w51*w90 - w52*w90 - w64*w78 - w67*w75 - w70*w73, 2*e12_02*e12_22*e13_11*e13_12 + 2*e13_01*e13_02*w89 + e13_01*e13_22*w91 + e13_02*e13_21*w91 + 2*e13_21*e13_22*w88 - e13_21*w96 - e13_22*w94 - w29*w90 - w54*w90 - w70*w78 - w73*w75, e13_22*w95 - e13_22*w96 + w30*w88 + w31*w89 + w32*w90 - w55*w90 - w75*w78]),
     )
+
+
+class RobotTransform(NamedTuple):
+    """The outputs of robot_transform, by port name."""
+
+    T_sc: numpy.ndarray  # (..., 4, 4) end-effector pose in {s}
+    tip: numpy.ndarray  # (..., 3) needle tip in {s} [mm]
 
 
 def robot_transform(pose):
@@ -1338,10 +1492,16 @@ def robot_transform(pose):
     w26 = w16*w20
     w27 = p_y + w14*w22 - 60.0*w24
     w28 = w2*w3
-    return (
+    return RobotTransform(
         _stack(batch, (4, 4,), [-w15 + w16*w3*w4*w8, w0*w1*w16*w3*w8 - w14*w18, w19 + w21, w23, w14*w3*w9 + w24, w16*w18 + w20*w25*w8, w25 - w26, w27, -w0*w17 - w11*w5, w10 - w12*w6*w8, w28, q_z, 0, 0, 0, 1]),
         _stack(batch, (3,), [120.0*w19 + 120.0*w21 + w23, 120.0*w25 - 120.0*w26 + w27, q_z + 120.0*w28]),
     )
+
+
+class RobotTwistMap(NamedTuple):
+    """The outputs of robot_twist_map, by port name."""
+
+    M: numpy.ndarray  # (..., 6, 6) twist of {c} per pose rate
 
 
 def robot_twist_map(pose):
@@ -1446,7 +1606,7 @@ def robot_twist_map(pose):
     w84 = 120.0*w34
     w85 = w1*w2*w23*w43 - w1*w29 - w62 - w67
     w86 = 120.0*w40
-    return (
+    return RobotTwistMap(
         _stack(batch, (6, 6,), [0, 0, 0, 0, -w16*w42 + w18*(w12 - w19 - w21*w6 - w25*w27 + w28) + w36*(w2*w3*w5*w9 - w27*w37 - w27*w39 - w31), w18*(-2*w16*w45 + w2*w23*w3*w43 - w25*w44 - w29*w3) + w36*(w0*w6*w9 - w1*w11 - w37*w44 - w39*w44 - w46) - w42*w47, 0, 0, -w18*w50 - w36*w52 - w42*w53, 0, w20*w61 + w50*(-w14*w55 + w27*w56 + w40*w45) + w52*(w1*w13*w2*w23*w26 - w41*w9 - w59), w50*(w13*w60*w63 - w13*w64 - w14*w62 + w44*w56) + w52*(w1*w13*w2*w23*w43 - w13*w67 - w29*w40 - w66) + w53*(w1*w13 - w68), 0, 0, w71**2 + w72**2 + w74**2, 0, -w0*w40*w71 + w72*(w10*w75 + w13*w55 + w27*w76) + w74*(w27*w78 - w70*w9 + w77), w71*(w34 + w79) + w72*(w13*w62 - w14*w64 + w44*w76 + w61*w63) + w74*(-w15*w35 + w44*w78 - w75*w9 + w80), 1, 0, -w14*w81 - 120.0*w15 + 60.0*w33 + 120.0*w41, 0, w0*w84 + 60.0*w59 + w82*w83, 60.0*w66 - 120.0*w68 + w83*w85 + w86, 0, 1, w13*w81 + 120.0*w69 + 120.0*w70 + 60.0*w73, 0, -w0*w86 + 30.0*w14*w82 - 60.0*w77, 30.0*w14*w85 + 120.0*w79 - 60.0*w80 + w84, 0, 0, 0, 1, -120.0*w16, -120.0*w47]),
     )
 

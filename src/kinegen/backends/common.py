@@ -9,6 +9,7 @@ def print_kernel(kernel, printer):
     """A kernel as strings: inputs (name, size, symbol names), body, outputs."""
     return {
         "name": kernel.name,
+        "tuple": "".join(part.capitalize() for part in kernel.name.split("_")),
         "doc": kernel.doc,
         "inputs": [
             {"name": p.name, "size": p.size, "doc": p.doc, "symbols": [str(s) for s in p.items]}

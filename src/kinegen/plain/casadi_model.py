@@ -35,7 +35,7 @@ def bottom_fk_expr(kin, d, seed):
     for _ in range(kin.BOTTOM_NEWTON_STEPS):
         F, F_pose = kin.bottom_residual(d, pose)
         pose = pose - casadi.solve(F_pose, F)
-    return pose, kin.bottom_residual(d, pose)[0]
+    return pose, kin.bottom_residual(d, pose).F
 
 
 def top_fk_expr(kin, theta1, theta2_seed):
@@ -48,8 +48,8 @@ def top_fk_expr(kin, theta1, theta2_seed):
     for _ in range(kin.TOP_NEWTON_STEPS):
         D, D_theta2, _ = kin.top_constraints(theta1, theta2)
         theta2 = theta2 - casadi.solve(D_theta2, D)
-    pose6 = kin.top_pose_from_joints(theta1, theta2)[0]
-    return pose6, theta2, kin.top_constraints(theta1, theta2)[0]
+    pose6 = kin.top_pose_from_joints(theta1, theta2).pose6
+    return pose6, theta2, kin.top_constraints(theta1, theta2).D
 
 
 def fk_expr(kin, q, seed):
@@ -64,7 +64,7 @@ def limit_terms_expr(kin, pose6):
     """Everything a limit or the working mode constrains, as functions of the pose."""
     d, disc = bottom_ik_expr(kin, pose6[0:3])
     theta1, theta2, k1, k2 = top_ik_expr(kin, pose6[3:6])
-    psi = casadi.vertcat(pose6[4:6], kin.top_parasitic(pose6[3:6])[0][2])
+    psi = casadi.vertcat(pose6[4:6], kin.top_parasitic(pose6[3:6]).parasitic[2])
     knee, s_above, cos_tilt, link_c = kin.top_mode_terms(theta1, theta2, psi)
     home_link = casadi.DM(kin.HOME_LINK_C).reshape((3, 3)).T
     cos_cone = casadi.sum2(link_c * home_link)
@@ -95,7 +95,7 @@ def jacobian_expr(kin, q, pose6):
     jt, dt_x, dt_t = kin.top_jacobian(q[3:6], pose6[3:6])
     zero = casadi.SX.zeros(3, 3) if isinstance(q, casadi.SX) else casadi.MX.zeros(3, 3)
     j_pose = casadi.vertcat(casadi.horzcat(jb, zero), casadi.horzcat(zero, jt))
-    j_twist = casadi.mtimes(kin.robot_twist_map(pose6)[0], j_pose)
+    j_twist = casadi.mtimes(kin.robot_twist_map(pose6).M, j_pose)
     return j_pose, j_twist, casadi.vertcat(db_x, db_d, dt_x, dt_t)
 
 
@@ -148,7 +148,7 @@ def functions(kin):
     )
     x6 = sym("x", 6)
     res = casadi.vertcat(
-        kin.bottom_residual(q6[0:3], x6[0:3])[0], kin.top_constraints(q6[3:6], x6[3:6])[0]
+        kin.bottom_residual(q6[0:3], x6[0:3]).F, kin.top_constraints(q6[3:6], x6[3:6]).D
     )
     f["constraints"] = named_function(
         "constraints",
@@ -160,7 +160,7 @@ def functions(kin):
         },
     )
     f["parasitic"] = named_function(
-        "parasitic", {"pose": pose6}, {"parasitic": kin.top_parasitic(pose6[3:6])[0]}
+        "parasitic", {"pose": pose6}, {"parasitic": kin.top_parasitic(pose6[3:6]).parasitic}
     )
     t_sc, tip = kin.robot_transform(pose6)
     f["needle_tip"] = named_function(

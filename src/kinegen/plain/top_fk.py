@@ -108,7 +108,7 @@ def top_candidates(kin, theta1, extra=None):
     safe = numpy.where(numpy.isfinite(theta1), theta1, kin.HOME_ACTUATORS[3:])
     c1, s1 = numpy.cos(safe), numpy.sin(safe)
     e12, e13, e23 = kin.top_biquadratic(c1, s1)
-    R = kin.top_resultant_x1(e12.reshape(-1, 9), e13.reshape(-1, 9))[0]
+    R = kin.top_resultant_x1(e12.reshape(-1, 9), e13.reshape(-1, 9)).R
     coeffs = top_resultant_coefficients(R, e23)
     degenerate = ~numpy.isfinite(coeffs).all(-1) | (numpy.abs(coeffs).max(-1) < kin.SINGULAR_TOL)
     flag(status, leg, limit, degenerate, SINGULAR)

@@ -20,7 +20,7 @@ def top_pose6_principal(kin, pose):
     with numpy.errstate(divide="ignore", invalid="ignore"):
         psi_z = numpy.arctan(-sx * sy / (cx + cy))
     psi_z = numpy.where(numpy.isfinite(psi_z), psi_z, math.pi / 2)
-    q = kin.top_parasitic_q(pose, psi_z[..., None])[0]
+    q = kin.top_parasitic_q(pose, psi_z[..., None]).q
     return numpy.stack([q[..., 0], q[..., 1], pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
 
 
@@ -40,7 +40,7 @@ def top_terms(kin, theta1, theta2):
     """
     trig = (numpy.cos(theta1), numpy.sin(theta1), numpy.cos(theta2), numpy.sin(theta2))
     pose6, knee, s_above, cos_tilt, link_c, cos_sum = kin.top_fk_terms(*trig)
-    det = kin.top_constraints_trig(*trig)[2][..., 0]
+    det = kin.top_constraints_trig(*trig).det[..., 0]
     mode = (knee > 0.0).all(-1) & (s_above > 0.0).all(-1) & (pose6[..., 2] > 0.0)
     mode &= (numpy.abs(pose6[..., 5]) < math.pi / 2) & (cos_sum[..., 0] > 0.0)
     return pose6, mode & (det * kin.HOME_DET_TOP_SIGN > 0.0), cos_tilt, link_c
@@ -50,7 +50,7 @@ def top_working_mode(kin, theta1, theta2, pose6):
     """(...) bool: docs/conventions.md's top rules 1-4 for solved joint angles."""
     psi = pose6[..., 3:]
     knee, s_above, _, _ = kin.top_mode_terms(theta1, theta2, psi)
-    det = kin.top_constraints(theta1, theta2)[2][..., 0]
+    det = kin.top_constraints(theta1, theta2).det[..., 0]
     mode = (knee > 0.0).all(-1) & (s_above > 0.0).all(-1) & (pose6[..., 2] > 0.0)
     mode &= numpy.abs(psi[..., 2]) < math.pi / 2
     mode &= numpy.cos(psi[..., 0]) + numpy.cos(psi[..., 1]) > 0.0

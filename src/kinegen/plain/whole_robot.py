@@ -57,19 +57,19 @@ def parasitic(kin, pose, nan_rows=False):
     except ValueError:  # ragged: let _rows say so
         n = 6
     pose = rows(pose, "pose", n, "parasitic", finite=not nan_rows)
-    return finite_out(kin.top_parasitic(pose[..., -3:])[0], "parasitic", pose)
+    return finite_out(kin.top_parasitic(pose[..., -3:]).parasitic, "parasitic", pose)
 
 
 def transform(kin, pose, nan_rows=False):
     """T_sc (..., 4, 4) of poses (..., 6). NaN or Inf input: as ``parasitic``."""
     pose = rows(pose, "pose", 6, "transform", finite=not nan_rows)
-    return finite_out(kin.robot_transform(pose)[0], "transform", pose)
+    return finite_out(kin.robot_transform(pose).T_sc, "transform", pose)
 
 
 def needle_tip(kin, pose, nan_rows=False):
     """Needle tip (..., 3) in {s} of poses (..., 6). NaN or Inf input: as ``parasitic``."""
     pose = rows(pose, "pose", 6, "needle_tip", finite=not nan_rows)
-    return finite_out(kin.robot_transform(pose)[1], "needle_tip", pose)
+    return finite_out(kin.robot_transform(pose).tip, "needle_tip", pose)
 
 
 def jacobian(kin, q, pose, nan_rows=False):
@@ -87,7 +87,7 @@ def jacobian(kin, q, pose, nan_rows=False):
     batch = jb.shape[:-2]
     j_pose = numpy.zeros(batch + (6, 6))
     j_pose[..., :3, :3], j_pose[..., 3:, 3:] = jb, jt
-    j_twist = kin.robot_twist_map(pose)[0] @ j_pose
+    j_twist = kin.robot_twist_map(pose).M @ j_pose
     dets = numpy.concatenate([db_x, db_d, dt_x, dt_t], -1)
     if not nan_rows and not numpy.isfinite(dets).all():  # as C's BAD_INPUT
         raise ArithmeticError("jacobian: the determinants overflow (inputs too large)")
