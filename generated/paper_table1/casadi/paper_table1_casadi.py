@@ -69,9 +69,7 @@ HOME_DET_TOP_SIGN = -1
 HOME_LINK_C = [-0.7689743471182412, 0.0, 0.6392796363674309, 0.3844871735591206, -0.6659513194629499, 0.6392796363674309, 0.3844871735591206, 0.6659513194629499, 0.6392796363674309]
 NEEDLE_LENGTH = 120.0
 
-# Unrolled Newton steps of the FK. From a seed within a few mm / degrees of the
-# solution (the previous state at a controller's or planner's rate) Newton converges
-# quadratically: 4-5 steps reach machine precision, the rest is margin.
+# Unrolled Newton steps of the FK (kinegen.plain.settings.SolverSettings).
 BOTTOM_NEWTON_STEPS = 8
 TOP_NEWTON_STEPS = 10
 

@@ -74,47 +74,39 @@ METRIC_B = 50.0
 METRIC_R_C = 60.0
 NEEDLE_LENGTH = 120.0
 LENGTH_UNIT = 1.0  # longest rod / 250 mm: scales length tolerances
-# A previous state beyond these bounds (mm, rad) is BAD_INPUT: it carries no information
-# about the mode and its distance would overflow (the same rule in C).
-PREVIOUS_LENGTH_MAX = 1e4 * LENGTH_UNIT
-PREVIOUS_ANGLE_MAX = 1e4
-SEED_ANGLE_MAX = 64.0  # rad; a Newton seed beyond it is BAD_INPUT (steps below one ulp)
-
-# Solver settings: Newton on the top module, polishing of the bottom roots.
-BLOCK_ROWS = 16384  # rows per block of a long batch (see plain.results.in_blocks)
+# Solver settings (kinegen.plain.settings.SolverSettings, documented there; the same
+# numbers in every backend), length tolerances scaled by LENGTH_UNIT.
+PREVIOUS_LENGTH_MAX = 10000.0 * LENGTH_UNIT
+PREVIOUS_ANGLE_MAX = 10000.0
+SEED_ANGLE_MAX = 64.0
+BLOCK_ROWS = 16384
 NEWTON_MAX_ITER = 50
-# Newton from a given seed (a previous state): a seed that needs more iterations is not
-# near a regular solution (in the test workspace only rows within ~2e-3 of home's top
-# type-II determinant took more); NO_CONVERGENCE bounds the tracking FK's worst case.
 NEWTON_SEEDED_MAX_ITER = 10
-CONTINUATION_STEPS = 8  # fallback path from home for seeds that land in another mode
-NEWTON_STEP_TOL = 1e-12  # rad; the predicted next step at convergence
-NEWTON_NEAR = 1e-2  # rad; the ratio test is trusted after a step this small
+CONTINUATION_STEPS = 8
+NEWTON_STEP_TOL = 1e-12
+NEWTON_NEAR = 0.01
 POLISH_STEPS = 2
-TRACK_STEPS = 5  # Newton steps from a previous state (bottom_fk with previous)
+TRACK_STEPS = 5
+TOP_TRACK_TOL = 1e-13
 EPS = numpy.finfo(float).eps
 # mm, mm, rad: two polished candidates closer than this are one
-DEDUPE_TOL = numpy.array([1e-8 * LENGTH_UNIT, 1e-8 * LENGTH_UNIT, 1e-8])
-BOTTOM_GAMMA = 34.0  # the a-posteriori test's constants (constants.py)
+DEDUPE_TOL = numpy.array([1e-08 * LENGTH_UNIT, 1e-08 * LENGTH_UNIT, 1e-08])
+ROOT_IMAG_TOL = 1e-06
+RESIDUAL_TOL = 1e-06 * LENGTH_UNIT**2
+SINGULAR_TOL = 1e-12
+TOP_RESIDUAL_TOL = 1e-10 * TOP_RESIDUAL_SCALE
+TOP_DEDUPE_TOL = 1e-07
+TOP_ROOT_IMAG_TOL = 0.01
+TOP_POLISH_MAX_ITER = 24
+TOP_STEP_MAX = 0.1
+TOP_ACCURACY_TOL = 1e-09
+TOP_PAIR_TOL = 0.01
+# The bottom certificate's constants (derivation/constants.py) and the top mode slots.
+BOTTOM_GAMMA = 34.0
 BOTTOM_NOISE = 555000.0
 BOTTOM_STEP_CAP = 2.0
 BOTTOM_RADIUS_CAP = 66.66666666666667
-ROOT_IMAG_TOL = 1e-6  # relative; near-double roots are polished then deduplicated
-RESIDUAL_TOL = 1e-6 * LENGTH_UNIT**2  # mm^2 of |c_i|^2 - rho_i^2 before the last step
-SINGULAR_TOL = 1e-12  # relative determinant
-TOP_RESIDUAL_TOL = 1e-10 * TOP_RESIDUAL_SCALE  # mm^2 of D_ij after the final polish
-TOP_DEDUPE_TOL = 1e-7  # rad: two polished modes closer than this are one
 TOP_MODES = TOP_POLY_DEGREE + 1  # mode slots of top_fk_all (the last: x2 = inf)
-# Near-real roots of P are kept generously: two modes sharing nearly one theta_22 make a
-# near-double root that rounding can turn complex; a spurious candidate costs a Newton
-# solve and then fails the residual test or repeats a mode (deduplicated).
-TOP_ROOT_IMAG_TOL = 1e-2
-# Newton from a real root converges in 3-6 steps; a start that has not converged within
-# this many is a spurious one (it would fail the residual test anyway).
-TOP_POLISH_MAX_ITER = 24
-TOP_STEP_MAX = 0.1  # rad: a longer Newton step is shortened to this (see top_polish)
-TOP_ACCURACY_TOL = 1e-9  # rad: |J^-1 D| after the polish; a larger one has not converged
-TOP_PAIR_TOL = 1e-2  # back-substituted pairs kept with |D_13| below this x the scale
 
 
 def _stack(batch, shape, items):

@@ -2,6 +2,7 @@
 
 import sympy as sp
 
+from ..plain.settings import SETTINGS
 from ..status import LIMITS, STATUS
 
 
@@ -41,6 +42,7 @@ def base_context(desc, printer, backend):
         "geometry_sha256": desc.geometry_sha256,
         "kernels": [print_kernel(k, printer) for k in used_kernels(desc, backend)],
         "constants": desc.constants,
+        "settings": SETTINGS.rendered(),
         "info": desc.info,
         "status": [{"name": n, "code": i, "doc": d} for i, (n, d) in enumerate(STATUS)],
         "limits": [{"name": n, "code": i, "doc": d} for i, (n, d) in enumerate(LIMITS)],

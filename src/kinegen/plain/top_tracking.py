@@ -25,7 +25,6 @@ from .top_terms import top_distance, top_pose6_principal, top_previous_ok
 # r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; a factor 2 in hand).
 TOP_NOISE = 16.0  # x TOP_RESIDUAL_SCALE
 TOP_POSE_PER_RAD = 32.0
-TOP_TRACK_TOL = 1e-13  # rad: a tracking step this small is the last
 
 
 def top_gamma(m12, m13, m23):
@@ -83,7 +82,7 @@ def top_tracked(kin, theta1, previous):
         s = numpy.where(bad[:, None], 0.0, s)
         theta2[live] -= s
         step[live] = s
-        done[live] |= bad | (numpy.abs(s).max(-1) <= TOP_TRACK_TOL)
+        done[live] |= bad | (numpy.abs(s).max(-1) <= kin.TOP_TRACK_TOL)
     c1, s1 = numpy.cos(th1), numpy.sin(th1)
     gamma = top_gamma(*kin.top_pair_forms(c1, s1))
     beta = inv_norm3(J)

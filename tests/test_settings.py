@@ -1,0 +1,81 @@
+"""One set of solver settings (kinegen.plain.settings) in every backend.
+
+The NumPy and CasADi modules are rendered from SolverSettings; the C file's double build
+still spells its macros in the template (its float build has its own, looser values), so
+here they are read from the C templates' text and compared with SolverSettings.
+"""
+
+import re
+
+import pytest
+
+from kinegen import paths
+from kinegen.plain.settings import SETTINGS
+
+C_DOUBLE = {  # C macro of the double build -> SolverSettings field
+    "KG_NEWTON_STEP_TOL": "newton_step_tol",
+    "KG_NEWTON_NEAR": "newton_near",
+    "KG_RESIDUAL_TOL": "residual_tol",
+    "KG_DEDUPE_TOL": "dedupe_tol",
+    "KG_SINGULAR_TOL": "singular_tol",
+    "KG_POLISH_STEPS": "polish_steps",
+    "KG_TRACK_STEPS": "track_steps",
+    "KG_TRACK_TOL": "track_tol",
+    "KG_TOP_PAIR_TOL": "top_pair_tol",
+    "KG_TOP_RESIDUAL_TOL": "top_residual_tol",
+    "KG_TOP_ACCURACY_TOL": "top_accuracy_tol",
+    "KG_TOP_DEDUPE_TOL": "top_dedupe_tol",
+}
+C_BOTH = {  # macros outside the precision branches
+    "PREVIOUS_LENGTH_MAX": "previous_length_max",
+    "PREVIOUS_ANGLE_MAX": "previous_angle_max",
+    "SEED_ANGLE_MAX": "seed_angle_max",
+    "CONTINUATION_STEPS": "continuation_steps",
+    "KG_TOP_POLISH_MAX_ITER": "top_polish_max_iter",
+    "NEWTON_MAX_ITER": "newton_max_iter",
+    "NEWTON_SEEDED_MAX_ITER": "newton_seeded_max_iter",
+}
+
+
+def _macros(text):
+    found = {}
+    for name, value in re.findall(
+        r"^#define\s+(?:\{\{ U \}\}_)?(\w+)\s+(.+?)\s*(?:/\*.*)?$", text, re.M
+    ):
+        number = re.search(r"[-+]?\d[\d.]*(?:e[-+]?\d+)?", value)
+        if number:
+            found.setdefault(name, float(number.group()))
+    return found
+
+
+def test_c_double_build_uses_the_solver_settings():
+    text = (paths.TEMPLATES / "c" / "kinematics.c.j2").read_text()
+    double = text[text.index("#else", text.index("#define KG_NEWTON_STEP_TOL")) :]
+    got = _macros(double)
+    for macro, field in C_DOUBLE.items():
+        assert got[macro] == getattr(SETTINGS, field), macro
+
+
+def test_c_shared_macros_use_the_solver_settings():
+    text = "".join(
+        (paths.TEMPLATES / "c" / f).read_text() for f in ("kinematics.c.j2", "kinematics.h.j2")
+    )
+    got = _macros(text)
+    for macro, field in C_BOTH.items():
+        assert got[macro] == getattr(SETTINGS, field), macro
+
+
+@pytest.mark.parametrize(
+    "constant, value",
+    [
+        ("NEWTON_MAX_ITER", SETTINGS.newton_max_iter),
+        ("TOP_POLISH_MAX_ITER", SETTINGS.top_polish_max_iter),
+        ("TOP_TRACK_TOL", SETTINGS.track_tol),
+        ("RESIDUAL_TOL", None),
+    ],
+)
+def test_numpy_module_renders_the_settings(robot, constant, value):
+    kin = robot.kin
+    if value is None:  # a length tolerance: scaled by the geometry's unit
+        value = SETTINGS.residual_tol * kin.LENGTH_UNIT**2
+    assert getattr(kin, constant) == value
