@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from kinegen import render
+from kinegen import paths, render
 from kinegen.derivation.description import describe
 from kinegen.geometry import _from_bytes, default_geometry, load_geometry
 
@@ -100,7 +100,7 @@ def test_a_crash_halfway_leaves_the_old_folder_whole(tmp_path, desc, monkeypatch
         monkeypatch.setattr(
             render,
             "render_backend",
-            lambda d, b, lab: boom() if b == "c" else real(d, b, lab),
+            lambda d, b, *rest: boom() if b == "c" else real(d, b, *rest),
         )
         kw = {}
     else:  # die after writing some files
@@ -201,3 +201,14 @@ def test_twin_from_bytes_is_another_geometry():
     # the fixture above relies on a comment changing the hash and nothing else
     g = _from_bytes(b"# c\n" + _default_bytes(), "x.toml")
     assert g.name == DEFAULT.name and g.sha256 != DEFAULT.sha256
+
+
+def test_python_banners_name_the_inputs_hash():
+    """The NumPy and CasADi modules' banners carry the inputs hash their MANIFEST records
+    (and that the sources give now: the committed output is current)."""
+    folder = paths.GENERATED / "paper_table1"
+    digest = json.loads((folder / render.MANIFEST).read_text())["inputs_sha256"]
+    assert digest == render.inputs_hash(default_geometry())
+    for rel in ("python/paper_table1_kinematics.py", "casadi/paper_table1_casadi.py"):
+        banner = (folder / rel).read_text().splitlines()[:4]
+        assert f"# Inputs: sha256 {digest} " in "\n".join(banner) + " ", rel

@@ -69,8 +69,9 @@ def environment(backend):
     return env
 
 
-def render_backend(desc, backend, geometry_label):
-    """{relative output path: text} of one backend."""
+def render_backend(desc, backend, geometry_label, inputs_sha256=None):
+    """{relative output path: text} of one backend; the banners name the inputs hash
+    (``inputs_hash`` of the geometry, which ``generate`` passes)."""
     module = BACKENDS[backend]
     ctx = module.context(desc)
     env = environment(backend)
@@ -81,6 +82,7 @@ def render_backend(desc, backend, geometry_label):
             "geometry": desc.name,
             "geometry_source": geometry_label,
             "geometry_sha256": desc.geometry_sha256,
+            "inputs_sha256": inputs_sha256 or "not recorded",
             "version": __version__,
         }
         text = env.get_template(template).render(**ctx, header=header)
@@ -318,7 +320,7 @@ def generate(
         derivation_info = desc.info
         for backend in backends:
             say(f"{geometry.name}: rendering the {backend} backend")
-            files.update(render_backend(desc, backend, label))
+            files.update(render_backend(desc, backend, label, digest))
     t_derive = time.perf_counter() - t0
     # Other backends of the old folder stay if it is current and their files intact.
     keep, kept = [], {}

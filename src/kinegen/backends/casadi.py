@@ -70,6 +70,7 @@ def build_module(ctx, source="<kinegen casadi backend>"):
         "geometry": ctx["name"],
         "geometry_source": source,
         "geometry_sha256": ctx["geometry_sha256"],
+        "inputs_sha256": "",
         "version": "",
     }
     text = environment(NAME).get_template(MODULE_TEMPLATE).render(**ctx, header=header)
