@@ -229,7 +229,7 @@ def test_same_robot_in_um_in_c(tmp_path):
 
 
 def test_garbage_manifest_is_not_trusted(tmp_path):
-    from kinegen.robot import _manifest_digest
+    from kinegen.cache import manifest_digest as _manifest_digest
 
     for text in ["", "garbage", "[1, 2]", '{"inputs_sha256": 3}']:
         (tmp_path / "MANIFEST.json").write_text(text)

@@ -10,7 +10,6 @@ module's ``Result`` with a per-row status instead.
 from __future__ import annotations
 
 import importlib.util
-import json
 import os
 from pathlib import Path
 from types import ModuleType
@@ -19,7 +18,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import paths, render
+from . import cache
 from .geometry import Geometry, default_geometry, load_geometry
 from .status import CODE, describe_status
 
@@ -63,10 +62,6 @@ class KinematicsError(ValueError):
         super().__init__(f"{what}{where}: {describe_status(self.status, self.leg, self.limit)}")
 
 
-def _cache_root() -> Path:
-    return Path(os.environ.get("KINEGEN_CACHE", Path.home() / ".cache" / "kinegen"))
-
-
 def _import_module(path: Path, name: str) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
@@ -76,32 +71,14 @@ def _import_module(path: Path, name: str) -> ModuleType:
     return module
 
 
-def _manifest_digest(manifest: Path) -> str | None:
-    """The inputs hash a MANIFEST.json records, or None when missing or unreadable (then
-    the module is regenerated into the cache rather than trusted)."""
-    try:
-        digest = json.loads(manifest.read_text(encoding="utf-8")).get("inputs_sha256")
-    except (OSError, ValueError, AttributeError):
-        return None
-    return digest if isinstance(digest, str) else None
-
-
 def load_numpy_module(geometry: Geometry, out_root: str | Path | None = None) -> ModuleType:
     """Generate (if stale) and import the NumPy module of ``geometry``.
 
     Without ``out_root``: the committed module when its inputs hash is current, else
-    one rendered once into ``$KINEGEN_CACHE`` (default ~/.cache/kinegen/<hash>/).
+    one rendered once into ``$KINEGEN_CACHE`` (default ~/.cache/kinegen/<hash>/); the
+    rule is kinegen.cache's, the planner's CasADi module's too.
     """
-    digest = render.inputs_hash(geometry)
-    if out_root is None:
-        if _manifest_digest(paths.GENERATED / geometry.name / render.MANIFEST) == digest:
-            out_root = paths.GENERATED  # the committed module is current: import it as is
-        else:
-            out_root = _cache_root() / digest[:16]
-            render.generate(geometry, out_root, backends=["python"])
-    else:
-        render.generate(geometry, out_root, backends=["python"])
-    path = Path(out_root) / geometry.name / "python" / f"{geometry.name}_kinematics.py"
+    path = cache.module_path(geometry, "python", out_root)
     return _import_module(path, f"{geometry.name}_kinematics")
 
 
