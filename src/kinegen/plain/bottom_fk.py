@@ -5,8 +5,7 @@ back-substituted, polished by Newton on the loop closures and certified (a Kanto
 test), then deduplicated. bottom_fk picks the working mode or the mode nearest a
 previous pose, with a certified tracking fast path from it.
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 import math

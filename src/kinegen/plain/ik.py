@@ -3,8 +3,7 @@
 The derived kernels give the solution and every limit and mode term of it; what is
 here is the order of the checks (the first failing cause is reported).
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 import numpy

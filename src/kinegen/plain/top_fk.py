@@ -5,8 +5,7 @@ closures; the polished, deduplicated modes fill fixed slots (TopModes). top_fk6 
 the working mode (rules 1-4) or the mode nearest a previous pose, through the
 certified tracking fast path (plain.top_tracking) where it applies.
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 from typing import NamedTuple

@@ -3,8 +3,7 @@
 The seed is given (a previous state) or estimated from home to second order, with a
 continuation from home where Newton lands outside the working mode.
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 import numpy

@@ -1,7 +1,6 @@
 """The top module's pose and mode terms of solved joints, its limits and its metric.
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 import math

@@ -3,8 +3,7 @@
 A row is certified only where the answer provably is the global one, the mode nearest
 the previous pose among all (docs/top_fk.md, "Tracking").
 
-Each solver takes the generated module (``kin``: its derived kernels and geometry
-constants) as its first argument; the generated module binds it (plain.bind).
+Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
 import math
