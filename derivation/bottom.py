@@ -24,8 +24,8 @@ def platform_joint(i, pose=POSE):
 
 
 def slider_joint(i):
-    """s_i = a_i + d_i u: the slider on its rail (Eq. 1 with d_ix = 0, docs/conventions.md)."""
-    return a[i] + d[i] * u_vec()
+    """s_i = a_i + d_i u_i: the slider on its rail (Eq. 1 with d_ix = 0, docs/conventions.md)."""
+    return a[i] + d[i] * u_vec(i)
 
 
 def rod(i):
@@ -49,14 +49,14 @@ def inverse_kinematics_terms():
     proj, disc = [], []
     for i in range(3):
         w = platform_joint(i) - a[i]
-        proj.append(w.dot(u_vec()))
-        disc.append(rho[i] ** 2 - cross2(w, u_vec()) ** 2)
+        proj.append(w.dot(u_vec(i)))
+        disc.append(rho[i] ** 2 - cross2(w, u_vec(i)) ** 2)
     return proj, disc
 
 
 def rod_sides():
     """(B_i - s_i).u for each leg: the sign is docs/conventions.md's working-mode rule 1."""
-    return [rod(i).dot(u_vec()) for i in range(3)]
+    return [rod(i).dot(u_vec(i)) for i in range(3)]
 
 
 def type2_matrix():
@@ -80,13 +80,13 @@ def constraint_jacobians():
 
 
 def rail_offsets():
-    """Signed distance across the rails, n.(B_i) with n = u rotated by -90 deg.
+    """Signed distances (B_i - a_k) x u_k of each platform joint from the line of slider
+    k = 1, 2 (through a_k along u_k): three for line 1, then three for line 2.
 
-    docs/conventions.md's rule 3 asks each platform joint to lie strictly between the outermost
-    rail lines; the rail lines' own offsets n.a_i are geometry constants.
+    docs/conventions.md's rule 3 asks each platform joint to lie strictly between those
+    two lines; which sign is inside is a geometry constant (kinegen.geometry.rail_sides).
     """
-    n = sp.Matrix([u_vec()[1], -u_vec()[0]])
-    return [platform_joint(i).dot(n) for i in range(3)]
+    return [cross2(platform_joint(i) - a[k], u_vec(k)) for k in (0, 1) for i in range(3)]
 
 
 @dataclass
@@ -123,12 +123,12 @@ def univariate_polynomial(values, t):
     exact = {k: sp.Rational(repr(float(v))) for k, v in values.items()}
     R, d1, d2, d3, tt = ring("d_1 d_2 d_3 t", sp.QQ)
     dd = [d1, d2, d3]
-    ux, uy = exact["u_x"], exact["u_y"]
     C, S, W = 1 - tt**2, 2 * tt, 1 + tt**2
     g, h = [], []
     for i in range(3):
         ax, ay = exact[f"a{i + 1}_x"], exact[f"a{i + 1}_y"]
         bx, by = exact[f"b{i + 1}_x"], exact[f"b{i + 1}_y"]
+        ux, uy = exact[f"u{i + 1}_x"], exact[f"u{i + 1}_y"]
         ex, ey = ax + dd[i] * ux, ay + dd[i] * uy  # s_i
         rbx, rby = C * bx - S * by, S * bx + C * by  # W R(phi) b_i
         # W F_i = W |p|^2 + g_i . p + h_i

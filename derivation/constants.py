@@ -10,7 +10,13 @@ import math
 import numpy as np
 import sympy as sp
 
-from kinegen.geometry import HOME_MARGIN, GeometryError, geometry_scale, home_actuators
+from kinegen.geometry import (
+    HOME_MARGIN,
+    GeometryError,
+    geometry_scale,
+    home_actuators,
+    rail_sides,
+)
 
 
 def evaluate(kernel, **inputs):
@@ -31,8 +37,12 @@ def _number(expr, env):
     return float(sp.sympify(expr).xreplace(env).evalf(17))  # xreplace: no re-simplify
 
 
+NO_LIMIT = -2.0  # a cosine limit that never binds (the file omits the limit)
+
+
 def solver_constants(geometry, desc):
     g, home = geometry, geometry.home
+    t = g.top
     act = home_actuators(g)
     d_home, th1_home = np.array(act[:3]), np.array(act[3:])
     top_home = np.array(home[3:])
@@ -55,8 +65,6 @@ def solver_constants(geometry, desc):
     modes_t = evaluate(desc.kernel("top_mode_terms"), theta1=th1_home, theta2=th2_home, psi=psi)
     j_top = evaluate(desc.kernel("top_jacobian"), theta1=th1_home, pose=top_home)["J"]
     h_top = _home_top_hessian(desc.kernel("top_jacobian"), th1_home, top_home, j_top)
-    n = np.array([g.bottom.rail_direction[1], -g.bottom.rail_direction[0]])
-    rails = [float(np.dot(n, a)) for a in g.bottom.slider_reference]
     b_mean = float(np.mean([math.hypot(*b) for b in g.bottom.platform_joints]))
     return {
         "poly_degree": desc.info["poly_degree"] if desc.info else None,
@@ -64,17 +72,24 @@ def solver_constants(geometry, desc):
         "top_offset": float(top_offset()),
         # Residual scale of D_ij [mm^2]: the squared span of a leg and the platform.
         "top_residual_scale": float(
-            (g.top.base_radius + g.top.lower_link + g.top.upper_link + g.top.platform_radius) ** 2
+            max(
+                sum(leg) ** 2
+                for leg in zip(
+                    t.base_radius, t.lower_link, t.upper_link, t.platform_radius, strict=True
+                )
+            )
         ),
         "rod_sides": list(g.bottom.rod_sides),
         "stroke_min": [s[0] for s in g.bottom.stroke],
         "stroke_max": [s[1] for s in g.bottom.stroke],
         "theta_min": g.top.active_angle[0],
         "theta_max": g.top.active_angle[1],
-        "cos_tilt_limit": math.cos(g.top.tilt_limit),
-        "cos_cone_limit": math.cos(g.top.s_joint_cone),
-        "rail_offset_min": min(rails),
-        "rail_offset_max": max(rails),
+        # A limit the file leaves out is not enforced: -2 is below every cosine.
+        "cos_tilt_limit": NO_LIMIT if t.tilt_limit is None else math.cos(t.tilt_limit),
+        "cos_cone_limit": NO_LIMIT if t.s_joint_cone is None else math.cos(t.s_joint_cone),
+        # rule 3: per row of bottom_mode_terms' offset (3 joints x slider 1's line, then
+        # slider 2's), the sign that is inside the rails
+        "rail_inside_sign": [s for s in rail_sides(g.bottom) for _ in range(3)],
         "home_pose": list(home),
         "home_actuators": [float(x) for x in act],
         "home_theta2": [float(x) for x in th2_home],
@@ -84,16 +99,50 @@ def solver_constants(geometry, desc):
         "home_top_jacobian": [float(x) for x in j_top.ravel()],
         "home_top_hessian": [float(x) for x in h_top.ravel()],
         "metric_b": b_mean,
-        "metric_r_c": g.top.platform_radius,
-        "r_b": g.top.base_radius,
-        "l_1": g.top.lower_link,
-        "l_2": g.top.upper_link,
+        # docs/conventions.md's metric weighs angles by r_c (the legs' mean if they differ)
+        "metric_r_c": float(np.mean(t.platform_radius)),
+        "l_1": float(np.mean(t.lower_link)),  # a length scale of the knee travel
+        # The tracking certificate (docs/top_fk.md): a mode's S joint lies >= 2 l_2,min
+        # sin(...) away, a joint change eta moves an S joint by <= 2 l_2,max eta.
+        "l_2_min": float(min(t.upper_link)),
+        "l_2_max": float(max(t.upper_link)),
+        "top_pose_per_rad": top_pose_per_rad(t),
         "needle_length": g.needle_length,
+        # rad: the encoders' zeros o_i, theta_i1 (reading) = physical angle - o_i
+        "active_zero": [float(x) for x in t.active_angle_zero],
         **bottom_certificate_constants(g),
         # The geometry's scale over the default's (its longest rod, 250 mm): length
         # tolerances are written for the default and scaled by this (x1 in mm, x1000 in um).
         "length_unit": geometry_scale(g) / 250.0,
     }
+
+
+# The symmetric platform's factor (docs/top_fk.md): S joints moved by <= 2 l_2 eta move
+# the 120-degree platform by |dq| <= 2 l_2 eta and r_c |dpsi| <= 6x that for |psi_y| <=
+# pi / 3; 32 keeps a factor 2 in hand.
+SYMMETRIC_POSE_PER_RAD = 32.0
+
+
+def top_pose_per_rad(t):
+    """The certificate's pose-per-joint-rad factor for this platform: the symmetric one,
+    scaled by how much worse this platform's joints pin its pose (the rigid-body
+    least-squares map from joint to platform displacements, [dq; r_c dw] per block, in
+    the 2-norm, against the 120-degree platform of the same mean radius; never below)."""
+    r_c = float(np.mean(t.platform_radius))
+    ours = _pin_norms(t.platform_radius, np.radians(t.platform_angle_deg), r_c)
+    sym = _pin_norms([r_c] * 3, np.radians([0.0, 120.0, 240.0]), r_c)
+    return SYMMETRIC_POSE_PER_RAD * max(1.0, *(o / s for o, s in zip(ours, sym, strict=True)))
+
+
+def _pin_norms(radii, angles, r_c):
+    # dp_i = dq + w x c_i: A maps (dq, r_c w) to the three joints' displacements.
+    rows = []
+    for r, a in zip(radii, angles, strict=True):
+        c = np.array([r * math.cos(a), r * math.sin(a), 0.0]) / r_c
+        cross = np.array([[0.0, c[2], -c[1]], [-c[2], 0.0, c[0]], [c[1], -c[0], 0.0]])
+        rows.append(np.hstack([np.eye(3), cross]))
+    pinv = np.linalg.pinv(np.vstack(rows))
+    return np.linalg.norm(pinv[:3], 2), np.linalg.norm(pinv[3:], 2)
 
 
 def bottom_certificate_constants(g):

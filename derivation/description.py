@@ -102,10 +102,21 @@ def _of_trig(name, doc, inputs, outputs, trig):
     return Kernel(name, doc, _inputs(*inputs), ported)
 
 
+def _number(name, value):
+    """A geometry value as SymPy substitutes it: angles (degrees, ``*_deg*``) that are
+    multiples of 15 deg and the plane sign exactly (120 deg stays 2 pi / 3: the symmetric
+    design's cancellations stay exact), everything else as 17-digit floats."""
+    if ("_deg" in name or name == "plane_sign") and float(value) % 15.0 == 0.0:
+        return sp.Integer(int(value))
+    return sp.Float(value, 17)
+
+
 def _lower(kernel, values):
     """Substitute the geometry's numbers, then share common subexpressions."""
-    subs = {sp.Symbol(k, **_assumptions(k)): sp.Float(v, 17) for k, v in values.items()}
-    exprs = [_float_constants(e.xreplace(subs)) for p in kernel.outputs for e in p.items]
+    subs = {sp.Symbol(k, **_assumptions(k)): _number(k, v) for k, v in values.items()}
+    exprs = [
+        _unit_floats(_float_constants(e.xreplace(subs))) for p in kernel.outputs for e in p.items
+    ]
     body, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"), order="none")
     kernel.body = body
     k = 0
@@ -115,10 +126,24 @@ def _lower(kernel, values):
 
 
 def _float_constants(expr):
-    """Irrational constants (sqrt(3), pi) as 17-digit floats; exponents stay exact."""
+    """Irrational constants (sqrt(3), pi, cos(2)) as 17-digit floats; exponents stay exact.
+
+    One pass over the candidate nodes (numeric powers, functions, pi): Expr.replace with
+    an is_number predicate asked the assumptions system at every node, minutes on the
+    per-leg IK terms."""
+    reps = {
+        a: sp.Float(a.evalf(20), 17)
+        for a in expr.atoms(sp.Pow, sp.Function, sp.NumberSymbol)
+        if not a.free_symbols and not a.is_Rational and a.is_real
+    }
+    return expr.xreplace(reps) if reps else expr
+
+
+def _unit_floats(expr):
+    """Factors 1.0 and -1.0 (a ratio of equal lengths, a unit rail direction) as exact
+    1 and -1, which SymPy then drops: no ``1.0*x`` in the generated code."""
     return expr.replace(
-        lambda x: x.is_number and not x.is_Rational and x.is_real and not x.is_Float,
-        lambda x: sp.Float(x.evalf(20), 17),
+        lambda x: x.is_Float and abs(float(x)) == 1.0, lambda x: sp.Integer(int(float(x)))
     )
 
 
@@ -153,9 +178,57 @@ def _inputs(*ports):
     return [Port(n, (len(s),), list(s), doc) for n, s, doc in ports]
 
 
-@lru_cache(maxsize=1)
-def symbolic_kernels():
-    """The geometry-independent part: every kernel in the geometry's symbols."""
+ANGLE_NAMES = tuple(
+    [f"{k}_{i}" for k in ("alpha_deg", "beta_deg", "o_deg") for i in (1, 2, 3)] + ["plane_sign"]
+)
+
+
+def angle_key(values):
+    """The part of a geometry's values the derivation fixes first (top.fixed_angles):
+    the angles, which length families have equal legs (their pattern, not values: they
+    stay symbols) and the numbers of those whose legs differ."""
+    lengths = []
+    for fam in top.LENGTHS:
+        legs = [float(values[x.name]) for x in fam]
+        if len(set(legs)) == 1:
+            lengths.append((fam[0].name, None))
+        else:
+            lengths += [(x.name, v) for x, v in zip(fam, legs, strict=True)]
+    return tuple((k, float(values[k])) for k in ANGLE_NAMES) + tuple(lengths)
+
+
+# The paper's design: legs and platform joints at 0, 120, 240 deg, no encoder zeros.
+PAPER_ANGLES = tuple(
+    [(f"{k}_{i + 1}", 120.0 * i) for k in ("alpha_deg", "beta_deg") for i in range(3)]
+    + [(f"o_deg_{i + 1}", 0.0) for i in range(3)]
+    + [("plane_sign", 1.0)]
+    + [(name, None) for name in ("r_b1", "r_c1", "l_11", "l_21")]
+)
+
+
+def symbolic_kernels(angles=PAPER_ANGLES):
+    """Every kernel in the geometry's length symbols, for the legs' angles ``angles``
+    (angle_key of a geometry; default: the paper's design)."""
+    return _symbolic_kernels(tuple(angles))
+
+
+@lru_cache(maxsize=4)
+def _symbolic_kernels(angles):
+    key = dict(angles)
+    values = {k: v for k, v in key.items() if k in ANGLE_NAMES}
+    for fam in top.LENGTHS:
+        if key.get(fam[0].name, 0.0) is None:  # an alike family: equal placeholder values
+            values |= {x.name: 1.0 for x in fam}
+        elif fam[0].name in key:
+            values |= {x.name: key[x.name] for x in fam}
+    with top.fixed_angles(values):
+        return _derive_kernels()
+
+
+symbolic_kernels.cache_clear = lambda: _symbolic_kernels.cache_clear()  # type: ignore[attr-defined]
+
+
+def _derive_kernels():
     ks = []
     proj, disc = bottom.inverse_kinematics_terms()
     ks.append(
@@ -183,7 +256,11 @@ def symbolic_kernels():
         [
             _port("side", bottom.rod_sides(), "(B_i - s_i) . u [mm]"),
             _port("det_a", [velocity.determinant(bottom.type2_matrix(), "a")], "det A"),
-            _port("offset", bottom.rail_offsets(), "B_i across the rails [mm]"),
+            _port(
+                "offset",
+                bottom.rail_offsets(),
+                "(B_i - a_k) x u_k, joints i = 1..3 for slider k = 1's line, then k = 2's [mm]",
+            ),
         ],
     )
     ks += [
@@ -252,13 +329,21 @@ def symbolic_kernels():
             ],
         )
     )
+    ks.append(
+        Kernel(
+            "top_level_seed",
+            "cos(theta_i2) of the level platform at theta_i1: the FK seed's fallback.",
+            _inputs(ACTIVE),
+            [_port("cos2", top.level_seed_cos(), "cos(theta_i2), unclipped")],
+        )
+    )
     F, JF = top.distance_constraints()
     constraints = Kernel(
         "top_constraints",
         "D_1..D_3 (Eqs. 21-23) and dD/dtheta_i2 (Eq. 25) for Newton's method.",
         _inputs(ACTIVE, PASSIVE),
         [
-            _port("D", list(F), "squared S-joint distances - 3 r_c^2 [mm^2]"),
+            _port("D", list(F), "squared S-joint distances - |c_i - c_j|^2 [mm^2]"),
             _matrix_port("D_theta2", JF, "dD/dtheta_i2"),
             _port("det", [velocity.determinant(JF, "d")], "det dD/dtheta_i2"),
         ],
@@ -372,8 +457,14 @@ def symbolic_kernels():
 
 def _top_elimination_kernels():
     """The top FK's elimination (derivation/top.py): bilinear and biquadratic forms, R."""
-    legs = top.symmetric_legs()  # per-leg symbols -> this geometry file's symbols
-    forms = {p: M.xreplace(legs) for p, M in top.pair_forms(cos1, sin1).items()}
+    legs = top.design_legs()  # pair symbols -> this geometry file's symbols
+    # cos/sin of the physical active angles (reading + o_i) in those of the readings
+    trig = {sp.cos(theta1[i]): cos1[i] for i in range(3)} | {
+        sp.sin(theta1[i]): sin1[i] for i in range(3)
+    }
+    phys = [[e.xreplace(trig) for e in top.active_trig(i)] for i in range(3)]
+    forms = top.pair_forms([c for c, _ in phys], [s_ for _, s_ in phys])
+    forms = {p: M.xreplace(legs) for p, M in forms.items()}
     biq = top.biquadratic_forms(forms)
     names = [f"{i + 1}{j + 1}" for i, j in top.PAIRS]
     trig1 = JOINTS_TRIG[:2]
@@ -436,10 +527,7 @@ def top_elimination_facts(values, cos_sin1=None):
     cos_sin1 defaults to a fixed generic point (tan half-angles 1/3, -1/5, 2/7); the
     degrees found there hold for almost every theta_i1 (the solvers use the bound 16).
     """
-    legs = top.symmetric_legs()
-    exact = {k: sp.Rational(repr(float(v))) for k, v in values.items()}
-    names = {sp.Symbol(k, **_assumptions(k)): v for k, v in exact.items()}
-    per_leg = {x.name: sp.nsimplify(e).xreplace(names) for x, e in legs.items()}
+    per_leg = elimination_values(values)
     if cos_sin1 is None:
         ts = [sp.Rational(1, 3), sp.Rational(-1, 5), sp.Rational(2, 7)]
         cos_sin1 = [((1 - t**2) / (1 + t**2), 2 * t / (1 + t**2)) for t in ts]
@@ -463,6 +551,7 @@ KERNEL_BACKENDS = {
     "top_parasitic": ("c", "python", "casadi"),
     "top_parasitic_q": ("c", "python"),
     "top_ik_terms": ("c", "python", "casadi"),
+    "top_level_seed": ("c", "python"),
     "top_constraints": ("python", "casadi"),
     "top_pose_from_joints": ("casadi",),
     "top_mode_terms": ("python", "casadi"),
@@ -478,6 +567,23 @@ KERNEL_BACKENDS = {
 }
 
 
+def elimination_values(values):
+    """top.leg_symbols() name -> exact number for a geometry's values."""
+    exact = {k: sp.Rational(repr(float(v))) for k, v in values.items()}
+    names = {sp.Symbol(k, **_assumptions(k)): v for k, v in exact.items()}
+    with top.fixed_angles(values):
+        legs = top.design_legs()
+    per_leg = {x.name: _exact_number(e.xreplace(names)) for x, e in legs.items()}
+    return per_leg | {k: v for k, v in exact.items() if k[:3] in ("r_b", "l_1", "l_2")}
+
+
+def _exact_number(e):
+    """An exact number of e: cos(2 pi/3) stays -1/2; an irrational one is rounded to a
+    rational at 30 digits (the elimination facts need exact arithmetic, not exact trig)."""
+    e = sp.nsimplify(sp.simplify(e))
+    return e if e.is_Rational else sp.Rational(str(sp.N(e, 30)))
+
+
 def describe(geometry):
     """The full description of ``geometry`` (a kinegen.geometry.Geometry)."""
     import copy
@@ -486,7 +592,7 @@ def describe(geometry):
 
     values = geometry.numeric_values()
     geo_kernels, uni = _geometry_kernels(values)
-    kernels = [copy.deepcopy(k) for k in symbolic_kernels()] + geo_kernels
+    kernels = [copy.deepcopy(k) for k in symbolic_kernels(angle_key(values))] + geo_kernels
     kernels = [_lower(k, values) for k in kernels]
     order = list(KERNEL_BACKENDS)
     kernels.sort(key=lambda k: order.index(k.name))

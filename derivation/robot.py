@@ -33,15 +33,23 @@ def needle_tip(t_sc=None):
 def twist_map():
     """M (6x6) with (omega_s, v_tip) = M pose_dot.
 
-    omega_s is the angular velocity of {c} in {s} (the vee of R_dot R^T, summed over the
-    pose coordinates), v_tip the velocity of the needle tip in {s}.
+    omega_s is the angular velocity of {c} in {s}: R_sc = R_z(phi) R_x(psi_x) R_y(psi_y)
+    R_z(psi_z) turns about each factor's axis carried into {s} by the factors before it,
+    at that angle's rate (psi_z's through the parasitic motion). Written so rather than
+    as the vee of R_dot R^T: that product of full rotations swells past use once the
+    legs differ (minutes of SymPy), where this is four axes. v_tip is the velocity of
+    the needle tip in {s}.
     """
-    t_sc = transform()
-    rot = t_sc[:3, :3]
-    tip = needle_tip(t_sc)
+    tip = needle_tip(transform())
+    pz = top.parasitic_motion()[2]
+    r_phi = top.rot_z(phi)
+    r_x = r_phi * top.rot_x(psi_x)
+    r_y = r_x * top.rot_y(psi_y)
+    axes = [(phi, top.Z), (psi_x, r_phi[:, 0]), (psi_y, r_x[:, 1]), (pz, r_y[:, 2])]
     cols = []
     for x in POSE:
-        w = rot.diff(x) * rot.T
-        omega = sp.Matrix([w[2, 1], w[0, 2], w[1, 0]])
+        omega = sp.zeros(3, 1)
+        for angle, axis in axes:
+            omega += axis * sp.diff(angle, x)
         cols.append(omega.col_join(tip.diff(x)))
     return sp.Matrix.hstack(*cols)

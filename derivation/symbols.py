@@ -6,15 +6,32 @@ numbers substitute by name. Variables are the inputs of the generated functions.
 
 import sympy as sp
 
-# Bottom 3-PRR geometry (docs/conventions.md): rail direction u, slider references a_i,
-# platform joints b_i (in {b}), rod lengths rho_i = ||c_i||.
-u_x, u_y = sp.symbols("u_x u_y", real=True)
+# Bottom 3-PRR geometry (docs/conventions.md): rail directions u_i (one per slider; the
+# symmetric design's are equal), slider references a_i, platform joints b_i (in {b}),
+# rod lengths rho_i = ||c_i||.
+u = [sp.Matrix(sp.symbols(f"u{i}_x u{i}_y", real=True)) for i in (1, 2, 3)]
 a = [sp.Matrix(sp.symbols(f"a{i}_x a{i}_y", real=True)) for i in (1, 2, 3)]
 b = [sp.Matrix(sp.symbols(f"b{i}_x b{i}_y", real=True)) for i in (1, 2, 3)]
 rho = list(sp.symbols("rho_1 rho_2 rho_3", positive=True))
 
-# Top 3-RRS geometry: base radius r_b, platform radius r_c, lower/upper link l_1, l_2.
-r_b, r_c, l_1, l_2 = sp.symbols("r_b r_c l_1 l_2", positive=True)
+# Top 3-RRS geometry, per leg i (docs/geometry.md): base radius r_b,i at base angle
+# alpha_i, platform radius r_c,i at platform angle beta_i (in {c}), lower/upper links
+# l_1,i, l_2,i, and the active joint's encoder zero o_i (theta_i1 = reading + o_i).
+# Angles are symbols in degrees, substituted as exact decimals: 120 deg stays 2 pi / 3,
+# so the symmetric design's cancellations stay exact.
+r_b = list(sp.symbols("r_b1 r_b2 r_b3", positive=True))
+r_c = list(sp.symbols("r_c1 r_c2 r_c3", positive=True))
+l_1 = list(sp.symbols("l_11 l_12 l_13", positive=True))
+l_2 = list(sp.symbols("l_21 l_22 l_23", positive=True))
+alpha_deg = list(sp.symbols("alpha_deg_1 alpha_deg_2 alpha_deg_3", real=True))
+beta_deg = list(sp.symbols("beta_deg_1 beta_deg_2 beta_deg_3", real=True))
+o_deg = list(sp.symbols("o_deg_1 o_deg_2 o_deg_3", real=True))
+alpha = [sp.pi * x / 180 for x in alpha_deg]  # radians
+beta = [sp.pi * x / 180 for x in beta_deg]
+theta_zero = [sp.pi * x / 180 for x in o_deg]
+# +-1: orients derivation/top.py's leg-plane weights w (kinegen.geometry picks it so the
+# psi_z term sum w_i r_c,i cos(alpha_i - beta_i) is positive: psi_z's principal branch).
+plane_sign = sp.Symbol("plane_sign", real=True)
 needle_length = sp.Symbol("needle_length", positive=True)
 
 # Bottom variables: slider displacements and the platform pose.
@@ -36,13 +53,13 @@ sin1 = list(sp.symbols("sin_theta_11 sin_theta_21 sin_theta_31", real=True))
 cos2 = list(sp.symbols("cos_theta_12 cos_theta_22 cos_theta_32", real=True))
 sin2 = list(sp.symbols("sin_theta_12 sin_theta_22 sin_theta_32", real=True))
 
-# Leg directions of the top module: alpha_i = 0, 2pi/3, 4pi/3 (paper, after Eq. 12).
-alpha = [sp.Integer(0), 2 * sp.pi / 3, 4 * sp.pi / 3]
+# The paper's design (after Eq. 12): equal legs at alpha_i = beta_i = 0, 120, 240 deg.
+SYMMETRIC_ANGLES_DEG = (0, 120, 240)
 
 
-def u_vec():
-    """Rail direction u as a 2-vector (unit length is the geometry's job)."""
-    return sp.Matrix([u_x, u_y])
+def u_vec(i):
+    """Slider i's rail direction u_i as a 2-vector (unit length is the geometry's job)."""
+    return u[i]
 
 
 def rot2(angle):

@@ -1,16 +1,131 @@
-"""Top 3-RRS module: the paper's Section III-B (Eqs. 10-25).
+"""Top 3-RRS module: the paper's Section III-B (Eqs. 10-25), per leg.
 
 Leg i lies in the vertical plane through z_b and e_i = (cos alpha_i, sin alpha_i, 0).
 A link of length l at angle theta is l (cos(theta) e_i - sin(theta) z_b) (Eq. 24,
-docs/conventions.md), so the spherical joint is O_i3 = (r_b + l_1 c1 + l_2 c2) e_i
-- (l_1 s1 + l_2 s2) z_b. The platform carries c_i = R_bc R_z(alpha_i) (r_c, 0, 0).
+docs/conventions.md), so the spherical joint is O_i3 = (r_b,i + l_1,i c1 + l_2,i c2) e_i
+- (l_1,i s1 + l_2,i s2) z_b, with theta_i1 the encoder reading plus its zero o_i. The
+platform carries c_i = R_bc r_c,i (cos beta_i, sin beta_i, 0). The paper's design has
+equal legs at alpha_i = beta_i = 0, 120, 240 deg and o_i = 0; nothing here assumes it
+(tests/test_paper_equations.py checks the special case against the paper).
 """
+
+from contextlib import contextmanager
 
 import sympy as sp
 
-from .symbols import alpha, l_1, l_2, psi_x, psi_y, psi_z, q_x, q_y, q_z, r_b, r_c, theta1, theta2
+from . import symbols as sym
+from .symbols import (
+    psi_x,
+    psi_y,
+    psi_z,
+    q_x,
+    q_y,
+    q_z,
+    theta1,
+    theta2,
+)
 
 Z = sp.Matrix([0, 0, 1])
+
+# The legs' angles (alpha_i, beta_i, o_i in degrees) and the plane sign enter the
+# derivation as exact numbers of one geometry (fixed_angles): with symbolic angles the
+# closed forms swell beyond use (the fused IK kernel alone ran for minutes). A length
+# family whose legs are alike stays one symbol, substituted after the derivation
+# (derivation/description.py); a family whose legs differ (a measured robot) enters as
+# its numbers too: twelve independent length symbols swell the parasitic motion and the
+# twist map past ten minutes, while the numbers give the same kernels in seconds.
+_ANGLES: dict = {}
+
+
+LENGTHS = (sym.r_b, sym.r_c, sym.l_1, sym.l_2)  # per-leg length symbols, by family
+
+
+@contextmanager
+def fixed_angles(values):
+    """Derive with ``values`` (symbol name -> number) for the angle symbols of symbols.py;
+    a length family whose three legs are equal in ``values`` is derived with leg 1's
+    symbol for all (the symmetric design's closed forms then come out exact), one whose
+    legs differ with its numbers."""
+    names = [*sym.alpha_deg, *sym.beta_deg, *sym.o_deg, sym.plane_sign]
+    old = dict(_ANGLES)
+    _ANGLES.clear()
+    _ANGLES.update({x: _angle_number(values[x.name]) for x in names})
+    for fam in LENGTHS:
+        if values.get(fam[0].name) is None:
+            continue
+        if len({values[x.name] for x in fam}) == 1:
+            _ANGLES.update({fam[1]: fam[0], fam[2]: fam[0]})
+        else:
+            _ANGLES.update({x: sp.Float(float(values[x.name]), 17) for x in fam})
+    try:
+        yield
+    finally:
+        _ANGLES.clear()
+        _ANGLES.update(old)
+
+
+def _angle_number(value):
+    """Degrees (or the sign) as SymPy takes them: exact for multiples of 15 deg, where
+    cos and sin have closed forms that cancel exactly (the paper's 0, 120, 240); a
+    17-digit float otherwise (exact cos(pi/600) would stay symbolic and swell)."""
+    v = float(value)
+    if v % 15.0 == 0.0:
+        return sp.Integer(int(v))
+    return sp.Float(v, 17)
+
+
+def _per_angles(f):
+    """Cache f's result per fixed_angles state (parasitic_motion is used by many kernels)."""
+    cache: dict = {}
+
+    def wrapped():
+        key = tuple(sorted((str(k), v) for k, v in _ANGLES.items()))
+        if key not in cache:
+            cache[key] = f()
+        return cache[key]
+
+    wrapped.__doc__, wrapped.__name__ = f.__doc__, f.__name__
+    return wrapped
+
+
+def _fixed(expr):
+    e = sp.sympify(expr).xreplace(_ANGLES)
+    if e.is_number and e.has(sp.Float):
+        # pi x 0.3 / 180 as one float: cos() of it then evaluates at once, where cos of
+        # the product would stay a symbol through the derivation.
+        return sp.Float(e.evalf(20), 17)
+    return e
+
+
+def rb_(i):
+    return _fixed(sym.r_b[i])
+
+
+def rc_(i):
+    return _fixed(sym.r_c[i])
+
+
+def l1_(i):
+    return _fixed(sym.l_1[i])
+
+
+def l2_(i):
+    return _fixed(sym.l_2[i])
+
+
+def alpha_(i):
+    """alpha_i [rad], leg i's base angle."""
+    return _fixed(sym.alpha[i])
+
+
+def beta_(i):
+    """beta_i [rad], leg i's platform joint angle in {c}."""
+    return _fixed(sym.beta[i])
+
+
+def zero_(i):
+    """o_i [rad], leg i's active encoder zero."""
+    return _fixed(sym.theta_zero[i])
 
 
 def rot_x(x):
@@ -32,19 +147,24 @@ def rotation(px=psi_x, py=psi_y, pz=psi_z):
 
 def radial(i):
     """e_i, the radial direction of leg i's plane."""
-    return sp.Matrix([sp.cos(alpha[i]), sp.sin(alpha[i]), 0])
+    return sp.Matrix([sp.cos(alpha_(i)), sp.sin(alpha_(i)), 0])
 
 
 def tangent(i):
     """The joint axis of leg i's revolute joints: normal to its leg plane."""
-    return sp.Matrix([-sp.sin(alpha[i]), sp.cos(alpha[i]), 0])
+    return sp.Matrix([-sp.sin(alpha_(i)), sp.cos(alpha_(i)), 0])
+
+
+def platform_joint(i):
+    """c_i in {c}: r_c,i (cos beta_i, sin beta_i, 0)."""
+    return rc_(i) * sp.Matrix([sp.cos(beta_(i)), sp.sin(beta_(i)), 0])
 
 
 def platform_point(i, rot=None, q=None):
-    """O_i3 = q + R_bc R_z(alpha_i) (r_c, 0, 0): the platform side of Eqs. 10-12."""
+    """O_i3 = q + R_bc c_i: the platform side of Eqs. 10-12."""
     rot = rotation() if rot is None else rot
     q = sp.Matrix([q_x, q_y, q_z]) if q is None else q
-    return q + rot * rot_z(alpha[i]) * sp.Matrix([r_c, 0, 0])
+    return q + rot * platform_joint(i)
 
 
 def link(length, angle, i):
@@ -52,19 +172,34 @@ def link(length, angle, i):
     return length * (sp.cos(angle) * radial(i) - sp.sin(angle) * Z)
 
 
+def active_trig(i, angle=None):
+    """cos, sin of the physical active angle theta_i1 + o_i, expanded by angle addition
+    so that only cos/sin of the reading theta_i1 appear (the kernels' inputs)."""
+    angle = theta1[i] if angle is None else angle
+    co, so = sp.cos(zero_(i)), sp.sin(zero_(i))
+    c, s = sp.cos(angle), sp.sin(angle)
+    return c * co - s * so, s * co + c * so
+
+
+def lower_link(i):
+    """r_i1 = l_1,i (cos e_i - sin z_b) of the physical active angle."""
+    c, s = active_trig(i)
+    return l1_(i) * (c * radial(i) - s * Z)
+
+
 def base_joint(i):
-    """O_i1 = r_b e_i (bb_i in the paper)."""
-    return r_b * radial(i)
+    """O_i1 = r_b,i e_i (bb_i in the paper)."""
+    return rb_(i) * radial(i)
 
 
 def knee(i):
     """O_i2 = O_i1 + r_i1."""
-    return base_joint(i) + link(l_1, theta1[i], i)
+    return base_joint(i) + lower_link(i)
 
 
 def leg_point(i):
     """O_i3 = O_i1 + r_i1 + r_i2: the leg side of Eq. 16."""
-    return knee(i) + link(l_2, theta2[i], i)
+    return knee(i) + link(l2_(i), theta2[i], i)
 
 
 def leg_plane_constraints():
@@ -72,20 +207,57 @@ def leg_plane_constraints():
     return [sp.expand(platform_point(i).dot(tangent(i))) for i in range(3)]
 
 
-def parasitic_motion():
-    """q_x, q_y, psi_z from the leg-plane constraints (our Eqs. 13-15).
+def plane_weights():
+    """w with sum_i w_i t_i = 0 over the joint axes t_i (w_i: the 2x2 determinant of
+    the other two axes), times plane_sign (the geometry's orientation, symbols.py)."""
+    t = [tangent(i) for i in range(3)]
+    return [_fixed(sym.plane_sign) * (t[(i + 1) % 3][0] * t[(i + 2) % 3][1]
+                          - t[(i + 1) % 3][1] * t[(i + 2) % 3][0])
+            for i in range(3)]  # fmt: skip
 
-    Leg 1 gives q_y directly. Legs 2 and 3, added and subtracted, give q_x and the
-    condition on psi_z; solved in the principal branch of docs/conventions.md (rule 3).
-    Returns (q_x, q_y, psi_z) with q_x, q_y as functions of psi_x, psi_y, psi_z.
+
+@_per_angles
+def parasitic_motion():
+    """q_x, q_y, psi_z from the leg-plane constraints (our Eqs. 13-15, any legs).
+
+    Each constraint t_i . (q + R c_i) = 0 is linear in q_x, q_y and, at fixed psi_x,
+    psi_y, in (cos psi_z, sin psi_z): -sin(alpha_i) q_x + cos(alpha_i) q_y + P_i cos psi_z
+    + Q_i sin psi_z = 0. The weights w of plane_weights eliminate q: A cos psi_z + B sin
+    psi_z = 0 with A = sum w_i P_i, B = sum w_i Q_i, so psi_z = atan2(-A, B) on the
+    principal branch (docs/conventions.md rule 3: B > 0 near home, where
+    kinegen.geometry's sign of w holds). q_x, q_y then solve the three planes in least
+    squares (consistent: the residual is zero). The symmetric design reduces this to
+    tan(psi_z) = -s_x s_y / (c_x + c_y) and the paper's Eqs. 13-14.
+    Returns (q_x, q_y, psi_z, the eliminated condition A cos psi_z + B sin psi_z), with
+    q_x, q_y as functions of psi_x, psi_y, psi_z.
     """
     eqs = leg_plane_constraints()
-    qy = sp.solve(eqs[0], q_y)[0]
-    qx = sp.solve((eqs[1] - eqs[2]).subs(q_y, qy), q_x)[0]
-    # eqs[1] + eqs[2] is free of q_x; with q_y substituted it is a sin/cos relation in
-    # psi_z that reduces to tan(psi_z) = -s_x s_y / (c_x + c_y).
-    pz = sp.atan2(-sp.sin(psi_x) * sp.sin(psi_y), sp.cos(psi_x) + sp.cos(psi_y))
-    return sp.simplify(qx), sp.simplify(qy), pz, sp.expand(eqs[1] + eqs[2]).subs(q_y, qy)
+    cz, sz = sp.symbols("_cz _sz")
+    lin = [sp.expand(sp.expand_trig(e).subs({sp.cos(psi_z): cz, sp.sin(psi_z): sz})) for e in eqs]
+    w = plane_weights()
+    a_coef = sp.expand(sum(w[i] * lin[i].coeff(cz) for i in range(3)))
+    b_coef = sp.expand(sum(w[i] * lin[i].coeff(sz) for i in range(3)))
+    pz = sp.atan2(*_without_common_factor(-a_coef, b_coef))
+    rows = sp.Matrix([[lin[i].coeff(q_x), lin[i].coeff(q_y)] for i in range(3)])
+    rest = sp.Matrix([lin[i] - rows[i, 0] * q_x - rows[i, 1] * q_y for i in range(3)])
+    rest = rest.subs({cz: sp.cos(psi_z), sz: sp.sin(psi_z)})
+    qxy = -(rows.T * rows).inv() * (rows.T * rest)
+    cond = a_coef * sp.cos(psi_z) + b_coef * sp.sin(psi_z)
+    return sp.expand(qxy[0]), sp.expand(qxy[1]), pz, cond
+
+
+def _without_common_factor(y, x):
+    """(y, x) / g for the common positive factor g of their terms (atan2 keeps its value):
+    the symmetric design's 3 sqrt(3) r_c / 2 drops out, leaving the paper's Eq. 15."""
+    for _ in range(2):  # the symbolic factor first, then the rational content
+        cy = sp.factor_terms(y).as_independent(psi_x, psi_y, as_Add=False)[0]
+        cx = sp.factor_terms(x).as_independent(psi_x, psi_y, as_Add=False)[0]
+        g = sp.gcd(cy, cx)
+        if not g.is_positive:
+            g = sp.gcd(*(sp.Abs(c.as_coeff_Mul()[0]) for c in (cy, cx)))
+        if g.is_positive and g != 1:
+            y, x = sp.expand(y / g), sp.expand(x / g)
+    return y, x
 
 
 def full_pose(qz=q_z, px=psi_x, py=psi_y):
@@ -111,11 +283,11 @@ def ik_leg_terms():
     out = []
     for i in range(3):
         o3 = platform_point(i, rot, q)
-        rho = o3.dot(radial(i)) - r_b
+        rho = o3.dot(radial(i)) - rb_(i)
         h = o3[2]
         n2 = rho**2 + h**2
-        k1 = (l_1**2 + n2 - l_2**2) / (2 * l_1 * sp.sqrt(n2))
-        k2 = (l_2**2 + n2 - l_1**2) / (2 * l_2 * sp.sqrt(n2))
+        k1 = (l1_(i) ** 2 + n2 - l2_(i) ** 2) / (2 * l1_(i) * sp.sqrt(n2))
+        k2 = (l2_(i) ** 2 + n2 - l1_(i) ** 2) / (2 * l2_(i) * sp.sqrt(n2))
         out.append((rho, h, k1, k2))
     return out
 
@@ -123,27 +295,41 @@ def ik_leg_terms():
 def distance_constraints():
     """F = (D_1, D_2, D_3) of Eqs. 21-23 in theta_i2, and J = dF/dtheta_i2 (Eq. 25)."""
     pts = [leg_point(i) for i in range(3)]
-    pairs = [(0, 1), (0, 2), (1, 2)]
-    F = sp.Matrix([(pts[i] - pts[j]).dot(pts[i] - pts[j]) - 3 * r_c**2 for i, j in pairs])
+    F = sp.Matrix(
+        [(pts[i] - pts[j]).dot(pts[i] - pts[j]) - joint_distance2(i, j) for i, j in PAIRS]
+    )
     return F, F.jacobian(sp.Matrix(theta2))
+
+
+def joint_distance2(i, j):
+    """|c_i - c_j|^2 on the platform (3 r_c^2 for the symmetric design)."""
+    v = platform_joint(i) - platform_joint(j)
+    return sp.simplify(v.dot(v))
+
+
+def _frame(points):
+    """[x y z] of three points: x toward the first from their centroid, z normal."""
+    mid = (points[0] + points[1] + points[2]) / 3
+    x = points[0] - mid
+    x = x / sp.sqrt(x.dot(x))
+    z = (points[1] - points[0]).cross(points[2] - points[0])
+    z = z / sp.sqrt(z.dot(z))
+    return sp.Matrix.hstack(x, z.cross(x), z), mid
 
 
 def pose_from_joints():
     """(q, R_bc, psi) recovered from the three spherical joints O_i3.
 
-    q is their centroid (the c_i sum to zero), x_c points at O_13, z_c is the normal of
-    the joint triangle, and psi inverts R_x R_y R_z:
-    psi_y = atan2(R_02, hypot(R_12, R_22)), psi_x = atan2(-R_12, R_22),
-    psi_z = atan2(-R_01, R_00).
+    The joint triangle's frame in {b} (x toward O_13 from the centroid, z its normal)
+    times the same frame of the c_i in {c}, transposed, is R_bc; q = centroid(O) - R_bc
+    centroid(c). (The symmetric design's c_i frame is the identity and its centroid 0.)
+    psi inverts R_x R_y R_z: psi_y = atan2(R_02, hypot(R_12, R_22)), psi_x = atan2(-R_12,
+    R_22), psi_z = atan2(-R_01, R_00).
     """
-    pts = [leg_point(i) for i in range(3)]
-    q = (pts[0] + pts[1] + pts[2]) / 3
-    xc = pts[0] - q
-    xc = xc / sp.sqrt(xc.dot(xc))
-    zc = (pts[1] - pts[0]).cross(pts[2] - pts[0])
-    zc = zc / sp.sqrt(zc.dot(zc))
-    yc = zc.cross(xc)
-    rot = sp.Matrix.hstack(xc, yc, zc)
+    world, mid = _frame([leg_point(i) for i in range(3)])
+    body, mid_c = _frame([platform_joint(i) for i in range(3)])
+    rot = world * body.T
+    q = mid - rot * mid_c
     py = sp.atan2(rot[0, 2], sp.sqrt(rot[1, 2] ** 2 + rot[2, 2] ** 2))
     px = sp.atan2(-rot[1, 2], rot[2, 2])
     pz = sp.atan2(-rot[0, 1], rot[0, 0])
@@ -151,13 +337,13 @@ def pose_from_joints():
 
 
 def knee_signs():
-    """sin(theta_i1 - theta_i2): knee outward when positive (top rule 1)."""
-    return [sp.sin(theta1[i] - theta2[i]) for i in range(3)]
+    """sin(theta_i1 + o_i - theta_i2): knee outward when positive (top rule 1)."""
+    return [sp.sin(theta1[i] + zero_(i) - theta2[i]) for i in range(3)]
 
 
 def s_joint_heights():
-    """Height of O_i3 above the knee O_i2, -l_2 sin(theta_i2) (docs/conventions.md rule 2)."""
-    return [-l_2 * sp.sin(theta2[i]) for i in range(3)]
+    """Height of O_i3 above the knee O_i2, -l_2,i sin(theta_i2) (docs/conventions.md rule 2)."""
+    return [-l2_(i) * sp.sin(theta2[i]) for i in range(3)]
 
 
 def upper_links_in_platform():
@@ -170,13 +356,25 @@ def upper_links_in_platform():
     return sp.Matrix.vstack(*rows)
 
 
+def level_seed_cos():
+    """cos(theta_i2) of the level platform (q = (0, 0, q_z), no tilt): the S joint's
+    radial offset r_c,i cos(beta_i - alpha_i) reached by r_b,i + l_1,i cos(theta_i1 + o_i)
+    + l_2,i cos(theta_i2): the FK's fallback seed where the second-order one is out of
+    reach."""
+    out = []
+    for i in range(3):
+        radial_c = rc_(i) * sp.cos(beta_(i) - alpha_(i))
+        out.append((radial_c - rb_(i) - l1_(i) * active_trig(i)[0]) / l2_(i))
+    return out
+
+
 def leg_length_constraints(qz=q_z, px=psi_x, py=psi_y):
     """G_i = ||O_i3(pose) - O_i2(theta_i1)||^2 - l_2^2: the top's loop closure in pose."""
     q, rot, _ = full_pose(qz, px, py)
     out = []
     for i in range(3):
         v = platform_point(i, rot, q) - knee(i)
-        out.append(v.dot(v) - l_2**2)
+        out.append(v.dot(v) - l2_(i) ** 2)
     return sp.Matrix(out)
 
 
@@ -198,16 +396,29 @@ def ik_solution_terms():
 
     legs = ik_leg_terms()
     _, _, pz, _ = parasitic_motion()
-    th1 = [sp.acos(leg[2]) - sp.atan2(leg[1], leg[0]) for leg in legs]
+    # the reading: the physical angle less the encoder zero o_i
+    th1 = [sp.acos(leg[2]) - sp.atan2(leg[1], leg[0]) - zero_(i) for i, leg in enumerate(legs)]
     th2 = [-sp.acos(leg[3]) - sp.atan2(leg[1], leg[0]) for leg in legs]
-    sub = {psi_z: pz} | {theta1[i]: th1[i] for i in range(3)}
-    sub |= {theta2[i]: th2[i] for i in range(3)}
     _, jac = distance_constraints()
+    # cos/sin of the solved angles by angle addition, once: acos(k) -/+ atan2(h, rho)
+    # has cos = k rho/n -/+ sqrt(1 - k^2) h/n (n = |(rho, h)|), so no trig of the solved
+    # angles is left, only that of psi_x, psi_y; expand_trig then runs on the small
+    # expressions in the angle symbols, not on the substituted ones (which swell).
+    trig = {}
+    for i, (rho, h, k1, k2) in enumerate(legs):
+        n = sp.sqrt(rho**2 + h**2)
+        ce, se = rho / n, h / n
+        r1, r2 = sp.sqrt(1 - k1**2), sp.sqrt(1 - k2**2)
+        c_phys, s_phys = k1 * ce + r1 * se, r1 * ce - k1 * se  # acos(k1) - elev
+        co, so = sp.cos(zero_(i)), sp.sin(zero_(i))
+        trig[sp.cos(theta1[i])] = c_phys * co + s_phys * so  # reading = phys - o_i
+        trig[sp.sin(theta1[i])] = s_phys * co - c_phys * so
+        trig[sp.cos(theta2[i])] = k2 * ce - r2 * se  # -(acos(k2) + elev)
+        trig[sp.sin(theta2[i])] = -(r2 * ce + k2 * se)
+    trig[sp.cos(psi_z)], trig[sp.sin(psi_z)] = sp.cos(pz), sp.sin(pz)
 
     def fused(e):
-        # sin/cos of acos(k) - atan2(h, rho) expand to sqrt(1 - k^2), rho / |(rho, h)|:
-        # no trig of the solved angles is left, only that of psi_x, psi_y.
-        return sp.expand_trig(e.xreplace(sub))
+        return sp.expand_trig(e).xreplace(trig)
 
     return (
         [leg[2] for leg in legs],
@@ -268,16 +479,14 @@ def leg_symbols():
 PAIRS = ((0, 1), (0, 2), (1, 2))
 
 
-def symmetric_legs():
-    """leg_symbols() -> this module's design symbols: equal legs at alpha_i, r_c's triangle."""
-    rb, l1, l2, k, s = leg_symbols()
-    sub = {rb[i]: r_b for i in range(3)} | {l1[i]: l_1 for i in range(3)}
-    sub |= {l2[i]: l_2 for i in range(3)}
+def design_legs():
+    """leg_symbols()' pair symbols -> the geometry file's: k_ij = cos(alpha_i - alpha_j)
+    and s_ij = |c_i - c_j|^2 (the radii and links are the same symbols)."""
+    _, _, _, k, s = leg_symbols()
+    sub = {}
     for i, j in PAIRS:
-        sub[k[i, j]] = sp.nsimplify(sp.cos(alpha[i] - alpha[j]))
-        ci = rot_z(alpha[i]) * sp.Matrix([r_c, 0, 0])
-        cj = rot_z(alpha[j]) * sp.Matrix([r_c, 0, 0])
-        sub[s[i, j]] = sp.simplify((ci - cj).dot(ci - cj))
+        sub[k[i, j]] = sp.cos(alpha_(i) - alpha_(j))
+        sub[s[i, j]] = joint_distance2(i, j)
     return sub
 
 

@@ -23,26 +23,35 @@ def perturb(g, rng, mm=0.2, deg=0.2):
     def dl():
         return float(rng.uniform(-mm, mm))
 
-    gam = math.atan2(b.rail_direction[1], b.rail_direction[0]) + math.radians(
-        rng.uniform(-deg, deg)
-    )
+    gam = [math.atan2(u[1], u[0]) for u in b.directions]
+    gam[0] += math.radians(rng.uniform(-deg, deg))  # rails 2 and 3: drawn last (below)
     bottom = dataclasses.replace(
         b,
-        rail_direction=(math.cos(gam), math.sin(gam)),
         slider_reference=tuple((x + dl(), y + dl()) for x, y in b.slider_reference),
         platform_joints=tuple((x + dl(), y + dl()) for x, y in b.platform_joints),
         rod_lengths=tuple(r + dl() for r in b.rod_lengths),
     )
+
+    def legs(v):  # each leg its own error, as a built robot has
+        return tuple(x + dl() for x in v)
+
     top = dataclasses.replace(
         t,
-        base_radius=t.base_radius + dl(),
-        platform_radius=t.platform_radius + dl(),
-        lower_link=t.lower_link + dl(),
-        upper_link=t.upper_link + dl(),
+        base_radius=legs(t.base_radius),
+        platform_radius=legs(t.platform_radius),
+        lower_link=legs(t.lower_link),
+        upper_link=legs(t.upper_link),
     )
     gp = dataclasses.replace(g, bottom=bottom, top=top, needle_length=g.needle_length + dl())
     zeros = np.array([dl() for _ in range(3)])
     thz = np.radians(rng.uniform(-deg, deg, 3))
+    # Each rail its own direction, from a child stream (spawning leaves rng's own stream
+    # as it was): the designed cases of tests/test_calibration.py (a seed and a row) keep
+    # their other values and poses.
+    rails = rng.spawn(1)[0]
+    gam[1:] = [x + math.radians(rails.uniform(-deg, deg)) for x in gam[1:]]
+    dirs = tuple((math.cos(x), math.sin(x)) for x in gam)
+    gp = dataclasses.replace(gp, bottom=dataclasses.replace(gp.bottom, rail_directions=dirs))
     return gp, zeros, thz
 
 
@@ -79,10 +88,11 @@ def nominal_starts(robot, q):
         x6 = np.r_[par[k, 0], par[k, 1], pose[k, 3], pose[k, 4], pose[k, 5], par[k, 2]]
         pts = ref.platform_points(g, x6)
         th2 = []
-        for i, a in enumerate(ref.ALPHA):
+        alpha, _, zero = ref.leg_angles(g)
+        for i, a in enumerate(alpha):
             e = np.array([np.cos(a), np.sin(a), 0.0])
-            t1 = q[k, 3 + i]
-            knee = g.top.base_radius * e + g.top.lower_link * (
+            t1 = q[k, 3 + i] + zero[i]
+            knee = g.top.base_radius[i] * e + g.top.lower_link[i] * (
                 np.cos(t1) * e - np.sin(t1) * np.array([0, 0, 1.0])
             )
             v = pts[i] - knee

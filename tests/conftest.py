@@ -22,9 +22,17 @@ def asym_robot(tmp_path_factory):
     return Robot(g, load_numpy_module(g, tmp_path_factory.mktemp("asym")))
 
 
-@pytest.fixture(params=["default", "asymmetric"])
-def any_robot(request, robot, asym_robot):
-    return robot if request.param == "default" else asym_robot
+@pytest.fixture(scope="session")
+def per_leg_robot(tmp_path_factory):
+    """A built robot's geometry: every top leg its own radii, links, angles and encoder
+    zero, slider zeros, no tilt limit (examples/per_leg.toml), regenerated here."""
+    g = load_geometry(EXAMPLES / "per_leg.toml")
+    return Robot(g, load_numpy_module(g, tmp_path_factory.mktemp("per_leg")))
+
+
+@pytest.fixture(params=["default", "asymmetric", "per_leg"])
+def any_robot(request, robot, asym_robot, per_leg_robot):
+    return {"default": robot, "asymmetric": asym_robot, "per_leg": per_leg_robot}[request.param]
 
 
 @pytest.fixture

@@ -71,13 +71,13 @@ def _loop_closure_jacobian(robot, pose3, d, h=1e-6):
     g = robot.geometry.numeric_values()
     a = np.array([[g[f"a{i}_x"], g[f"a{i}_y"]] for i in (1, 2, 3)])
     b = np.array([[g[f"b{i}_x"], g[f"b{i}_y"]] for i in (1, 2, 3)])
-    u = np.array([g["u_x"], g["u_y"]])
+    u = np.array([[g[f"u{i}_x"], g[f"u{i}_y"]] for i in (1, 2, 3)])
     rho = np.array([g[f"rho_{i}"] for i in (1, 2, 3)])
 
     def f(p):
         c, s = math.cos(p[2]), math.sin(p[2])
         joint = p[:2] + b @ np.array([[c, s], [-s, c]])
-        return ((joint - a - d[:, None] * u) ** 2).sum(-1) - rho**2
+        return ((joint - a - d[:, None] * u) ** 2).sum(-1) - rho**2  # u: (3, 2), per slider
 
     cols = [(f(pose3 + h * e) - f(pose3 - h * e)) / (2 * h) for e in np.eye(3)]
     return np.stack(cols, -1)

@@ -1,7 +1,8 @@
 """The generated C against the NumPy backend: every public function on 10,000 random
 rows, in double (to 1e-11) and float (to the measured bounds below), for the default
-geometry (committed generated/paper_table1/c) and the asymmetric one (rendered here,
-bottom polynomial of degree 6). Compared against: the NumPy module of the same
+geometry (committed generated/paper_table1/c), the asymmetric one (rendered here,
+bottom polynomial of degree 6) and the per-leg one (examples/per_leg.toml: every leg
+its own radii, links, angles and encoder zero). Compared against: the NumPy module of the same
 geometry, and for actuator sets only C solves, NumPy's IK of C's answer.
 """
 
@@ -16,6 +17,7 @@ from kinegen.robot import Robot, load_numpy_module
 
 N_ROWS = 10_000
 N_ROWS_ASYM = 4_000
+N_ROWS_PER_LEG = 2_000
 DOUBLE_TOL = 1e-11
 # Float bounds, measured on 10,000 rows (docs/c_backend.md has the table): normwise
 # relative error (|a - b|_inf / max(1, |b|_inf)) of the float build against NumPy.
@@ -78,9 +80,21 @@ def asym_setup(tmp_path_factory):
     return kin, folder, ref, tmp_path_factory.mktemp("c_asym")
 
 
-@pytest.fixture(scope="module", params=["default", "asymmetric"])
-def setup(request, default_setup, asym_setup):
-    return default_setup if request.param == "default" else asym_setup
+@pytest.fixture(scope="module")
+def per_leg_setup(tmp_path_factory, per_leg_robot):
+    from kinegen.derivation.description import describe
+
+    kin, g = per_leg_robot.kin, per_leg_robot.geometry
+    folder = _asym_c_folder(tmp_path_factory.mktemp("per_leg_c"), describe(g), "per_leg.toml")
+    ref = cbuild.reference(kin, np.random.default_rng(11), N_ROWS_PER_LEG)
+    return kin, folder, ref, tmp_path_factory.mktemp("c_per_leg")
+
+
+@pytest.fixture(scope="module", params=["default", "asymmetric", "per_leg"])
+def setup(request, default_setup, asym_setup, per_leg_setup):
+    return {"default": default_setup, "asymmetric": asym_setup, "per_leg": per_leg_setup}[
+        request.param
+    ]
 
 
 def _check_c_only_rows(c, kin, ref, name):

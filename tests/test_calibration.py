@@ -60,9 +60,8 @@ def synthetic(robot):
 def _true_error(robot, cal_file, data, q, tips_true, to_frame=None):
     """Tip error (N,) of the calibrated file (plus reported offsets) against the truth,
     both through the independent model; to_frame maps {s} tips into the tracker frame."""
-    g_cal = load_geometry(cal_file)
-    offs = np.radians(data["theta_zero_offsets_deg"])
-    pred, _, ok = cs.measure(robot, g_cal, np.zeros(3), offs, q)
+    g_cal = load_geometry(cal_file)  # it carries the encoder zeros (active_angle_zero_deg)
+    pred, _, ok = cs.measure(robot, g_cal, np.zeros(3), np.zeros(3), q)
     assert ok.all()
     if to_frame is not None:
         pred = to_frame(pred)
@@ -81,12 +80,13 @@ def test_identification_jacobian_against_independent_finite_differences(robot, m
     def shifted(name, s):
         b, t = g.bottom, g.top
         z, o = np.zeros(3), np.zeros(3)
-        if name == "rail_angle":
-            gam = math.atan2(*b.rail_direction[::-1]) + s
+        if name.startswith("rail_angle_"):
+            dirs = list(b.directions)
+            k = int(name[-1]) - 1
+            gam = math.atan2(dirs[k][1], dirs[k][0]) + s
+            dirs[k] = (math.cos(gam), math.sin(gam))
             return (
-                dataclasses.replace(
-                    g, bottom=dataclasses.replace(b, rail_direction=(math.cos(gam), math.sin(gam)))
-                ),
+                dataclasses.replace(g, bottom=dataclasses.replace(b, rail_directions=tuple(dirs))),
                 z,
                 o,
             )
@@ -122,9 +122,12 @@ def test_identification_jacobian_against_independent_finite_differences(robot, m
             "r_c": "platform_radius",
             "l_1": "lower_link",
             "l_2": "upper_link",
-        }[name]
+        }[name[:3]]
+        leg = int(name[-1]) - 1  # one leg's value (the file holds one per leg)
+        legs = list(getattr(t, key))
+        legs[leg] += s
         return (
-            dataclasses.replace(g, top=dataclasses.replace(t, **{key: getattr(t, key) + s})),
+            dataclasses.replace(g, top=dataclasses.replace(t, **{key: tuple(legs)})),
             z,
             o,
         )
@@ -165,7 +168,11 @@ def test_round_trip_calibrated_file_reaches_noise_level(robot, synthetic, tmp_pa
     assert rms < NOISE, rms  # 3D tip error against the truth below the per-axis noise
     assert load_geometry(out).name == "paper_table1_calibrated"
     # the encoder zeros of the active joints are identified (true values known)
-    assert np.abs(np.radians(data["theta_zero_offsets_deg"]) - s["thz"]).max() < math.radians(0.02)
+    # (each within 4 of its reported standard uncertainties: with a radius and two links
+    # per leg free, the zeros are known to ~0.02 deg from these 56 poses, not better)
+    err = np.abs(np.radians(data["theta_zero_offsets_deg"]) - s["thz"])
+    std = np.array([cal.std[cal.problem.names.index(f"theta_zero_{i}")] for i in (1, 2, 3)])
+    assert (err < 4 * std).all() and (std < math.radians(0.03)).all(), (err, std)
     # the slider zeros cannot be told from a_i along the rail: reported as held
     assert any("slider_zero_1" in t for t in (h["text"] for h in cal.held))
     for f in ("report.txt", "report.json", "residuals.png"):
@@ -207,8 +214,13 @@ def test_round_trip_in_a_rotated_shifted_tracker_frame(robot, synthetic, tmp_pat
         to_frame=lambda tip: (tip - t_id) @ r_id,
     )
     assert float(np.sqrt(np.mean(err**2))) < NOISE
-    # the identified transform is the true one up to the gauge (a few tenths of a mm)
-    assert np.abs(r_id - rot).max() < 1e-2 and np.abs(t_id - shift).max() < 2.0
+    # the identified transform is the true one up to the gauge, a rigid motion of {s}
+    # within z_s = 0: r_id = R_z(delta) rot and t_id = R_z(delta) shift + (dx, dy, 0)
+    gauge = r_id @ rot.T
+    assert abs(gauge[2, 2] - 1.0) < 1e-6 and np.abs(gauge[2, :2]).max() < 1e-3
+    assert np.abs(gauge[:2, 2]).max() < 1e-3 and abs(math.atan2(gauge[1, 0], gauge[0, 0])) < 0.05
+    # z_s: the poorest-conditioned direction left (lengths along the legs trade with it)
+    assert abs((t_id - gauge @ shift)[2]) < 2.0  # mm
     # the gauge: a rigid motion of {s} within z_s = 0 cannot be told from the tracker's;
     # its shift along the rails is one of the slider zeros' combinations, so 3 + 2
     assert cal.start["parameters"] - cal.start["rank"] == 5
@@ -244,8 +256,11 @@ def test_unseen_parameters_are_reported_and_held(robot, synthetic, tmp_path):
     # what is fitted is determined by the data: every fitted parameter's standard
     # uncertainty is below one scaled unit (1 mm, 0.57 deg), none a noise-driven blow-up
     assert (cal.std / cal.problem.scales).max() < 1.0
-    text = (tmp_path / "c.toml").read_text()
-    assert "await the per-leg key top.active_angle_zero_deg" in text
+    # the zeros are written per leg in the file's key as fitted: held are directions
+    # (combinations), so a zero may still move along the fixed point's three visible ones
+    written = load_geometry(tmp_path / "c.toml").top.active_angle_zero_deg
+    fitted = np.add(robot.geometry.top.active_angle_zero_deg, data["theta_zero_offsets_deg"])
+    assert np.allclose(written, fitted, rtol=0, atol=1e-9)
 
 
 def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, tmp_path):
@@ -300,12 +315,12 @@ def test_bad_inputs_name_the_problem(tmp_path, capsys):
 
 
 def test_a_pose_past_a_fold_is_left_out_not_fitted(robot, model):
-    """30 whole-workspace poses of which one (row 20) sits at a closure condition number
-    of 1.6e6, near a fold of the FK: the perturbed robot's assembly there is not the one
-    the candidate geometries reach from the nominal, so every trial step toward the truth
-    failed and the fit stalled at 0.37 mm RMS (1.28 mm max). Now the row is named as left
-    out and the rest reach the noise level, checked against the independent model."""
-    rng = np.random.default_rng(13)
+    """30 whole-workspace poses of which one (row 11) lies near a fold of the FK: the
+    perturbed robot's assembly there is not the one the candidate geometries reach from
+    the nominal, so every trial step toward the truth failed and the fit stalled at
+    0.24 mm RMS (1.21 mm max; with fit.MAX_REFITS = 0 it still does). Now the row is named
+    as left out and the rest reach the noise level, checked against the truth."""
+    rng = np.random.default_rng(7)
     g_true, zeros, thz = cs.perturb(robot.geometry, rng)
     q = robot.ik(sample_poses(robot, 40, rng))
     tips, _, ok = cs.measure(robot, g_true, zeros, thz, q)

@@ -39,9 +39,11 @@ def test_default_matches_robot_md_table():
     assert g.name == "paper_table1"
     assert g.source == "<default: paper_table1>"
     # Typed from ROBOT.md's "Default geometry" table and frame description.
-    assert g.top.base_radius == pytest.approx(32 * math.sqrt(3), abs=1e-4)
-    assert g.top.platform_radius == 60.0
-    assert g.top.lower_link == 200.0 and g.top.upper_link == 200.0
+    assert g.top.base_radius == pytest.approx((32 * math.sqrt(3),) * 3, abs=1e-4)
+    assert g.top.platform_radius == (60.0,) * 3
+    assert g.top.lower_link == (200.0,) * 3 and g.top.upper_link == (200.0,) * 3
+    assert g.top.base_angle_deg == g.top.platform_angle_deg == (0.0, 120.0, 240.0)
+    assert g.top.active_angle_zero_deg == (0.0, 0.0, 0.0) and g.top.symmetric
     assert g.bottom.rail_width == 320.0
     assert g.bottom.rod_lengths == (250.0, 200.0, 200.0)
     assert g.bottom.rail_direction == (0.0, 1.0)
@@ -72,8 +74,7 @@ def test_default_file_is_pinned_byte_for_byte():
 def test_numeric_values_keys_and_values():
     nv = default_geometry().numeric_values()
     expected = {
-        "u_x": 0.0,
-        "u_y": 1.0,
+        **{f"u{i}_{c}": v for i in (1, 2, 3) for c, v in (("x", 0.0), ("y", 1.0))},
         "a1_x": 160.0,
         "a1_y": 0.0,
         "a2_x": -160.0,
@@ -89,12 +90,12 @@ def test_numeric_values_keys_and_values():
         "rho_1": 250.0,
         "rho_2": 200.0,
         "rho_3": 200.0,
-        "r_b": 55.4256,
-        "r_c": 60.0,
-        "l_1": 200.0,
-        "l_2": 200.0,
         "needle_length": 120.0,
+        "plane_sign": 1.0,
     }
+    for i, angle in enumerate((0.0, 120.0, 240.0), start=1):  # per-leg top symbols
+        expected |= {f"r_b{i}": 55.4256, f"r_c{i}": 60.0, f"l_1{i}": 200.0, f"l_2{i}": 200.0}
+        expected |= {f"alpha_deg_{i}": angle, f"beta_deg_{i}": angle, f"o_deg_{i}": 0.0}
     assert nv == expected
     assert all(type(v) is float for v in nv.values())
 
@@ -134,7 +135,7 @@ def test_tilted_home_keeps_each_s_joint_in_its_leg_plane(tmp_path):
         return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
     R = rx(px) @ ry(py) @ rz(pz)
-    rc = g.top.platform_radius
+    rc = g.top.platform_radius[0]  # the paper's design: equal legs (Eqs. 13-14)
     q = np.array([rc / 2 * (R[0, 0] - R[1, 1]), -rc * R[1, 0], q_z])
     thetas = home_actuators(g)[3:]
     for i, alpha in enumerate((0.0, 2 * math.pi / 3, 4 * math.pi / 3)):
@@ -144,10 +145,10 @@ def test_tilted_home_keeps_each_s_joint_in_its_leg_plane(tmp_path):
         # Rebuild O_i3 from theta_i1 and check the upper link has length l_2.
         e = np.array([math.cos(alpha), math.sin(alpha), 0.0])
         z = np.array([0.0, 0.0, 1.0])
-        knee = g.top.base_radius * e + g.top.lower_link * (
+        knee = g.top.base_radius[i] * e + g.top.lower_link[i] * (
             math.cos(thetas[i]) * e - math.sin(thetas[i]) * z
         )
-        assert np.linalg.norm(o3 - knee) == pytest.approx(g.top.upper_link, abs=1e-9)
+        assert np.linalg.norm(o3 - knee) == pytest.approx(g.top.upper_link[i], abs=1e-9)
     assert len({round(t, 9) for t in thetas}) > 1  # tilted: legs differ
 
 
@@ -190,6 +191,45 @@ def test_general_rail_direction_loads(tmp_path):
     g = load_geometry(_write(tmp_path, text))
     d = home_actuators(g)[:3]
     assert d == pytest.approx((-224.4994, 167.0329, -167.0329), abs=1e-4)
+
+
+def test_per_slider_rail_directions_load_and_move_the_home_sliders(tmp_path):
+    """Slider 2's rail 0.5 deg off y_s: its home displacement is that of the hand
+    computation along the turned rail (w.u_2 - sqrt(rho^2 - (w x u_2)^2)), the others as
+    the default; one direction written three times is the default geometry."""
+    a = math.radians(90.5)
+    u2 = (math.cos(a), math.sin(a))
+    text = _edit(
+        "rail_direction = [0.0, 1.0]",
+        f"rail_direction = [[0.0, 1.0], [{u2[0]!r}, {u2[1]!r}], [0.0, 1.0]]",
+    )
+    g = load_geometry(_write(tmp_path, text))
+    assert g.bottom.directions[1] == pytest.approx(u2)
+    w = (-50.0 + 160.0, 0.0)  # B_2 - a_2 at home
+    wu, wx = w[0] * u2[0] + w[1] * u2[1], w[0] * u2[1] - w[1] * u2[0]
+    d = home_actuators(g)[:3]
+    assert d[1] == pytest.approx(wu + math.sqrt(200.0**2 - wx**2), abs=1e-9)  # side -1
+    assert (d[0], d[2]) == pytest.approx((-224.4994, -167.0329), abs=1e-4)
+    same = _edit("rail_direction = [0.0, 1.0]", "rail_direction = [[0, 1], [0, 1], [0, 1]]")
+    assert load_geometry(_write(tmp_path, same)).numeric_values() == (
+        default_geometry().numeric_values()
+    )
+
+
+@pytest.mark.parametrize(
+    "value, fragments",
+    [
+        ("[[0.0, 1.0], [0.0, 1.0]]", ["bottom.rail_direction", "3"]),
+        ("[[0.0, 1.0], [0.0, 0.0], [0.0, 1.0]]", ["bottom.rail_direction[1]", "nonzero"]),
+        ("[[0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 1.0]]", ["bottom.rail_direction[1]"]),
+        ("[[0.0, 1.0], [0.5, 1.0], [0.0, 1.0]]", ["bottom.rail_direction", "10 deg"]),
+    ],
+)
+def test_bad_per_slider_rail_directions_are_named(tmp_path, value, fragments):
+    text = _edit("rail_direction = [0.0, 1.0]", f"rail_direction = {value}")
+    with pytest.raises(GeometryError) as err:
+        load_geometry(_write(tmp_path, text))
+    assert all(f in str(err.value) for f in fragments), str(err.value)
 
 
 def test_geometry_from_dict_uses_given_source():

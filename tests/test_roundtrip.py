@@ -5,6 +5,7 @@ Compares: the generated NumPy IK/FK with each other, and both with kinegen.refer
 """
 
 import numpy as np
+import pytest
 
 from kinegen import reference as ref
 from kinegen.plain.top_terms import top_pose6_principal
@@ -50,7 +51,8 @@ def test_fk_with_previous_recovers_poses(robot, rng):
         assert np.abs(ref.bottom_residuals(g, qi[:3], bi[:3])).max() < 1e-9
 
 
-def test_ik_satisfies_the_independent_model(robot, rng):
+def test_ik_satisfies_the_independent_model(any_robot, rng):
+    robot = any_robot
     g = robot.geometry
     pose = ref.sample_poses(robot, 300, rng)
     q = robot.ik(pose)
@@ -61,11 +63,12 @@ def test_ik_satisfies_the_independent_model(robot, rng):
         legs = ref.leg_points(g, th[:3], th[3:])
         plat = ref.platform_points(g, si)
         assert np.abs(legs - plat).max() < 1e-9  # the loop closes (Eq. 16)
-        assert np.abs(ref.leg_plane_offsets(plat)).max() < 1e-9  # parasitic terms right
+        assert np.abs(ref.leg_plane_offsets(plat, g)).max() < 1e-9  # parasitic terms right
 
 
-def test_second_geometry_round_trip(asym_robot, rng):
-    r = asym_robot
+@pytest.mark.parametrize("which", ["asymmetric", "per_leg"])
+def test_second_geometry_round_trip(which, asym_robot, per_leg_robot, rng):
+    r = asym_robot if which == "asymmetric" else per_leg_robot
     pose = ref.sample_poses(r, 3000, rng)
     back = r.fk(r.ik(pose))
     assert np.abs(back - pose).max() <= 1e-9

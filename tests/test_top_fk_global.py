@@ -38,8 +38,7 @@ def _theta1(kin, rng, n):
 def _ref_d(g, theta1, theta2):
     """D_ij = |O_i3 - O_j3|^2 - |c_i - c_j|^2 from the independent model (mm^2)."""
     pts = ref.leg_points(g, theta1, theta2)
-    rc = g.top.platform_radius
-    c = np.array([[rc * np.cos(a), rc * np.sin(a)] for a in ref.ALPHA])
+    c = ref.platform_joints(g)
     pairs = ((0, 1), (0, 2), (1, 2))
     return np.array([((pts[i] - pts[j]) ** 2).sum() - ((c[i] - c[j]) ** 2).sum() for i, j in pairs])
 
@@ -87,9 +86,7 @@ def test_resultant_x1_is_the_sylvester_determinant(robot, rng):
 
 
 def _per_leg_values(geometry_values):
-    legs = top.symmetric_legs()
-    exact = {sp.Symbol(k, positive=True): sp.Rational(repr(v)) for k, v in geometry_values.items()}
-    return {x.name: sp.nsimplify(e).xreplace(exact) for x, e in legs.items()}
+    return description.elimination_values(geometry_values)
 
 
 def test_second_resultant_matches_the_exact_elimination(robot):
@@ -116,7 +113,7 @@ def test_derived_degrees_and_factors():
 
     ts = [sp.Rational(2, 7), sp.Rational(-3, 4), sp.Rational(-1, 6)]
     cs = [((1 - t**2) / (1 + t**2), 2 * t / (1 + t**2)) for t in ts]
-    default = top.elimination(_per_leg_values(_design(default_geometry())), cs)
+    default = top.elimination(_per_leg_values(default_geometry().numeric_values()), cs)
     general = {
         "r_b1": 70, "r_b2": 66, "r_b3": 73, "l_11": 180, "l_12": 185, "l_13": 178,
         "l_21": 220, "l_22": 215, "l_23": 224, "k_12": sp.Rational(-49, 100),
@@ -128,11 +125,6 @@ def test_derived_degrees_and_factors():
         assert out["raw_degree"] == 16 and out["isotropic"] == 0 and out["degree"] == 16
         _, parts = sp.factor_list(out["poly"].as_expr())
         assert sorted(sp.degree(f) for f, m in parts for _ in range(m)) == factors
-
-
-def _design(g):
-    return {"r_b": g.top.base_radius, "l_1": g.top.lower_link, "l_2": g.top.upper_link,
-            "r_c": g.top.platform_radius}  # fmt: skip
 
 
 def _cases(robot, rng):
@@ -217,12 +209,13 @@ def test_top_ik_accuracy_over_the_whole_workspace(any_robot, rng, region):
     pose = ref.sample_top_workspace(any_robot, 300, rng, region)
     ik = kin.top_ik_full(pose).value
     six = np.column_stack([kin.parasitic(pose)[:, :2], pose, kin.parasitic(pose)[:, 2]])
-    l1, l2, rb = g.top.lower_link, g.top.upper_link, g.top.base_radius
+    alpha, _, zero = ref.leg_angles(g)
     worst = 0.0
     for th, p6 in zip(ik, six, strict=True):
         plat = ref.platform_points(g, p6)
         assert np.abs(ref.leg_points(g, th[:3], th[3:]) - plat).max() < 1e-9
-        for i, a in enumerate(ref.ALPHA):
+        for i, a in enumerate(alpha):
+            l1, l2, rb = g.top.lower_link[i], g.top.upper_link[i], g.top.base_radius[i]
             # Leg plane: u along e_i from O_i1, w up. Knees: the circles (0, l1), (P, l2).
             P = np.array([plat[i] @ [np.cos(a), np.sin(a), 0.0] - rb, plat[i][2]])
             d = np.hypot(*P)
@@ -235,7 +228,7 @@ def test_top_ik_accuracy_over_the_whole_workspace(any_robot, rng, region):
                 upper = (P - knee) / l2
                 t2 = np.arctan2(-upper[1], upper[0])
                 if np.sin(t1 - t2) > 0:  # docs/conventions.md rule 1: the knee points outward
-                    best = (t1, t2)
+                    best = (t1 - zero[i], t2)  # the reading: physical angle - zero
             wrap = (np.array(best) - th[[i, i + 3]] + np.pi) % (2 * np.pi) - np.pi
             if across > 1.0:  # away from a stretched or fully folded leg (ill-posed there)
                 worst = max(worst, np.abs(wrap).max())

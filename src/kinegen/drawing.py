@@ -13,8 +13,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 import numpy as np  # noqa: E402
 
-# The top module's legs sit at these angles about z_b (docs/conventions.md).
-LEG_ANGLES = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
 FLOOR = 1e-16  # errors below this are drawn on it (log axes cannot show 0)
 DPI = 110
 
@@ -33,26 +31,32 @@ def robot_points(robot, pose):
     The legs are built from the joint angles (IK), the platform from T_sc, so a
     drawing where the legs do not meet the platform shows a kinematics error.
     """
-    g = robot.geometry.numeric_values()
+    bg, tg = robot.geometry.bottom, robot.geometry.top
     pose = np.asarray(pose, dtype=float)
     q = robot.ik(pose)
     theta = robot.kin.top_ik_full(pose[3:]).value
-    u = np.array([g["u_x"], g["u_y"], 0.0])
-    a = np.array([[g[f"a{i}_x"], g[f"a{i}_y"], 0.0] for i in (1, 2, 3)])
-    b = np.array([[g[f"b{i}_x"], g[f"b{i}_y"], 0.0] for i in (1, 2, 3)])
+    u = np.array([[*d, 0.0] for d in bg.directions])  # per slider
+    a = np.array([[*x, 0.0] for x in bg.slider_reference])
+    b = np.array([[*x, 0.0] for x in bg.platform_joints])
     stroke = np.array([robot.kin.STROKE_MIN, robot.kin.STROKE_MAX])  # (2, 3)
-    rails = np.concatenate([a[i] + stroke[:, i, None] * u for i in (0, 1)])  # rail 1, rail 2
+    rails = np.concatenate([a[i] + stroke[:, i, None] * u[i] for i in (0, 1)])  # rail 1, 2
     p, rot = np.array([pose[0], pose[1], 0.0]), _rot_z(pose[2])
-    e = np.stack([np.cos(LEG_ANGLES), np.sin(LEG_ANGLES), np.zeros(3)], -1)
+    alpha = np.asarray(tg.base_angle)  # each leg's plane about z_b (docs/conventions.md)
+    e = np.stack([np.cos(alpha), np.sin(alpha), np.zeros(3)], -1)
     z = np.array([0.0, 0.0, 1.0])
-    o1 = g["r_b"] * e
-    link1 = g["l_1"] * (np.cos(theta[:3, None]) * e - np.sin(theta[:3, None]) * z)
-    link2 = g["l_2"] * (np.cos(theta[3:, None]) * e - np.sin(theta[3:, None]) * z)
+    th1 = theta[:3] + np.asarray(tg.active_angle_zero)  # the physical angle: reading + o_i
+    o1 = np.asarray(tg.base_radius)[:, None] * e
+    link1 = np.asarray(tg.lower_link)[:, None] * (
+        np.cos(th1[:, None]) * e - np.sin(th1[:, None]) * z
+    )
+    link2 = np.asarray(tg.upper_link)[:, None] * (
+        np.cos(theta[3:, None]) * e - np.sin(theta[3:, None]) * z
+    )
     to_s = lambda x: p + x @ rot.T  # noqa: E731  {b} -> {s}
     t_sc = robot.transform(pose)
     return {
         "rails": rails,
-        "sliders": a + q[:3, None] * u,
+        "sliders": a + q[:3, None] * u,  # s_i = a_i + d_i u_i
         "joints": p + b @ rot.T,
         "centre_b": p,
         "base": to_s(o1),

@@ -6,7 +6,24 @@ with derivation/ or the templates, so a sign error in either shows up here.
 
 import numpy as np
 
-ALPHA = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])
+ALPHA = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])  # the paper's design
+
+
+def leg_angles(g):
+    """Per top leg (base angle alpha_i, platform angle beta_i, encoder zero o_i) [rad]."""
+    t = g.top
+    return (
+        np.radians(t.base_angle_deg),
+        np.radians(t.platform_angle_deg),
+        np.radians(t.active_angle_zero_deg),
+    )
+
+
+def platform_joints(g):
+    """c_i (3, 3) in {c}: r_c,i (cos beta_i, sin beta_i, 0)."""
+    _, beta, _ = leg_angles(g)
+    rc = np.asarray(g.top.platform_radius, float)
+    return np.stack([rc * np.cos(beta), rc * np.sin(beta), np.zeros(3)], -1)
 
 
 def rot2(phi):
@@ -29,40 +46,46 @@ def bottom_joints(g, pose):
 
 
 def bottom_residuals(g, d, pose):
-    """|B_i - (a_i + d_i u)| - rho_i for one bottom configuration (mm)."""
-    u = np.asarray(g.bottom.rail_direction)
+    """|B_i - (a_i + d_i u_i)| - rho_i for one bottom configuration (mm)."""
+    b = g.bottom
     B = bottom_joints(g, pose)
     s = np.array(
-        [np.asarray(a) + di * u for a, di in zip(g.bottom.slider_reference, d, strict=True)]
+        [
+            np.asarray(a) + di * np.asarray(u)
+            for a, di, u in zip(b.slider_reference, d, b.directions, strict=True)
+        ]
     )
     return np.linalg.norm(B - s, axis=1) - np.asarray(g.bottom.rod_lengths)
 
 
 def leg_points(g, theta1, theta2):
-    """Spherical joints O_i3 (3, 3) in {b} from the joint angles (Eq. 24's convention)."""
+    """Spherical joints O_i3 (3, 3) in {b} from the joint angles (Eq. 24's convention);
+    theta1 are the encoder readings (the physical angle is reading + o_i)."""
     t = g.top
+    alpha, _, zero = leg_angles(g)
     out = []
-    for a, t1, t2 in zip(ALPHA, theta1, theta2, strict=True):
+    for i, (a, t1, t2) in enumerate(zip(alpha, theta1, theta2, strict=True)):
         e = np.array([np.cos(a), np.sin(a), 0.0])
         z = np.array([0.0, 0.0, 1.0])
-        r1 = t.lower_link * (np.cos(t1) * e - np.sin(t1) * z)
-        r2 = t.upper_link * (np.cos(t2) * e - np.sin(t2) * z)
-        out.append(t.base_radius * e + r1 + r2)
+        p1 = t1 + zero[i]
+        r1 = t.lower_link[i] * (np.cos(p1) * e - np.sin(p1) * z)
+        r2 = t.upper_link[i] * (np.cos(t2) * e - np.sin(t2) * z)
+        out.append(t.base_radius[i] * e + r1 + r2)
     return np.array(out)
 
 
 def platform_points(g, pose6):
-    """O_i3 = q + R_bc R_z(alpha_i) (r_c, 0, 0) for pose6 = (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
+    """O_i3 = q + R_bc c_i for pose6 = (q_x, q_y, q_z, psi_x, psi_y, psi_z)."""
     q = np.asarray(pose6[:3])
     R = rxyz(*pose6[3:])
-    rc = g.top.platform_radius
-    return np.array([q + R @ np.array([rc * np.cos(a), rc * np.sin(a), 0.0]) for a in ALPHA])
+    return np.array([q + R @ c for c in platform_joints(g)])
 
 
-def leg_plane_offsets(points):
-    """Distance of each O_i3 from its leg plane (must be 0)."""
+def leg_plane_offsets(points, g=None):
+    """Distance of each O_i3 from its leg plane (must be 0); g None: the paper's legs."""
+    alpha = ALPHA if g is None else leg_angles(g)[0]
     return np.array(
-        [p @ np.array([-np.sin(a), np.cos(a), 0.0]) for p, a in zip(points, ALPHA, strict=True)]
+        [p @ np.array([-np.sin(a), np.cos(a), 0.0]) for p, a in zip(points, alpha, strict=True)]
     )
 
 
@@ -135,8 +158,9 @@ def sample_top_workspace(robot, n, rng, region="uniform"):
     number of the top pose Jacobian). No singularity margin: every accepted pose is kept.
     """
     kin, g = robot.kin, robot.geometry
-    top_max = g.top.lower_link + g.top.upper_link
-    tilt_max = g.top.tilt_limit
+    top_max = max(a + b for a, b in zip(g.top.lower_link, g.top.upper_link, strict=True))
+    # no tilt limit in the file: sample up to 60 deg (the rules bound it anyway)
+    tilt_max = np.radians(60.0) if g.top.tilt_limit is None else g.top.tilt_limit
     floor = 0.0
     if region == "low":
         floor = max(0.0, sample_top_workspace(robot, 2000, rng)[:, 0].min() - 10.0)
@@ -163,7 +187,8 @@ def sample_top_workspace(robot, n, rng, region="uniform"):
             *_, link_c, _ = kin.top_ik_solution(pose[ok])
             cos_cone = (link_c * kin.HOME_LINK_C).sum(-1).min(-1)
             margin = np.arccos(np.clip(cos_cone, -1, 1))
-            near = g.top.s_joint_cone - margin < np.radians(0.5)
+            cone = np.pi if g.top.s_joint_cone is None else g.top.s_joint_cone
+            near = cone - margin < np.radians(0.5)
             ok[ok] = near
         if region == "singular":
             pose_ok = pose[ok]
@@ -180,8 +205,7 @@ def sample_top_workspace(robot, n, rng, region="uniform"):
 def top_distance_residuals(g, theta1, theta2):
     """|O_i3 - O_j3| - |c_i - c_j| for the pairs (1,2), (1,3), (2,3) (mm), Eqs. 21-23."""
     pts = leg_points(g, theta1, theta2)
-    rc = g.top.platform_radius
-    c = np.array([[rc * np.cos(a), rc * np.sin(a)] for a in ALPHA])
+    c = platform_joints(g)
     return np.array(
         [
             np.linalg.norm(pts[i] - pts[j]) - np.linalg.norm(c[i] - c[j])

@@ -281,14 +281,14 @@ def host(c, name, a, b):
 def closure(kin, q, pose):
     """Loop-closure residuals of whole-robot answers, independent of the assembly mode
     (NumPy, double): bottom max_i ||c_i|^2 - rho_i^2| / (2 rho_i ~ 2 |d|-scale) as mm
-    via |F| / (2 L_1), and top max_i |cos(theta_i1 + elev_i) - k1_i| (the closed-form
-    IK's equation, either branch). Returns (bottom (n,), top (n,)); NaN for
-    non-finite rows."""
+    via |F| / (2 L_1), and top max_i |cos(theta_i1 + o_i + elev_i) - k1_i| (the
+    closed-form IK's equation, either branch; theta_i1 + o_i the physical angle).
+    Returns (bottom (n,), top (n,)); NaN for non-finite rows."""
     q, pose = np.atleast_2d(q), np.atleast_2d(pose)
     with np.errstate(invalid="ignore", over="ignore"):
         f, _ = kin.bottom_residual(q[:, :3], pose[:, :3])
         k1, _, elev, _, _ = kin.top_ik_terms(pose[:, 3:])
-        top = np.abs(np.cos(q[:, 3:] + elev) - k1).max(-1)
+        top = np.abs(np.cos(q[:, 3:] + kin.ACTIVE_ZERO + elev) - k1).max(-1)
     return np.abs(f).max(-1) / (2.0 * kin.L_1), top
 
 

@@ -234,10 +234,10 @@ def report(robot, out_dir, step_mm=2.0, step_deg=0.25, plots=True, **_):
 
 def _rails(robot):
     """x of the rail lines when the rails run along y_s (the default), else none."""
-    g = robot.geometry.numeric_values()
-    if abs(g["u_x"]) > 1e-12:
+    b = robot.geometry.bottom
+    if any(abs(u[0]) > 1e-12 for u in b.directions[:2]):
         return ()
-    return (g["a1_x"], g["a2_x"])
+    return (b.slider_reference[0][0], b.slider_reference[1][0])
 
 
 def format_summary(s):

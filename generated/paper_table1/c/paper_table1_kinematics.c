@@ -105,18 +105,18 @@
 static const kg_real rod_sides[3] = { KG_C(1.0), KG_C(-1.0), KG_C(1.0) };
 static const kg_real stroke_min[3] = { KG_C(-400.0), KG_C(-400.0), KG_C(-400.0) };
 static const kg_real stroke_max[3] = { KG_C(400.0), KG_C(400.0), KG_C(400.0) };
+/* rule 3: the sign of bottom_mode_terms' offset rows inside the rails */
+static const kg_real rail_inside_sign[6] = { KG_C(-1.0), KG_C(-1.0), KG_C(-1.0), KG_C(1.0), KG_C(1.0), KG_C(1.0) };
 static const kg_real home_pose[6] = { KG_C(0.0), KG_C(0.0), KG_C(0.0), KG_C(250.0), KG_C(0.0), KG_C(0.0) };
 static const kg_real home_theta2[3] = { KG_C(-2.4480315381615005), KG_C(-2.4480315381615005), KG_C(-2.4480315381615005) };
 static const kg_real home_link_c[9] = { KG_C(-0.7689743471182412), KG_C(0.0), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(-0.66595131946294994), KG_C(0.6392796363674309), KG_C(0.3844871735591206), KG_C(0.66595131946294994), KG_C(0.6392796363674309) };
 static const kg_real home_top_jacobian[9] = { KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(-101.76449472469736), KG_C(0.0), KG_C(-2.9376879211625133), KG_C(2.9376879211625133), KG_C(3.3921498241565784), KG_C(-1.6960749120782892), KG_C(-1.6960749120782892) };
-static const kg_real home_top_hessian[27] = { KG_C(-487.62312375458799), KG_C(207.61670489974901), KG_C(207.61670489974901), KG_C(207.61670489974901), KG_C(-487.62312373540334), KG_C(207.61670482869474), KG_C(207.61670489974901), KG_C(207.61670482869474), KG_C(-487.62312373540334), KG_C(0.0), KG_C(11.986756029102464), KG_C(-11.986756029102464), KG_C(11.986756029102464), KG_C(-14.076467100454513), KG_C(0.0), KG_C(-11.986756029102464), KG_C(0.0), KG_C(14.076467100454513), KG_C(16.254104134527658), KG_C(-6.920556820549927), KG_C(-6.920556820549927), KG_C(-6.920556820549927), KG_C(-8.1270520621679054), KG_C(13.841113636281486), KG_C(-6.920556820549927), KG_C(13.841113636281486), KG_C(-8.1270520621679054) };
+static const kg_real home_top_hessian[27] = { KG_C(-487.62312375529854), KG_C(207.61670490045955), KG_C(207.61670490045955), KG_C(207.61670490045955), KG_C(-487.62312373540334), KG_C(207.61670482940528), KG_C(207.61670490045955), KG_C(207.61670482940528), KG_C(-487.62312373540334), KG_C(0.0), KG_C(11.986756029116453), KG_C(-11.986756029116453), KG_C(11.986756029116453), KG_C(-14.076467100454513), KG_C(0.0), KG_C(-11.986756029116453), KG_C(0.0), KG_C(14.076467100454513), KG_C(16.254104134527658), KG_C(-6.9205568205665804), KG_C(-6.9205568205665804), KG_C(-6.9205568205665804), KG_C(-8.1270520621679054), KG_C(13.841113636292588), KG_C(-6.9205568205665804), KG_C(13.841113636292588), KG_C(-8.1270520621679054) };
 static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.65696999865881822), KG_C(-0.65696999865881822) };
 #define THETA_MIN KG_C(-1.7453292519943295)
 #define THETA_MAX KG_C(0.3490658503988659)
 #define COS_TILT_LIMIT KG_C(0.86602540378443871)
 #define COS_CONE_LIMIT KG_C(0.76604444311897801)
-#define RAIL_OFFSET_MIN KG_C(-160.0)
-#define RAIL_OFFSET_MAX KG_C(160.0)
 #define HOME_DET_A_SIGN KG_C(1.0)
 #define HOME_DET_TOP_SIGN KG_C(-1.0)
 #define METRIC_B KG_C(50.0)
@@ -125,10 +125,6 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 #define BOTTOM_STEP_CAP KG_C(2.0)
 #define BOTTOM_RADIUS_CAP KG_C(66.666666666666671)
 #define METRIC_R_C KG_C(60.0)
-#define R_B KG_C(55.425600000000003)
-#define R_C KG_C(60.0)
-#define L_1 KG_C(200.0)
-#define L_2 KG_C(200.0)
 #define LENGTH_UNIT KG_C(1.0) /* longest rod / 250 mm: scales length tolerances */
 /* A previous state beyond these (mm, rad) is BAD_INPUT: it says nothing about the mode
  * and its distance would overflow (NumPy: PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX). */
@@ -147,32 +143,33 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 /* D's rounding error is below eps TOP_NOISE: measured at most 5.3 eps x the scale (float
  * kernel against double, 200,000 random joint sets); 16 keeps a factor 3. */
 #define TOP_NOISE (KG_C(16.0) * TOP_RESIDUAL_SCALE)
-/* A joint change eta moves the pose by at most this x l_2 eta in the metric: each S joint
- * by <= 2 l_2 eta, the platform (120-degree joints) then by |dq| <= 2 l_2 eta and
- * r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; 32 keeps a factor 2 in hand. */
+/* A joint change eta moves the pose by at most this x l_2,max eta in the metric: each S
+ * joint by <= 2 l_2,max eta, the platform (120-degree joints) then by |dq| <= 2 l_2,max eta
+ * and r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; 32 keeps a factor 2 in hand (a platform
+ * whose joints pin it less well scales it: derivation/constants.top_pose_per_rad). */
 #define TOP_POSE_PER_RAD KG_C(32.0)
+#define L_2_MIN KG_C(200.0) /* mm: the shortest upper link */
+#define L_2_MAX KG_C(200.0) /* mm: the longest upper link */
 
 /* ---------------------------------------------------------------- derived kernels */
 
 /* Per leg, d_i = proj_i - side_i sqrt(disc_i) (Eqs. 3-5); disc < 0: unreachable.
- * Operations: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 8, mul 2, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_ik_terms(const kg_real pose[3], kg_real proj[3], kg_real disc[3])
 {
     const kg_real p_x = pose[0];
     const kg_real p_y = pose[1];
     const kg_real phi = pose[2];
-    const kg_real w0 = KG_C(1.0)*p_y;
-    const kg_real w1 = KG_C(50.0)*KG_SIN(phi);
-    const kg_real w2 = w0 - w1;
-    const kg_real w3 = KG_C(1.0)*p_x;
-    const kg_real w4 = KG_C(50.0)*KG_COS(phi);
-    const kg_real w5 = KG_C(40000.0) - ((w3 - w4 + KG_C(160.0))*(w3 - w4 + KG_C(160.0)));
-    proj[0] = w0 + w1;
-    proj[1] = w2;
-    proj[2] = w2;
-    disc[0] = KG_C(62500.0) - ((w3 + w4 + KG_C(-160.0))*(w3 + w4 + KG_C(-160.0)));
-    disc[1] = w5;
-    disc[2] = w5;
+    const kg_real w0 = KG_C(50.0)*KG_SIN(phi);
+    const kg_real w1 = p_y - w0;
+    const kg_real w2 = KG_C(50.0)*KG_COS(phi);
+    const kg_real w3 = KG_C(40000.0) - ((p_x - w2 + KG_C(160.0))*(p_x - w2 + KG_C(160.0)));
+    proj[0] = p_y + w0;
+    proj[1] = w1;
+    proj[2] = w1;
+    disc[0] = KG_C(62500.0) - ((p_x + w2 + KG_C(-160.0))*(p_x + w2 + KG_C(-160.0)));
+    disc[1] = w3;
+    disc[2] = w3;
 }
 
 
@@ -263,7 +260,7 @@ static void paper_table1_k_bottom_from_t(const kg_real d[3], const kg_real tan_h
 
 
 /* bottom_residual of cos/sin(phi): the FK's Newton polish (no trig inside).
- * Operations: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0. */
+ * Operations: add/sub 33, mul 16, div 0, sqrt 0, pow 5 (as mul), trig 0. */
 static void paper_table1_k_bottom_residual_trig(const kg_real d[3], const kg_real pose_cs[4], kg_real F[3], kg_real F_pose[9])
 {
     const kg_real d_1 = d[0];
@@ -276,12 +273,12 @@ static void paper_table1_k_bottom_residual_trig(const kg_real d[3], const kg_rea
     const kg_real w0 = KG_C(50.0)*cos_phi;
     const kg_real w1 = p_x + w0 + KG_C(-160.0);
     const kg_real w2 = KG_C(50.0)*sin_phi;
-    const kg_real w3 = -KG_C(1.0)*d_1 + p_y + w2;
+    const kg_real w3 = -d_1 + p_y + w2;
     const kg_real w4 = -p_y + w2;
-    const kg_real w5 = -KG_C(1.0)*d_2 - w4;
+    const kg_real w5 = -d_2 - w4;
     const kg_real w6 = p_x - w0 + KG_C(160.0);
     const kg_real w7 = (w6*w6) + KG_C(-40000.0);
-    const kg_real w8 = -KG_C(1.0)*d_3 - w4;
+    const kg_real w8 = -d_3 - w4;
     const kg_real w9 = KG_C(2.0)*p_x;
     const kg_real w10 = KG_C(100.0)*cos_phi;
     const kg_real w11 = KG_C(100.0)*sin_phi;
@@ -304,8 +301,8 @@ static void paper_table1_k_bottom_residual_trig(const kg_real d[3], const kg_rea
 
 
 /* docs/conventions.md's bottom working-mode quantities: rule 1 sides, rule 2 det A, rule 3.
- * Operations: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
-static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[3])
+ * Operations: add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
+static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real pose[3], kg_real side[3], kg_real det_a[1], kg_real offset[6])
 {
     const kg_real d_1 = d[0];
     const kg_real d_2 = d[1];
@@ -315,37 +312,35 @@ static void paper_table1_k_bottom_mode_terms(const kg_real d[3], const kg_real p
     const kg_real phi = pose[2];
     const kg_real w0 = KG_SIN(phi);
     const kg_real w1 = KG_C(50.0)*w0;
-    const kg_real w2 = -KG_C(1.0)*d_1 + w1;
-    const kg_real w3 = KG_C(1.0)*d_2;
-    const kg_real w4 = -KG_C(1.0)*p_y + w1;
-    const kg_real w5 = KG_C(1.0)*d_3;
-    const kg_real w6 = -p_y + w1;
-    const kg_real w7 = -w3 - w6;
-    const kg_real w8 = KG_C(50.0)*KG_COS(phi);
-    const kg_real w9 = -w8;
-    const kg_real w10 = p_x + w9 + KG_C(160.0);
-    const kg_real w11 = -KG_C(50.0)*w0*w10;
-    const kg_real w12 = -w11 - w7*w8;
-    const kg_real w13 = p_x + w8 + KG_C(-160.0);
-    const kg_real w14 = -w5 - w6;
-    const kg_real w15 = -w11 - w14*w8;
-    const kg_real w16 = p_y + w2;
-    const kg_real w17 = -w1*w13 + w16*w8;
-    const kg_real w18 = KG_C(1.0)*p_x;
-    const kg_real w19 = w18 + w9;
-    side[0] = KG_C(1.0)*p_y + w2;
-    side[1] = -w3 - w4;
-    side[2] = -w4 - w5;
-    det_a[0] = w10*w12*w16 + w10*w14*w17 - w10*w15*w16 - w10*w17*w7 - w12*w13*w14 + w13*w15*w7;
-    offset[0] = w18 + w8;
-    offset[1] = w19;
-    offset[2] = w19;
+    const kg_real w2 = -d_1 + p_y + w1;
+    const kg_real w3 = -p_y + w1;
+    const kg_real w4 = -d_2 - w3;
+    const kg_real w5 = -d_3 - w3;
+    const kg_real w6 = KG_C(50.0)*KG_COS(phi);
+    const kg_real w7 = p_x + KG_C(160.0);
+    const kg_real w8 = -w6 + w7;
+    const kg_real w9 = -KG_C(50.0)*w0*w8;
+    const kg_real w10 = -w4*w6 - w9;
+    const kg_real w11 = p_x + w6 + KG_C(-160.0);
+    const kg_real w12 = -w5*w6 - w9;
+    const kg_real w13 = -w1*w11 + w2*w6;
+    const kg_real w14 = p_x - w6 + KG_C(-160.0);
+    side[0] = w2;
+    side[1] = w4;
+    side[2] = w5;
+    det_a[0] = -w10*w11*w5 + w10*w2*w8 + w11*w12*w4 - w12*w2*w8 - w13*w4*w8 + w13*w5*w8;
+    offset[0] = w11;
+    offset[1] = w14;
+    offset[2] = w14;
+    offset[3] = w6 + w7;
+    offset[4] = w8;
+    offset[5] = w8;
 }
 
 
 /* bottom_mode_terms of cos/sin(phi): the FK's working-mode test per root.
- * Operations: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0. */
-static void paper_table1_k_bottom_mode_terms_trig(const kg_real d[3], const kg_real pose_cs[4], kg_real side[3], kg_real det_a[1], kg_real offset[3])
+ * Operations: add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 0. */
+static void paper_table1_k_bottom_mode_terms_trig(const kg_real d[3], const kg_real pose_cs[4], kg_real side[3], kg_real det_a[1], kg_real offset[6])
 {
     const kg_real d_1 = d[0];
     const kg_real d_2 = d[1];
@@ -355,34 +350,34 @@ static void paper_table1_k_bottom_mode_terms_trig(const kg_real d[3], const kg_r
     const kg_real cos_phi = pose_cs[2];
     const kg_real sin_phi = pose_cs[3];
     const kg_real w0 = KG_C(50.0)*sin_phi;
-    const kg_real w1 = -KG_C(1.0)*d_1 + w0;
-    const kg_real w2 = KG_C(1.0)*d_2;
-    const kg_real w3 = -KG_C(1.0)*p_y + w0;
-    const kg_real w4 = KG_C(1.0)*d_3;
-    const kg_real w5 = -p_y + w0;
-    const kg_real w6 = -w2 - w5;
-    const kg_real w7 = p_y + w1;
-    const kg_real w8 = KG_C(50.0)*cos_phi;
-    const kg_real w9 = p_x + w8 + KG_C(-160.0);
-    const kg_real w10 = -w0*w9 + w7*w8;
-    const kg_real w11 = p_x - w8 + KG_C(160.0);
-    const kg_real w12 = -KG_C(50.0)*sin_phi*w11;
-    const kg_real w13 = -w12 - w6*w8;
-    const kg_real w14 = -w4 - w5;
-    const kg_real w15 = -w12 - w14*w8;
-    const kg_real w16 = KG_C(1.0)*p_x - w8;
-    side[0] = KG_C(1.0)*p_y + w1;
-    side[1] = -w2 - w3;
-    side[2] = -w3 - w4;
-    det_a[0] = w10*w11*w14 - w10*w11*w6 + w11*w13*w7 - w11*w15*w7 - w13*w14*w9 + w15*w6*w9;
-    offset[0] = KG_C(1.0)*p_x + w8;
-    offset[1] = w16;
-    offset[2] = w16;
+    const kg_real w1 = -d_1 + p_y + w0;
+    const kg_real w2 = -p_y + w0;
+    const kg_real w3 = -d_2 - w2;
+    const kg_real w4 = -d_3 - w2;
+    const kg_real w5 = KG_C(50.0)*cos_phi;
+    const kg_real w6 = p_x + w5;
+    const kg_real w7 = w6 + KG_C(-160.0);
+    const kg_real w8 = -w0*w7 + w1*w5;
+    const kg_real w9 = p_x - w5 + KG_C(160.0);
+    const kg_real w10 = -KG_C(50.0)*sin_phi*w9;
+    const kg_real w11 = -w10 - w3*w5;
+    const kg_real w12 = -w10 - w4*w5;
+    const kg_real w13 = p_x - w5 + KG_C(-160.0);
+    side[0] = w1;
+    side[1] = w3;
+    side[2] = w4;
+    det_a[0] = w1*w11*w9 - w1*w12*w9 - w11*w4*w7 + w12*w3*w7 - w3*w8*w9 + w4*w8*w9;
+    offset[0] = w7;
+    offset[1] = w13;
+    offset[2] = w13;
+    offset[3] = w6 + KG_C(160.0);
+    offset[4] = w9;
+    offset[5] = w9;
 }
 
 
 /* pose_dot = J d_dot; det_pose = 0: type II singular, det_d = 0: type I.
- * Operations: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
+ * Operations: add/sub 56, mul 56, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1). */
 static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_d[1])
 {
     const kg_real d_1 = d[0];
@@ -398,13 +393,13 @@ static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pos
     const kg_real w4 = KG_C(100.0)*w3;
     const kg_real w5 = KG_C(50.0)*w3;
     const kg_real w6 = -KG_C(100.0)*w0*(p_x - w5 + KG_C(160.0));
-    const kg_real w7 = -w4*(-KG_C(1.0)*d_2 - w2) - w6;
+    const kg_real w7 = -w4*(-d_2 - w2) - w6;
     const kg_real w8 = KG_C(2.0)*d_3;
     const kg_real w9 = KG_C(100.0)*w0;
     const kg_real w10 = -KG_C(2.0)*p_y + w9;
     const kg_real w11 = -w10 - w8;
     const kg_real w12 = w11*w7;
-    const kg_real w13 = -w4*(-KG_C(1.0)*d_3 - w2) - w6;
+    const kg_real w13 = -w4*(-d_3 - w2) - w6;
     const kg_real w14 = KG_C(2.0)*d_2;
     const kg_real w15 = -w10 - w14;
     const kg_real w16 = KG_C(2.0)*p_x;
@@ -413,7 +408,7 @@ static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pos
     const kg_real w19 = -KG_C(2.0)*d_1 + w9;
     const kg_real w20 = KG_C(2.0)*p_y + w19;
     const kg_real w21 = w13*w20;
-    const kg_real w22 = w4*(-KG_C(1.0)*d_1 + p_y + w1) - w9*(p_x + w5 + KG_C(-160.0));
+    const kg_real w22 = w4*(-d_1 + p_y + w1) - w9*(p_x + w5 + KG_C(-160.0));
     const kg_real w23 = w15*w22;
     const kg_real w24 = w11*w18*w22 - w12*w17 + w13*w15*w17 + w18*w20*w7 - w18*w21 - w18*w23;
     const kg_real w25 = (KG_C(1.0)/w24);
@@ -442,25 +437,25 @@ static void paper_table1_k_bottom_jacobian(const kg_real d[3], const kg_real pos
 
 
 /* Parasitic q_x, q_y, psi_z of the top pose (Eqs. 13-15, as derived).
- * Operations: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1). */
+ * Operations: add/sub 8, mul 23, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1). */
 static void paper_table1_k_top_parasitic(const kg_real pose[3], kg_real parasitic[3])
 {
     const kg_real q_z = pose[0];
     const kg_real psi_x = pose[1];
     const kg_real psi_y = pose[2];
     (void)q_z;
-    const kg_real w0 = KG_SIN(psi_x);
-    const kg_real w1 = KG_SIN(psi_y);
-    const kg_real w2 = (w0*w0)*(w1*w1);
-    const kg_real w3 = KG_COS(psi_x);
-    const kg_real w4 = KG_COS(psi_y);
-    const kg_real w5 = w3 + w4;
-    const kg_real w6 = (KG_C(1.0)/KG_SQRT(w2 + (w5*w5)));
-    const kg_real w7 = KG_C(30.0)*w6;
-    const kg_real w8 = w0*w1;
-    parasitic[0] = -w2*w7 - w3*w5*w7 + KG_C(30.0)*w4*w5*w6;
-    parasitic[1] = KG_C(60.0)*w0*w1*w3*w6 - KG_C(60.0)*w5*w6*w8;
-    parasitic[2] = KG_ATAN2(-w8, w5);
+    const kg_real w0 = KG_COS(psi_x);
+    const kg_real w1 = KG_COS(psi_y);
+    const kg_real w2 = KG_C(0.75)*w0 + KG_C(0.75)*w1;
+    const kg_real w3 = KG_C(30.0)*w2;
+    const kg_real w4 = KG_SIN(psi_x);
+    const kg_real w5 = KG_SIN(psi_y);
+    const kg_real w6 = (w4*w4)*(w5*w5);
+    const kg_real w7 = (KG_C(1.0)/KG_SQRT((w2*w2) + KG_C(0.5625)*w6));
+    const kg_real w8 = w4*w5;
+    parasitic[0] = -w0*w3*w7 + KG_C(30.0)*w1*w2*w7 - KG_C(22.5)*w6*w7;
+    parasitic[1] = KG_C(22.5)*w0*w4*w5*w7 - KG_C(22.5)*w1*w7*w8 - w3*w7*w8;
+    parasitic[2] = KG_ATAN2(-KG_C(0.75)*w8, w2);
 }
 
 
@@ -473,18 +468,19 @@ static void paper_table1_k_top_parasitic_q(const kg_real pose[3], const kg_real 
     const kg_real psi_y = pose[2];
     const kg_real psi_z = yaw[0];
     (void)q_z;
-    const kg_real w0 = KG_COS(psi_z);
-    const kg_real w1 = KG_C(30.0)*w0;
+    const kg_real w0 = KG_COS(psi_y);
+    const kg_real w1 = KG_C(30.0)*KG_COS(psi_z);
     const kg_real w2 = KG_COS(psi_x);
     const kg_real w3 = KG_SIN(psi_z);
-    const kg_real w4 = KG_SIN(psi_x)*KG_SIN(psi_y);
-    q[0] = -w1*w2 + w1*KG_COS(psi_y) + KG_C(30.0)*w3*w4;
-    q[1] = -KG_C(60.0)*w0*w4 - KG_C(60.0)*w2*w3;
+    const kg_real w4 = KG_C(30.0)*w3;
+    const kg_real w5 = KG_SIN(psi_x)*KG_SIN(psi_y);
+    q[0] = w0*w1 - w1*w2 + w4*w5;
+    q[1] = KG_C(30.0)*w0*w3 - w1*w5 - w2*w4;
 }
 
 
 /* theta_i1 = acos(k1_i) - elev_i, theta_i2 = -acos(k2_i) - elev_i (Eq. 20, ours); cos/sin(elev) let the C FK seed take cos/sin(theta_i2) without trig.
- * Operations: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3). */
+ * Operations: add/sub 25, mul 46, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3). */
 static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real elev[3], kg_real cos_elev[3], kg_real sin_elev[3])
 {
     const kg_real q_z = pose[0];
@@ -492,62 +488,75 @@ static void paper_table1_k_top_ik_terms(const kg_real pose[3], kg_real k1[3], kg
     const kg_real psi_y = pose[2];
     const kg_real w0 = KG_COS(psi_x);
     const kg_real w1 = KG_COS(psi_y);
-    const kg_real w2 = w0 + w1;
+    const kg_real w2 = KG_C(0.75)*w0 + KG_C(0.75)*w1;
     const kg_real w3 = KG_SIN(psi_x);
     const kg_real w4 = (w3*w3);
     const kg_real w5 = KG_SIN(psi_y);
     const kg_real w6 = (w5*w5);
     const kg_real w7 = w4*w6;
-    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w2*w2) + w7));
-    const kg_real w9 = KG_C(60.0)*w8;
+    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w2*w2) + KG_C(0.5625)*w7));
+    const kg_real w9 = KG_C(45.0)*w8;
     const kg_real w10 = w4*w5;
-    const kg_real w11 = w0*w2*w9;
-    const kg_real w12 = q_z - w10*w9 - w11*w5;
-    const kg_real w13 = KG_C(30.0)*w8;
-    const kg_real w14 = w2*w8;
-    const kg_real w15 = KG_C(30.0)*w0*w14;
-    const kg_real w16 = KG_C(90.0)*w1*w2*w8 - w13*w7 - w15 + KG_C(-55.425600000000003);
-    const kg_real w17 = KG_SQRT((w12*w12) + (w16*w16));
-    const kg_real w18 = KG_C(0.0025000000000000001)*w17;
-    const kg_real w19 = KG_C(51.96152422706632)*w3;
-    const kg_real w20 = w14*w19;
-    const kg_real w21 = w0*w8;
-    const kg_real w22 = w19*w21*w6;
-    const kg_real w23 = q_z + w10*w13 + w15*w5;
-    const kg_real w24 = w20 - w22 + w23;
-    const kg_real w25 = w3*w5;
-    const kg_real w26 = KG_C(77.94228634059948)*w25;
-    const kg_real w27 = KG_C(25.98076211353316)*w1*w25*w8 + w14*w26 - w21*w26;
-    const kg_real w28 = KG_C(60.0)*w0*w2*w8 - w27 + KG_C(60.0)*w4*w6*w8 + KG_C(-55.425600000000003);
-    const kg_real w29 = KG_SQRT((w24*w24) + (w28*w28));
+    const kg_real w11 = w2*w8;
+    const kg_real w12 = w0*w11;
+    const kg_real w13 = KG_C(60.0)*w12;
+    const kg_real w14 = q_z - w10*w9 - w13*w5;
+    const kg_real w15 = KG_C(30.0)*w12;
+    const kg_real w16 = KG_C(22.5)*w8;
+    const kg_real w17 = KG_C(90.0)*w1*w2*w8 - w15 - w16*w7 + KG_C(-55.425600000000003);
+    const kg_real w18 = KG_SQRT((w14*w14) + (w17*w17));
+    const kg_real w19 = KG_C(0.0025000000000000001)*w18;
+    const kg_real w20 = KG_C(51.96152422706632)*w11*w3;
+    const kg_real w21 = w3*w8;
+    const kg_real w22 = w0*w21;
+    const kg_real w23 = KG_C(38.97114317029974)*w22*w6;
+    const kg_real w24 = q_z + w10*w16 + w15*w5;
+    const kg_real w25 = w20 - w23 + w24;
+    const kg_real w26 = KG_C(38.97114317029974)*w5;
+    const kg_real w27 = w1*w21*w26 + w20*w5 - w22*w26;
+    const kg_real w28 = KG_C(60.0)*w0*w2*w8 - w27 + KG_C(45.0)*w4*w6*w8 + KG_C(-55.425600000000003);
+    const kg_real w29 = KG_SQRT((w25*w25) + (w28*w28));
     const kg_real w30 = KG_C(0.0025000000000000001)*w29;
-    const kg_real w31 = -w20 + w22 + w23;
-    const kg_real w32 = w11 + w27 + w7*w9 + KG_C(-55.425600000000003);
+    const kg_real w31 = -w20 + w23 + w24;
+    const kg_real w32 = w13 + w27 + w7*w9 + KG_C(-55.425600000000003);
     const kg_real w33 = KG_SQRT((w31*w31) + (w32*w32));
     const kg_real w34 = KG_C(0.0025000000000000001)*w33;
-    const kg_real w35 = (KG_C(1.0)/w17);
+    const kg_real w35 = (KG_C(1.0)/w18);
     const kg_real w36 = (KG_C(1.0)/w29);
     const kg_real w37 = (KG_C(1.0)/w33);
-    k1[0] = w18;
+    k1[0] = w19;
     k1[1] = w30;
     k1[2] = w34;
-    k2[0] = w18;
+    k2[0] = w19;
     k2[1] = w30;
     k2[2] = w34;
-    elev[0] = KG_ATAN2(w12, w16);
-    elev[1] = KG_ATAN2(w24, w28);
+    elev[0] = KG_ATAN2(w14, w17);
+    elev[1] = KG_ATAN2(w25, w28);
     elev[2] = KG_ATAN2(w31, w32);
-    cos_elev[0] = w16*w35;
+    cos_elev[0] = w17*w35;
     cos_elev[1] = w28*w36;
     cos_elev[2] = w32*w37;
-    sin_elev[0] = w12*w35;
-    sin_elev[1] = w24*w36;
+    sin_elev[0] = w14*w35;
+    sin_elev[1] = w25*w36;
     sin_elev[2] = w31*w37;
 }
 
 
+/* cos(theta_i2) of the level platform at theta_i1: the FK seed's fallback.
+ * Operations: add/sub 3, mul 0, div 0, sqrt 0, pow 0 (as mul), trig 3 (cos 3). */
+static void paper_table1_k_top_level_seed(const kg_real theta1[3], kg_real cos2[3])
+{
+    const kg_real theta_11 = theta1[0];
+    const kg_real theta_21 = theta1[1];
+    const kg_real theta_31 = theta1[2];
+    cos2[0] = KG_C(0.022871999999999986) - KG_COS(theta_11);
+    cos2[1] = KG_C(0.022871999999999986) - KG_COS(theta_21);
+    cos2[2] = KG_C(0.022871999999999986) - KG_COS(theta_31);
+}
+
+
 /* pose_dot = J theta1_dot; det_pose = 0: type II singular, det_theta = 0: type I.
- * Operations: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5). */
+ * Operations: add/sub 193, mul 299, div 3, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5). */
 static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real pose[3], kg_real J[9], kg_real det_pose[1], kg_real det_theta[1])
 {
     const kg_real theta_11 = theta1[0];
@@ -558,316 +567,341 @@ static void paper_table1_k_top_jacobian(const kg_real theta1[3], const kg_real p
     const kg_real psi_y = pose[2];
     const kg_real w0 = KG_COS(theta_21);
     const kg_real w1 = KG_COS(psi_x);
-    const kg_real w2 = KG_COS(psi_y);
-    const kg_real w3 = w1 + w2;
-    const kg_real w4 = KG_SIN(psi_x);
-    const kg_real w5 = (w4*w4);
-    const kg_real w6 = KG_SIN(psi_y);
+    const kg_real w2 = KG_C(0.75)*w1;
+    const kg_real w3 = KG_COS(psi_y);
+    const kg_real w4 = KG_C(0.75)*w3;
+    const kg_real w5 = w2 + w4;
+    const kg_real w6 = KG_SIN(psi_x);
     const kg_real w7 = (w6*w6);
-    const kg_real w8 = w5*w7;
-    const kg_real w9 = (w3*w3) + w8;
-    const kg_real w10 = (KG_C(1.0)/KG_SQRT(w9));
-    const kg_real w11 = w10*w8;
-    const kg_real w12 = KG_C(30.0)*w11;
-    const kg_real w13 = w10*w3;
+    const kg_real w8 = KG_SIN(psi_y);
+    const kg_real w9 = (w8*w8);
+    const kg_real w10 = KG_C(0.5625)*w9;
+    const kg_real w11 = w10*w7 + (w5*w5);
+    const kg_real w12 = (KG_C(1.0)/KG_SQRT(w11));
+    const kg_real w13 = w12*w5;
     const kg_real w14 = w1*w13;
     const kg_real w15 = KG_C(30.0)*w14;
-    const kg_real w16 = w10*w4;
-    const kg_real w17 = w16*w6;
-    const kg_real w18 = KG_C(51.96152422706632)*w17*w2;
-    const kg_real w19 = KG_C(100.0)*w0 - w12 - w15 + w18 + KG_C(27.712800000000001);
-    const kg_real w20 = w3*w4;
-    const kg_real w21 = KG_C(60.0)*w10;
-    const kg_real w22 = w1*w4;
-    const kg_real w23 = (KG_C(1.0)/(w9*KG_SQRT(w9)));
-    const kg_real w24 = w1*w7;
-    const kg_real w25 = w24*w4;
-    const kg_real w26 = w20 - w25;
-    const kg_real w27 = w23*w26;
-    const kg_real w28 = KG_C(60.0)*w8;
-    const kg_real w29 = w27*w28;
-    const kg_real w30 = w27*w3;
-    const kg_real w31 = KG_C(60.0)*w1;
-    const kg_real w32 = w30*w31;
-    const kg_real w33 = KG_C(120.0)*w10;
-    const kg_real w34 = w25*w33;
-    const kg_real w35 = w10*w6;
-    const kg_real w36 = KG_C(103.92304845413264)*w1;
-    const kg_real w37 = w35*w36;
-    const kg_real w38 = KG_C(103.92304845413264)*w2*w4;
-    const kg_real w39 = w27*w6;
-    const kg_real w40 = w2*w37 + w38*w39;
-    const kg_real w41 = w20*w35;
-    const kg_real w42 = KG_C(90.0)*w41;
-    const kg_real w43 = -KG_C(51.96152422706632)*w11 - KG_C(51.96152422706632)*w14 + KG_C(47.999977619994787);
-    const kg_real w44 = -KG_C(173.20508075688772)*w0 + KG_C(90.0)*w1*w10*w4*w6 - w42 - w43;
-    const kg_real w45 = (w1*w1);
-    const kg_real w46 = w3*w6;
-    const kg_real w47 = w10*w46;
-    const kg_real w48 = KG_C(180.0)*w47;
-    const kg_real w49 = w1*w48;
-    const kg_real w50 = KG_C(180.0)*w39;
-    const kg_real w51 = w20*w50;
-    const kg_real w52 = w10*w20;
-    const kg_real w53 = KG_C(103.92304845413264)*w52;
-    const kg_real w54 = -w53;
-    const kg_real w55 = w10*w22;
-    const kg_real w56 = KG_C(103.92304845413264)*w8;
-    const kg_real w57 = KG_C(207.84609690826528)*w10;
-    const kg_real w58 = w25*w57 + w27*w56 + w30*w36 + w54 - KG_C(103.92304845413264)*w55;
-    const kg_real w59 = w10*w5;
-    const kg_real w60 = KG_C(0.8660254037844386)*w59;
-    const kg_real w61 = KG_C(0.8660254037844386)*w11;
-    const kg_real w62 = KG_C(0.8660254037844386)*w14;
-    const kg_real w63 = KG_C(0.8660254037844386)*w10*w45*w7;
-    const kg_real w64 = KG_C(0.8660254037844386)*w20;
-    const kg_real w65 = w27*w64;
-    const kg_real w66 = KG_C(0.8660254037844386)*w25;
-    const kg_real w67 = w27*w66;
-    const kg_real w68 = w5*w6;
-    const kg_real w69 = w27*w68;
-    const kg_real w70 = w22*w35;
-    const kg_real w71 = w1*w46;
-    const kg_real w72 = w27*w71;
-    const kg_real w73 = -KG_C(0.5)*w41 + (KG_C(0.5))*w69 + (KG_C(0.5))*w70 + (KG_C(0.5))*w72;
-    const kg_real w74 = KG_SIN(theta_21);
-    const kg_real w75 = KG_C(200.0)*w74;
-    const kg_real w76 = KG_C(51.96152422706632)*w52;
-    const kg_real w77 = w10*w25;
-    const kg_real w78 = KG_C(51.96152422706632)*w77;
-    const kg_real w79 = w59*w6;
-    const kg_real w80 = w1*w47;
-    const kg_real w81 = q_z + KG_C(30.0)*w79 + KG_C(30.0)*w80;
-    const kg_real w82 = w75 + w76 - w78 + w81;
-    const kg_real w83 = KG_C(120.0)*w82;
-    const kg_real w84 = w19*(w20*w21 + w21*w22 - w29 - w32 - w34 + w40) + w44*(w22*w50 + KG_C(180.0)*w35*w45 - w49 - w51 + w58) + w83*(-w60 + w61 + w62 - w63 + w65 - w67 + w73);
+    const kg_real w16 = w12*w7;
+    const kg_real w17 = KG_C(22.5)*w16;
+    const kg_real w18 = w17*w9;
+    const kg_real w19 = w12*w6;
+    const kg_real w20 = w3*w8;
+    const kg_real w21 = w19*w20;
+    const kg_real w22 = KG_C(38.97114317029974)*w21;
+    const kg_real w23 = KG_C(100.0)*w0 - w15 - w18 + w22 + KG_C(27.712800000000001);
+    const kg_real w24 = w13*w6;
+    const kg_real w25 = KG_C(60.0)*w24;
+    const kg_real w26 = KG_C(45.0)*w12;
+    const kg_real w27 = w1*w6;
+    const kg_real w28 = w26*w27;
+    const kg_real w29 = (KG_C(1.0)/(w11*KG_SQRT(w11)));
+    const kg_real w30 = KG_C(0.75)*w5;
+    const kg_real w31 = -w10*w27 + w30*w6;
+    const kg_real w32 = w29*w31;
+    const kg_real w33 = w32*w5;
+    const kg_real w34 = w1*w33;
+    const kg_real w35 = KG_C(60.0)*w34;
+    const kg_real w36 = w32*w7;
+    const kg_real w37 = KG_C(45.0)*w9;
+    const kg_real w38 = w36*w37;
+    const kg_real w39 = w12*w9;
+    const kg_real w40 = w27*w39;
+    const kg_real w41 = KG_C(90.0)*w40;
+    const kg_real w42 = w1*w12;
+    const kg_real w43 = KG_C(77.94228634059948)*w20;
+    const kg_real w44 = w32*w6;
+    const kg_real w45 = w42*w43 + w43*w44;
+    const kg_real w46 = KG_SIN(theta_21);
+    const kg_real w47 = KG_C(200.0)*w46;
+    const kg_real w48 = KG_C(51.96152422706632)*w24;
+    const kg_real w49 = KG_C(38.97114317029974)*w9;
+    const kg_real w50 = w12*w27;
+    const kg_real w51 = w49*w50;
+    const kg_real w52 = q_z + w15*w8 + w17*w8;
+    const kg_real w53 = w47 + w48 - w51 + w52;
+    const kg_real w54 = KG_C(77.94228634059948)*w16;
+    const kg_real w55 = w54*w9;
+    const kg_real w56 = KG_C(103.92304845413264)*w14;
+    const kg_real w57 = (w1*w1);
+    const kg_real w58 = KG_C(77.94228634059948)*w39;
+    const kg_real w59 = w57*w58;
+    const kg_real w60 = KG_C(103.92304845413264)*w6;
+    const kg_real w61 = w33*w60;
+    const kg_real w62 = KG_C(77.94228634059948)*w9;
+    const kg_real w63 = w27*w32*w62;
+    const kg_real w64 = KG_C(45.0)*w8;
+    const kg_real w65 = w26*w8;
+    const kg_real w66 = w25*w8;
+    const kg_real w67 = w27*w65 + w35*w8 + w36*w64 - w66;
+    const kg_real w68 = w16*w49;
+    const kg_real w69 = KG_C(51.96152422706632)*w14;
+    const kg_real w70 = KG_C(22.5)*w21;
+    const kg_real w71 = -KG_C(45.0)*w1*w12*w6*w8 + w66 + w70;
+    const kg_real w72 = -KG_C(173.20508075688772)*w0 + w68 + w69 - w71 + KG_C(-47.999977619994787);
+    const kg_real w73 = KG_C(103.92304845413264)*w24;
+    const kg_real w74 = KG_C(77.94228634059948)*w50;
+    const kg_real w75 = w36*w62;
+    const kg_real w76 = KG_C(155.88457268119896)*w40;
+    const kg_real w77 = KG_C(103.92304845413264)*w34;
+    const kg_real w78 = w14*w8;
+    const kg_real w79 = KG_C(120.0)*w78;
+    const kg_real w80 = KG_C(120.0)*w6*w8;
+    const kg_real w81 = KG_C(45.0)*w20;
+    const kg_real w82 = w1*w3*w65 + w44*w81;
+    const kg_real w83 = -KG_C(90.0)*w1*w29*w31*w6*w8 - KG_C(90.0)*w12*w57*w8 + w33*w80 + w79 + w82;
+    const kg_real w84 = w23*(w25 + w28 - w35 - w38 - w41 + w45) + w53*(-w54 + w55 + w56 - w59 + w61 - w63 + w67) + w72*(-w73 - w74 + w75 + w76 + w77 - w83);
     const kg_real w85 = KG_COS(theta_31);
-    const kg_real w86 = w12 + w15;
-    const kg_real w87 = -w18 + KG_C(100.0)*w85 - w86 + KG_C(27.712800000000001);
-    const kg_real w88 = KG_C(103.92304845413264)*w16;
-    const kg_real w89 = (w2*w2)*w88;
-    const kg_real w90 = w7*w88;
-    const kg_real w91 = w2*w5;
-    const kg_real w92 = w6*w91;
-    const kg_real w93 = w46 - w92;
-    const kg_real w94 = w23*w93;
-    const kg_real w95 = w6*w94;
-    const kg_real w96 = w38*w95;
-    const kg_real w97 = w3*w94;
-    const kg_real w98 = -KG_C(60.0)*w1*w10*w6 + w28*w94 + w31*w97 + w33*w92;
-    const kg_real w99 = -w42 + w43 + KG_C(90.0)*w70 + KG_C(173.20508075688772)*w85;
-    const kg_real w100 = KG_C(180.0)*w2;
-    const kg_real w101 = w100*w52;
-    const kg_real w102 = KG_C(180.0)*w95;
-    const kg_real w103 = w102*w20;
-    const kg_real w104 = w36*w97 - w37 + w56*w94 + w57*w92;
-    const kg_real w105 = KG_C(0.8660254037844386)*w17;
-    const kg_real w106 = w64*w94;
-    const kg_real w107 = w66*w94;
-    const kg_real w108 = KG_C(1.7320508075688772)*w2*w70;
-    const kg_real w109 = w10*w91;
-    const kg_real w110 = w68*w94;
-    const kg_real w111 = w1*w13*w2;
-    const kg_real w112 = w71*w94;
-    const kg_real w113 = -KG_C(0.5)*w10*w24 + (KG_C(0.5))*w109 + (KG_C(0.5))*w110 + (KG_C(0.5))*w111 + (KG_C(0.5))*w112;
-    const kg_real w114 = KG_SIN(theta_31);
-    const kg_real w115 = KG_C(200.0)*w114;
-    const kg_real w116 = w115 - w76 + w78 + w81;
-    const kg_real w117 = KG_C(120.0)*w116;
-    const kg_real w118 = w117*(w105 - w106 + w107 + w108 + w113) + w87*(-w89 + w90 - w96 - w98) + w99*(KG_C(180.0)*w1*w10*w2*w4 + KG_C(180.0)*w1*w23*w4*w6*w93 + KG_C(180.0)*w10*w4*w7 - w101 - w103 - w104);
-    const kg_real w119 = w118*w84;
-    const kg_real w120 = w19*(w89 - w90 + w96 - w98) + w44*(w100*w55 - w101 + w102*w22 - w103 + w104 + KG_C(180.0)*w16*w7) + w83*(-w105 + w106 - w107 - w108 + w113);
-    const kg_real w121 = -KG_C(60.0)*w1*w10*w4 - KG_C(60.0)*w10*w3*w4 + w29 + w32 + w34;
-    const kg_real w122 = w117*(w60 - w61 - w62 + w63 - w65 + w67 + w73) + w87*(-w121 - w40) + w99*(KG_C(180.0)*w1*w23*w26*w4*w6 + KG_C(180.0)*w10*w45*w6 - w49 - w51 - w58);
-    const kg_real w123 = w120*w122;
-    const kg_real w124 = KG_C(103.92304845413264)*w77;
-    const kg_real w125 = KG_C(2.0)*q_z;
-    const kg_real w126 = KG_C(60.0)*w79;
-    const kg_real w127 = w1*w21*w46;
-    const kg_real w128 = w125 + w126 + w127;
-    const kg_real w129 = KG_C(400.0)*w114 + w124 + w128 + w54;
-    const kg_real w130 = KG_COS(theta_11);
-    const kg_real w131 = KG_C(90.0)*w10*w2*w3 - KG_C(200.0)*w130 - w86 + KG_C(-55.425600000000003);
-    const kg_real w132 = KG_SIN(theta_11);
-    const kg_real w133 = q_z - w126 - w127 + KG_C(200.0)*w132;
-    const kg_real w134 = KG_C(120.0)*w133;
-    const kg_real w135 = w131*(-w100*w16 - w121 + KG_C(180.0)*w2*w23*w26*w3) + w134*(w10*w3*w4*w6 - w69 - w70 - w72);
-    const kg_real w136 = w120*w135;
-    const kg_real w137 = -w124 + w128 + w53 + KG_C(400.0)*w74;
-    const kg_real w138 = w131*(-w100*w35 + KG_C(180.0)*w2*w23*w3*w93 - w48 - w98) + w134*(w1*w10*w7 - w109 - w110 - w111 - w112);
-    const kg_real w139 = KG_C(400.0)*w132;
-    const kg_real w140 = w125 + w139 - KG_C(120.0)*w79 - KG_C(120.0)*w80;
-    const kg_real w141 = w118*w135;
-    const kg_real w142 = w138*w84;
-    const kg_real w143 = w119*w140 + w122*w137*w138 - w123*w140 + w129*w136 - w129*w142 - w137*w141;
-    const kg_real w144 = (KG_C(1.0)/w143);
-    const kg_real w145 = KG_C(400.0)*w130*w133 + w131*w139;
-    const kg_real w146 = w144*w145;
-    const kg_real w147 = KG_C(400.0)*w0*w82 - w19*w75 + KG_C(346.41016151377545)*w44*w74;
-    const kg_real w148 = w144*w147;
-    const kg_real w149 = -KG_C(346.41016151377545)*w114*w99 - w115*w87 + KG_C(400.0)*w116*w85;
-    const kg_real w150 = w144*w149;
-    J[0] = -w146*(w119 - w123);
-    J[1] = -w148*(w122*w138 - w141);
-    J[2] = -w150*(w136 - w142);
-    J[3] = -w146*(-w118*w137 + w120*w129);
-    J[4] = -w148*(w118*w140 - w129*w138);
-    J[5] = -w150*(-w120*w140 + w137*w138);
-    J[6] = -w146*(w122*w137 - w129*w84);
-    J[7] = -w148*(-w122*w140 + w129*w135);
-    J[8] = -w150*(-w135*w137 + w140*w84);
-    det_pose[0] = w143;
-    det_theta[0] = w145*w147*w149;
+    const kg_real w86 = w15 + w18;
+    const kg_real w87 = -w22 + KG_C(100.0)*w85 - w86 + KG_C(27.712800000000001);
+    const kg_real w88 = (w3*w3);
+    const kg_real w89 = KG_C(77.94228634059948)*w19;
+    const kg_real w90 = w88*w89;
+    const kg_real w91 = w89*w9;
+    const kg_real w92 = -KG_C(0.5625)*w20*w7 + w30*w8;
+    const kg_real w93 = w29*w92;
+    const kg_real w94 = w6*w93;
+    const kg_real w95 = w43*w94;
+    const kg_real w96 = w5*w93;
+    const kg_real w97 = w1*w96;
+    const kg_real w98 = KG_C(60.0)*w97;
+    const kg_real w99 = w7*w93;
+    const kg_real w100 = KG_C(90.0)*w3;
+    const kg_real w101 = -KG_C(45.0)*w1*w12*w8 + w100*w16*w8 + w37*w99 + w98;
+    const kg_real w102 = KG_SIN(theta_31);
+    const kg_real w103 = KG_C(200.0)*w102;
+    const kg_real w104 = w103 - w48 + w51 + w52;
+    const kg_real w105 = KG_C(77.94228634059948)*w8;
+    const kg_real w106 = w105*w19;
+    const kg_real w107 = w60*w96;
+    const kg_real w108 = w27*w93;
+    const kg_real w109 = w108*w62;
+    const kg_real w110 = w12*w20;
+    const kg_real w111 = KG_C(155.88457268119896)*w110*w27;
+    const kg_real w112 = KG_C(45.0)*w16;
+    const kg_real w113 = w14*w3;
+    const kg_real w114 = -w1*w26*w9 + w112*w3 + KG_C(60.0)*w113 + w64*w99 + w8*w98;
+    const kg_real w115 = -w68 - w69 - w71 + KG_C(173.20508075688772)*w85 + KG_C(47.999977619994787);
+    const kg_real w116 = KG_C(120.0)*w24*w3;
+    const kg_real w117 = w80*w96;
+    const kg_real w118 = w26*w6*w88;
+    const kg_real w119 = w81*w94;
+    const kg_real w120 = w118 + w119;
+    const kg_real w121 = -w105*w42 + KG_C(155.88457268119896)*w16*w20 + w62*w99 + KG_C(103.92304845413264)*w97;
+    const kg_real w122 = w104*(w106 - w107 + w109 + w111 + w114) + w115*(KG_C(90.0)*w1*w12*w3*w6 + KG_C(90.0)*w1*w29*w6*w8*w92 - w116 - w117 + KG_C(135.0)*w12*w6*w9 - w120 - w121) + w87*(-w101 - w90 + w91 - w95);
+    const kg_real w123 = w122*w84;
+    const kg_real w124 = KG_C(135.0)*w19;
+    const kg_real w125 = KG_C(90.0)*w8;
+    const kg_real w126 = w23*(-w101 + w90 - w91 + w95) + w53*(-w106 + w107 - w109 - w111 + w114) + w72*(w100*w50 + w108*w125 - w116 - w117 - w118 - w119 + w121 + w124*w9);
+    const kg_real w127 = -KG_C(45.0)*w1*w12*w6 - KG_C(60.0)*w12*w5*w6 + w35 + w38 + w41;
+    const kg_real w128 = -w73;
+    const kg_real w129 = w104*(w54 - w55 - w56 + w59 - w61 + w63 + w67) + w115*(-w128 + w74 - w75 - w76 - w77 - w83) + w87*(-w127 - w45);
+    const kg_real w130 = w126*w129;
+    const kg_real w131 = w27*w58;
+    const kg_real w132 = KG_C(2.0)*q_z;
+    const kg_real w133 = w112*w8;
+    const kg_real w134 = KG_C(60.0)*w78;
+    const kg_real w135 = w132 + w133 + w134;
+    const kg_real w136 = KG_C(400.0)*w102 + w128 + w131 + w135;
+    const kg_real w137 = KG_C(30.0)*w12*w5*w6*w8 - KG_C(22.5)*w50*w8 - w70;
+    const kg_real w138 = -w134;
+    const kg_real w139 = w27*w64;
+    const kg_real w140 = KG_COS(theta_11);
+    const kg_real w141 = KG_C(90.0)*w12*w3*w5 - KG_C(200.0)*w140 - w86 + KG_C(-55.425600000000003);
+    const kg_real w142 = KG_C(0.75)*w8;
+    const kg_real w143 = KG_SIN(theta_11);
+    const kg_real w144 = q_z - w133 + w138 + KG_C(200.0)*w143;
+    const kg_real w145 = KG_C(120.0)*w144;
+    const kg_real w146 = w137*(-w138 - w139*w32 + KG_C(60.0)*w29*w31*w5*w6*w8 - w57*w65 - w82) + w141*(-w124*w3 - w127 + KG_C(180.0)*w29*w3*w31*w5) + w145*(w12*w5*w6*w8 - w142*w36 - w19*w2*w8 - w34*w8);
+    const kg_real w147 = w126*w146;
+    const kg_real w148 = -w131 + w135 + KG_C(400.0)*w46 + w73;
+    const kg_real w149 = w137*(KG_C(60.0)*w12*w3*w5*w6 - w120 - w139*w93 - w28*w3 + KG_C(60.0)*w29*w5*w6*w8*w92) + w141*(-w101 - KG_C(135.0)*w110 - KG_C(180.0)*w13*w8 + KG_C(180.0)*w29*w3*w5*w92) + w145*(KG_C(0.75)*w1*w12*w9 - w113 - w142*w99 - w16*w4 - w8*w97);
+    const kg_real w150 = KG_C(400.0)*w143;
+    const kg_real w151 = -w125*w16 + w132 + w150 - w79;
+    const kg_real w152 = w122*w146;
+    const kg_real w153 = w149*w84;
+    const kg_real w154 = w123*w151 + w129*w148*w149 - w130*w151 + w136*w147 - w136*w153 - w148*w152;
+    const kg_real w155 = (KG_C(1.0)/w154);
+    const kg_real w156 = KG_C(400.0)*w140*w144 + w141*w150;
+    const kg_real w157 = w155*w156;
+    const kg_real w158 = KG_C(400.0)*w0*w53 - w23*w47 + KG_C(346.41016151377545)*w46*w72;
+    const kg_real w159 = w155*w158;
+    const kg_real w160 = -KG_C(346.41016151377545)*w102*w115 - w103*w87 + KG_C(400.0)*w104*w85;
+    const kg_real w161 = w155*w160;
+    J[0] = -w157*(w123 - w130);
+    J[1] = -w159*(w129*w149 - w152);
+    J[2] = -w161*(w147 - w153);
+    J[3] = -w157*(-w122*w148 + w126*w136);
+    J[4] = -w159*(w122*w151 - w136*w149);
+    J[5] = -w161*(-w126*w151 + w148*w149);
+    J[6] = -w157*(w129*w148 - w136*w84);
+    J[7] = -w159*(-w129*w151 + w136*w146);
+    J[8] = -w161*(-w146*w148 + w151*w84);
+    det_pose[0] = w154;
+    det_theta[0] = w156*w158*w160;
 }
 
 
 /* top_ik_terms, top_parasitic, top_mode_terms and det of top_constraints fused at theta = (acos(k1) - elev, -acos(k2) - elev); valid where |k1|, |k2| <= 1.
- * Operations: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3). */
+ * Operations: add/sub 155, mul 196, div 12, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3). */
 static void paper_table1_k_top_ik_solution(const kg_real pose[3], kg_real k1[3], kg_real k2[3], kg_real theta[6], kg_real knee[3], kg_real s_above[3], kg_real cos_tilt[1], kg_real link_c[9], kg_real det[1])
 {
     const kg_real q_z = pose[0];
     const kg_real psi_x = pose[1];
     const kg_real psi_y = pose[2];
-    const kg_real w0 = KG_SIN(psi_x);
-    const kg_real w1 = (w0*w0);
-    const kg_real w2 = KG_SIN(psi_y);
-    const kg_real w3 = KG_COS(psi_x);
-    const kg_real w4 = KG_COS(psi_y);
-    const kg_real w5 = w3 + w4;
-    const kg_real w6 = (w2*w2);
-    const kg_real w7 = w1*w6;
-    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w5*w5) + w7));
-    const kg_real w9 = w2*w8;
-    const kg_real w10 = w1*w9;
-    const kg_real w11 = w5*w9;
-    const kg_real w12 = w11*w3;
-    const kg_real w13 = q_z - KG_C(60.0)*w10 - KG_C(60.0)*w12;
-    const kg_real w14 = (w13*w13);
-    const kg_real w15 = w7*w8;
-    const kg_real w16 = w5*w8;
-    const kg_real w17 = w16*w3;
-    const kg_real w18 = -KG_C(90.0)*w4*w5*w8;
-    const kg_real w19 = -KG_C(30.0)*w15 - KG_C(30.0)*w17 - w18 + KG_C(-55.425600000000003);
-    const kg_real w20 = (w19*w19);
-    const kg_real w21 = KG_SQRT(w14 + w20);
-    const kg_real w22 = KG_C(0.0025000000000000001)*w21;
-    const kg_real w23 = w0*w16;
-    const kg_real w24 = KG_C(51.96152422706632)*w23;
-    const kg_real w25 = w0*w3;
-    const kg_real w26 = w25*w6*w8;
-    const kg_real w27 = KG_C(51.96152422706632)*w26;
-    const kg_real w28 = q_z + KG_C(30.0)*w10 + KG_C(30.0)*w12;
-    const kg_real w29 = w24 - w27 + w28;
-    const kg_real w30 = (w29*w29);
-    const kg_real w31 = w0*w4;
-    const kg_real w32 = w31*w9;
-    const kg_real w33 = w0*w11;
-    const kg_real w34 = w25*w9;
-    const kg_real w35 = KG_C(77.94228634059948)*w33 - KG_C(77.94228634059948)*w34;
-    const kg_real w36 = KG_C(25.98076211353316)*w32 + w35;
-    const kg_real w37 = KG_C(60.0)*w1*w6*w8 + KG_C(60.0)*w3*w5*w8 - w36 + KG_C(-55.425600000000003);
-    const kg_real w38 = (w37*w37);
-    const kg_real w39 = KG_SQRT(w30 + w38);
-    const kg_real w40 = KG_C(0.0025000000000000001)*w39;
-    const kg_real w41 = -w24 + w27 + w28;
-    const kg_real w42 = (w41*w41);
-    const kg_real w43 = KG_C(60.0)*w15 + KG_C(60.0)*w17 + w36 + KG_C(-55.425600000000003);
-    const kg_real w44 = (w43*w43);
-    const kg_real w45 = KG_SQRT(w42 + w44);
-    const kg_real w46 = KG_C(0.0025000000000000001)*w45;
-    const kg_real w47 = KG_ATAN2(w13, w19);
-    const kg_real w48 = KG_ACOS(w22);
-    const kg_real w49 = KG_ATAN2(w29, w37);
-    const kg_real w50 = KG_ACOS(w40);
-    const kg_real w51 = KG_ATAN2(w41, w43);
-    const kg_real w52 = KG_ACOS(w46);
-    const kg_real w53 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w14 - KG_C(6.2500000000000003e-06)*w20 + KG_C(1.0));
-    const kg_real w54 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w30 - KG_C(6.2500000000000003e-06)*w38 + KG_C(1.0));
-    const kg_real w55 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w42 - KG_C(6.2500000000000003e-06)*w44 + KG_C(1.0));
-    const kg_real w56 = KG_C(0.5)*q_z;
-    const kg_real w57 = w53/w21;
-    const kg_real w58 = w19*w57;
-    const kg_real w59 = w54/w39;
-    const kg_real w60 = w37*w59;
-    const kg_real w61 = KG_C(25.98076211353316)*w23;
-    const kg_real w62 = KG_C(25.98076211353316)*w26;
-    const kg_real w63 = KG_C(15.0)*w10 + KG_C(15.0)*w12 + w56;
-    const kg_real w64 = w55/w45;
-    const kg_real w65 = w43*w64;
-    const kg_real w66 = w3*w4;
-    const kg_real w67 = -w10 - w12;
-    const kg_real w68 = KG_C(0.0025000000000000001)*q_z;
-    const kg_real w69 = -KG_C(0.14999999999999999)*w10 - KG_C(0.14999999999999999)*w12 + w58 + w68;
-    const kg_real w70 = -w13*w57 - KG_C(0.074999999999999997)*w15 - KG_C(0.074999999999999997)*w17 + KG_C(0.22500000000000001)*w4*w5*w8 + KG_C(-0.13856400000000002);
-    const kg_real w71 = w16*w4;
-    const kg_real w72 = w23 - w26;
-    const kg_real w73 = w2*w70;
-    const kg_real w74 = KG_C(0.12990381056766578)*w23;
-    const kg_real w75 = KG_C(0.12990381056766578)*w26;
-    const kg_real w76 = KG_C(0.074999999999999997)*w10 + KG_C(0.074999999999999997)*w12 + w68;
-    const kg_real w77 = w60 + w74 - w75 + w76;
-    const kg_real w78 = w33 - w34;
-    const kg_real w79 = KG_C(0.064951905283832892)*w32 + KG_C(0.19485571585149869)*w33 - KG_C(0.19485571585149869)*w34;
-    const kg_real w80 = KG_C(0.14999999999999999)*w1*w6*w8 - w29*w59 + KG_C(0.14999999999999999)*w3*w5*w8 - w79 + KG_C(-0.13856400000000002);
-    const kg_real w81 = KG_C(0.8660254037844386)*w80;
-    const kg_real w82 = (KG_C(0.5))*w71;
-    const kg_real w83 = w15 + w17;
-    const kg_real w84 = (KG_C(0.5))*w32;
-    const kg_real w85 = (KG_C(0.5))*w2;
-    const kg_real w86 = w65 - w74 + w75 + w76;
-    const kg_real w87 = KG_C(0.14999999999999999)*w15 + KG_C(0.14999999999999999)*w17 - w41*w64 + w79 + KG_C(-0.13856400000000002);
-    const kg_real w88 = KG_C(0.8660254037844386)*w87;
-    const kg_real w89 = KG_C(38.97114317029974)*w34;
-    const kg_real w90 = KG_C(38.97114317029974)*w33;
-    const kg_real w91 = KG_C(12.99038105676658)*w32;
-    const kg_real w92 = KG_C(2.7755575615628914e-17)*w15 + KG_C(2.7755575615628914e-17)*w17 + w18 + KG_C(5.5511151231257827e-17);
-    const kg_real w93 = -w89 + w90 + w91 - w92;
-    const kg_real w94 = KG_C(400.0)*w69;
-    const kg_real w95 = KG_C(51.96152422706632)*w23;
-    const kg_real w96 = KG_C(51.96152422706632)*w26;
-    const kg_real w97 = KG_C(90.0)*w10 + KG_C(90.0)*w12;
-    const kg_real w98 = w95 - w96 - w97;
-    const kg_real w99 = KG_C(400.0)*w70;
-    const kg_real w100 = KG_C(25.98076211353316)*w32 + w35;
-    const kg_real w101 = KG_C(200.0)*w86;
-    const kg_real w102 = KG_C(41569.219381653056)*w72;
-    const kg_real w103 = KG_C(103.92304845413264)*w15 + KG_C(103.92304845413264)*w17 + KG_C(-1.1102230246251565e-16);
-    const kg_real w104 = KG_C(346.41016151377545)*w86;
-    const kg_real w105 = w89 - w90 - w91 - w92;
-    const kg_real w106 = KG_C(200.0)*w77;
-    const kg_real w107 = -w95 + w96 - w97;
-    const kg_real w108 = KG_C(51.96152422706632)*w15;
-    const kg_real w109 = KG_C(51.96152422706632)*w17;
-    const kg_real w110 = KG_C(22.5)*w32 + KG_C(67.5)*w33 - KG_C(67.5)*w34;
-    k1[0] = w22;
-    k1[1] = w40;
-    k1[2] = w46;
-    k2[0] = w22;
-    k2[1] = w40;
-    k2[2] = w46;
-    theta[0] = -w47 + w48;
-    theta[1] = -w49 + w50;
-    theta[2] = -w51 + w52;
-    theta[3] = -w47 - w48;
-    theta[4] = -w49 - w50;
-    theta[5] = -w51 - w52;
-    knee[0] = KG_C(0.0050000000000000001)*w21*w53;
-    knee[1] = KG_C(0.0050000000000000001)*w39*w54;
-    knee[2] = KG_C(0.0050000000000000001)*w45*w55;
-    s_above[0] = -KG_C(30.0)*w10 - KG_C(30.0)*w12 + w56 + KG_C(200.0)*w58;
-    s_above[1] = KG_C(200.0)*w60 + w61 - w62 + w63;
-    s_above[2] = -w61 + w62 + w63 + KG_C(200.0)*w65;
-    cos_tilt[0] = w66;
-    link_c[0] = w67*w69 + w70*w71;
-    link_c[1] = w31*w73*w8 + w69*w72;
-    link_c[2] = w66*w69 + w73;
-    link_c[3] = w67*w77 + w78*w81 - w80*w82;
-    link_c[4] = w72*w77 - w80*w84 + w81*w83;
-    link_c[5] = w3*w4*w77 - w31*w81 - w80*w85;
-    link_c[6] = w67*w86 - w78*w88 - w82*w87;
-    link_c[7] = w72*w86 - w83*w88 - w84*w87;
-    link_c[8] = w31*w88 + w66*w86 - w85*w87;
-    det[0] = -(w105*w94 - w107*w99)*(-w100*w106 - w102*w80 + KG_C(346.41016151377545)*w103*w77)*(w101*w93 + w104*(w108 + w109 + w110 + KG_C(-5.5511151231257827e-17)) + KG_C(400.0)*w87*w98) - (w93*w94 - w98*w99)*(w100*w101 + w102*w87 + w103*w104)*(w105*w106 + KG_C(400.0)*w107*w80 - KG_C(346.41016151377545)*w77*(-w108 - w109 + w110 + KG_C(5.5511151231257827e-17)));
+    const kg_real w0 = KG_COS(psi_x);
+    const kg_real w1 = KG_C(0.75)*w0;
+    const kg_real w2 = KG_COS(psi_y);
+    const kg_real w3 = w1 + KG_C(0.75)*w2;
+    const kg_real w4 = KG_SIN(psi_x);
+    const kg_real w5 = (w4*w4);
+    const kg_real w6 = KG_SIN(psi_y);
+    const kg_real w7 = (w6*w6);
+    const kg_real w8 = w5*w7;
+    const kg_real w9 = (KG_C(1.0)/KG_SQRT((w3*w3) + KG_C(0.5625)*w8));
+    const kg_real w10 = KG_C(45.0)*w9;
+    const kg_real w11 = w5*w6;
+    const kg_real w12 = w3*w9;
+    const kg_real w13 = w0*w12;
+    const kg_real w14 = KG_C(60.0)*w13;
+    const kg_real w15 = q_z - w10*w11 - w14*w6;
+    const kg_real w16 = (w15*w15);
+    const kg_real w17 = KG_C(30.0)*w13;
+    const kg_real w18 = KG_C(22.5)*w9;
+    const kg_real w19 = -KG_C(90.0)*w2*w3*w9;
+    const kg_real w20 = -w17 - w18*w8 - w19 + KG_C(-55.425600000000003);
+    const kg_real w21 = (w20*w20);
+    const kg_real w22 = KG_SQRT(w16 + w21);
+    const kg_real w23 = KG_C(0.0025000000000000001)*w22;
+    const kg_real w24 = w12*w4;
+    const kg_real w25 = KG_C(51.96152422706632)*w24;
+    const kg_real w26 = w4*w9;
+    const kg_real w27 = w0*w26;
+    const kg_real w28 = w27*w7;
+    const kg_real w29 = KG_C(38.97114317029974)*w28;
+    const kg_real w30 = w11*w18;
+    const kg_real w31 = q_z + w17*w6 + w30;
+    const kg_real w32 = w25 - w29 + w31;
+    const kg_real w33 = (w32*w32);
+    const kg_real w34 = KG_C(38.97114317029974)*w6;
+    const kg_real w35 = w2*w4;
+    const kg_real w36 = w35*w9;
+    const kg_real w37 = w25*w6 - w27*w34 + w34*w36;
+    const kg_real w38 = KG_C(60.0)*w0*w3*w9 - w37 + KG_C(45.0)*w5*w7*w9 + KG_C(-55.425600000000003);
+    const kg_real w39 = (w38*w38);
+    const kg_real w40 = KG_SQRT(w33 + w39);
+    const kg_real w41 = KG_C(0.0025000000000000001)*w40;
+    const kg_real w42 = -w25 + w29 + w31;
+    const kg_real w43 = (w42*w42);
+    const kg_real w44 = w10*w8 + w14 + w37 + KG_C(-55.425600000000003);
+    const kg_real w45 = (w44*w44);
+    const kg_real w46 = KG_SQRT(w43 + w45);
+    const kg_real w47 = KG_C(0.0025000000000000001)*w46;
+    const kg_real w48 = KG_ATAN2(w15, w20);
+    const kg_real w49 = KG_ACOS(w23);
+    const kg_real w50 = KG_ATAN2(w32, w38);
+    const kg_real w51 = KG_ACOS(w41);
+    const kg_real w52 = KG_ATAN2(w42, w44);
+    const kg_real w53 = KG_ACOS(w47);
+    const kg_real w54 = KG_C(0.0025000000000000001)*q_z;
+    const kg_real w55 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w16 - KG_C(6.2500000000000003e-06)*w21 + KG_C(1.0))/w22;
+    const kg_real w56 = w20*w55;
+    const kg_real w57 = KG_C(0.14999999999999999)*w0*w3*w6*w9 + KG_C(0.1125)*w5*w6*w9 - w54 - w56;
+    const kg_real w58 = w15*w55;
+    const kg_real w59 = KG_C(0.074999999999999997)*w13;
+    const kg_real w60 = w8*w9;
+    const kg_real w61 = -KG_C(0.22500000000000001)*w2*w3*w9 + w59 + KG_C(0.056250000000000001)*w60 + KG_C(0.13856400000000002);
+    const kg_real w62 = w11*w9;
+    const kg_real w63 = KG_C(0.14999999999999999)*w13;
+    const kg_real w64 = -w58 - w61;
+    const kg_real w65 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w33 - KG_C(6.2500000000000003e-06)*w39 + KG_C(1.0))/w40;
+    const kg_real w66 = w38*w65;
+    const kg_real w67 = KG_C(0.12990381056766578)*w24;
+    const kg_real w68 = KG_C(0.097427857925749345)*w28;
+    const kg_real w69 = w54 + w59*w6 + KG_C(0.056250000000000001)*w62;
+    const kg_real w70 = w67 - w68 + w69;
+    const kg_real w71 = -w66 - w70;
+    const kg_real w72 = w32*w65;
+    const kg_real w73 = KG_C(0.097427857925749345)*w6;
+    const kg_real w74 = w27*w73;
+    const kg_real w75 = w24*w6;
+    const kg_real w76 = KG_C(0.12990381056766578)*w75;
+    const kg_real w77 = w36*w73;
+    const kg_real w78 = KG_C(0.1125)*w60 + w63 + KG_C(-0.13856400000000002);
+    const kg_real w79 = -w74 + w76 + w77;
+    const kg_real w80 = KG_C(0.14999999999999999)*w0*w3*w9 + KG_C(0.1125)*w5*w7*w9 - w72 - w79 + KG_C(-0.13856400000000002);
+    const kg_real w81 = KG_SQRT(-KG_C(6.2500000000000003e-06)*w43 - KG_C(6.2500000000000003e-06)*w45 + KG_C(1.0))/w46;
+    const kg_real w82 = w44*w81;
+    const kg_real w83 = -w67 + w68 + w69;
+    const kg_real w84 = -w82 - w83;
+    const kg_real w85 = w42*w81;
+    const kg_real w86 = w78 + w79;
+    const kg_real w87 = -w85 + w86;
+    const kg_real w88 = KG_C(0.5)*q_z;
+    const kg_real w89 = w13*w6;
+    const kg_real w90 = KG_C(25.98076211353316)*w24;
+    const kg_real w91 = KG_C(19.48557158514987)*w28;
+    const kg_real w92 = KG_C(11.25)*w62 + w88 + KG_C(15.0)*w89;
+    const kg_real w93 = w0*w2;
+    const kg_real w94 = -KG_C(0.75)*w62 - w89;
+    const kg_real w95 = w1*w26;
+    const kg_real w96 = w24 - w7*w95;
+    const kg_real w97 = -w6*w95 + w75;
+    const kg_real w98 = (KG_C(0.5))*w12*w2;
+    const kg_real w99 = w13 + KG_C(0.75)*w60;
+    const kg_real w100 = KG_C(0.375)*w36*w6;
+    const kg_real w101 = (KG_C(0.5))*w6;
+    const kg_real w102 = KG_C(0.8660254037844386)*w87;
+    const kg_real w103 = KG_C(19.48557158514987)*w6;
+    const kg_real w104 = w103*w27;
+    const kg_real w105 = KG_C(25.98076211353316)*w75;
+    const kg_real w106 = w103*w36;
+    const kg_real w107 = KG_C(2.7755575615628914e-17)*w13 + w19 + KG_C(5.5511151231257827e-17);
+    const kg_real w108 = -w104 + w105 + w106 - w107;
+    const kg_real w109 = KG_C(400.0)*w57;
+    const kg_real w110 = KG_C(51.96152422706632)*w24;
+    const kg_real w111 = KG_C(38.97114317029974)*w28;
+    const kg_real w112 = KG_C(67.5)*w62 + KG_C(90.0)*w89;
+    const kg_real w113 = w110 - w111 - w112;
+    const kg_real w114 = KG_C(400.0)*w64;
+    const kg_real w115 = -w110 + w111 - w112;
+    const kg_real w116 = KG_C(38.97114317029974)*w60;
+    const kg_real w117 = KG_C(51.96152422706632)*w13;
+    const kg_real w118 = KG_C(33.75)*w6;
+    const kg_real w119 = -w118*w27 + w118*w36 + KG_C(45.0)*w75;
+    const kg_real w120 = KG_C(346.41016151377545)*w71;
+    const kg_real w121 = w104 - w105 - w106 - w107;
+    const kg_real w122 = KG_C(200.0)*w84;
+    const kg_real w123 = KG_C(103.92304845413264)*w13 + KG_C(77.94228634059948)*w60 + KG_C(-1.1102230246251565e-16);
+    const kg_real w124 = KG_C(346.41016151377545)*w84;
+    k1[0] = w23;
+    k1[1] = w41;
+    k1[2] = w47;
+    k2[0] = w23;
+    k2[1] = w41;
+    k2[2] = w47;
+    theta[0] = -w48 + w49;
+    theta[1] = -w50 + w51;
+    theta[2] = -w52 + w53;
+    theta[3] = -w48 - w49;
+    theta[4] = -w50 - w51;
+    theta[5] = -w52 - w53;
+    knee[0] = -w57*(w58 - w61) + w64*(-w54 + w56 + w6*w63 + KG_C(0.1125)*w62);
+    knee[1] = -w71*(w72 + w74 - w76 - w77 + w78) + w80*(w66 - w70);
+    knee[2] = -w84*(w85 + w86) + w87*(w82 - w83);
+    s_above[0] = -w30 + KG_C(200.0)*w56 + w88 - KG_C(30.0)*w89;
+    s_above[1] = KG_C(200.0)*w66 + w90 - w91 + w92;
+    s_above[2] = KG_C(200.0)*w82 - w90 + w91 + w92;
+    cos_tilt[0] = w93;
+    link_c[0] = w2*w3*w64*w9 - w57*w94;
+    link_c[1] = KG_C(0.75)*w2*w4*w6*w64*w9 - w57*w96;
+    link_c[2] = -w57*w93 + w6*w64;
+    link_c[3] = -w71*w94 + KG_C(0.8660254037844386)*w80*w97 - w80*w98;
+    link_c[4] = -w100*w80 - w71*w96 + KG_C(0.8660254037844386)*w80*w99;
+    link_c[5] = -w101*w80 - KG_C(0.8660254037844386)*w35*w80 - w71*w93;
+    link_c[6] = -w102*w97 - w84*w94 - w87*w98;
+    link_c[7] = -w100*w87 - w102*w99 - w84*w96;
+    link_c[8] = -w101*w87 + KG_C(0.8660254037844386)*w2*w4*w87 - w84*w93;
+    det[0] = -(-w108*w109 - w113*w114)*(KG_C(400.0)*w115*w80 + w120*(-w116 - w117 + w119 + KG_C(5.5511151231257827e-17)) - KG_C(200.0)*w121*w71)*(-w122*w37 - w123*w124 + KG_C(41569.219381653056)*w87*w96) - (-w109*w121 - w114*w115)*(-w108*w122 + KG_C(400.0)*w113*w87 - w124*(w116 + w117 + w119 + KG_C(-5.5511151231257827e-17)))*(-w120*w123 + KG_C(200.0)*w37*w71 - KG_C(41569.219381653056)*w80*w96);
 }
 
 
@@ -1298,7 +1332,7 @@ static void paper_table1_k_top_resultant_x1(const kg_real e12[9], const kg_real 
 #endif
 
 /* T_sc = T_sb T_bc (row-major 4x4) and the needle tip in {s}.
- * Operations: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3). */
+ * Operations: add/sub 27, mul 62, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3). */
 static void paper_table1_k_robot_transform(const kg_real pose[6], kg_real T_sc[16], kg_real tip[3])
 {
     const kg_real p_x = pose[0];
@@ -1310,56 +1344,59 @@ static void paper_table1_k_robot_transform(const kg_real pose[6], kg_real T_sc[1
     const kg_real w0 = KG_SIN(psi_y);
     const kg_real w1 = KG_SIN(psi_x);
     const kg_real w2 = KG_COS(psi_x);
-    const kg_real w3 = KG_COS(psi_y);
-    const kg_real w4 = w2 + w3;
-    const kg_real w5 = (w1*w1);
-    const kg_real w6 = (w0*w0);
-    const kg_real w7 = w5*w6;
-    const kg_real w8 = (KG_C(1.0)/KG_SQRT((w4*w4) + w7));
-    const kg_real w9 = w4*w8;
-    const kg_real w10 = w1*w9;
-    const kg_real w11 = w0*w8;
-    const kg_real w12 = w1*w2;
-    const kg_real w13 = w0*w10 - w11*w12;
-    const kg_real w14 = KG_SIN(phi);
-    const kg_real w15 = w13*w14;
-    const kg_real w16 = KG_COS(phi);
-    const kg_real w17 = w2*w9;
-    const kg_real w18 = w17 + w7*w8;
-    const kg_real w19 = w0*w16;
-    const kg_real w20 = w1*w3;
-    const kg_real w21 = w14*w20;
-    const kg_real w22 = -KG_C(30.0)*w18 + KG_C(30.0)*w3*w4*w8;
-    const kg_real w23 = p_x + KG_C(60.0)*w15 + w16*w22;
-    const kg_real w24 = w13*w16;
-    const kg_real w25 = w0*w14;
-    const kg_real w26 = w16*w20;
-    const kg_real w27 = p_y + w14*w22 - KG_C(60.0)*w24;
-    const kg_real w28 = w2*w3;
-    T_sc[0] = -w15 + w16*w3*w4*w8;
-    T_sc[1] = w0*w1*w16*w3*w8 - w14*w18;
-    T_sc[2] = w19 + w21;
-    T_sc[3] = w23;
-    T_sc[4] = w14*w3*w9 + w24;
-    T_sc[5] = w16*w18 + w20*w25*w8;
-    T_sc[6] = w25 - w26;
-    T_sc[7] = w27;
-    T_sc[8] = -w0*w17 - w11*w5;
-    T_sc[9] = w10 - w12*w6*w8;
-    T_sc[10] = w28;
+    const kg_real w3 = KG_C(0.75)*w2;
+    const kg_real w4 = KG_COS(psi_y);
+    const kg_real w5 = KG_C(0.75)*w4;
+    const kg_real w6 = w3 + w5;
+    const kg_real w7 = (w1*w1);
+    const kg_real w8 = (w0*w0);
+    const kg_real w9 = w7*w8;
+    const kg_real w10 = (KG_C(1.0)/KG_SQRT((w6*w6) + KG_C(0.5625)*w9));
+    const kg_real w11 = w10*w6;
+    const kg_real w12 = w1*w11;
+    const kg_real w13 = w0*w12;
+    const kg_real w14 = w0*w10;
+    const kg_real w15 = -w1*w14*w3 + w13;
+    const kg_real w16 = KG_SIN(phi);
+    const kg_real w17 = KG_COS(phi);
+    const kg_real w18 = w11*w2;
+    const kg_real w19 = w10*w9;
+    const kg_real w20 = w18 + KG_C(0.75)*w19;
+    const kg_real w21 = w0*w17;
+    const kg_real w22 = w1*w4;
+    const kg_real w23 = w16*w22;
+    const kg_real w24 = KG_C(30.0)*w10*w4*w6 - KG_C(30.0)*w18 - KG_C(22.5)*w19;
+    const kg_real w25 = KG_C(22.5)*w0*w1*w10*w2 - KG_C(30.0)*w13 - KG_C(22.5)*w14*w22;
+    const kg_real w26 = p_x - w16*w25 + w17*w24;
+    const kg_real w27 = w0*w16;
+    const kg_real w28 = w1*w10;
+    const kg_real w29 = w17*w22;
+    const kg_real w30 = p_y + w16*w24 + w17*w25;
+    const kg_real w31 = w2*w4;
+    T_sc[0] = w10*w17*w4*w6 - w15*w16;
+    T_sc[1] = KG_C(0.75)*w0*w1*w10*w17*w4 - w16*w20;
+    T_sc[2] = w21 + w23;
+    T_sc[3] = w26;
+    T_sc[4] = w11*w16*w4 + w15*w17;
+    T_sc[5] = w17*w20 + w27*w28*w5;
+    T_sc[6] = w27 - w29;
+    T_sc[7] = w30;
+    T_sc[8] = -w0*w18 - KG_C(0.75)*w14*w7;
+    T_sc[9] = w12 - w28*w3*w8;
+    T_sc[10] = w31;
     T_sc[11] = q_z;
     T_sc[12] = KG_C(0.0);
     T_sc[13] = KG_C(0.0);
     T_sc[14] = KG_C(0.0);
     T_sc[15] = KG_C(1.0);
-    tip[0] = KG_C(120.0)*w19 + KG_C(120.0)*w21 + w23;
-    tip[1] = KG_C(120.0)*w25 - KG_C(120.0)*w26 + w27;
-    tip[2] = q_z + KG_C(120.0)*w28;
+    tip[0] = KG_C(120.0)*w21 + KG_C(120.0)*w23 + w26;
+    tip[1] = KG_C(120.0)*w27 - KG_C(120.0)*w29 + w30;
+    tip[2] = q_z + KG_C(120.0)*w31;
 }
 
 
 /* M with (omega_s, v_tip) = M pose_dot; the whole-robot Jacobian is M diag(J_b, J_t).
- * Operations: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3). */
+ * Operations: add/sub 62, mul 147, div 3, sqrt 2, pow 5 (as mul), trig 6 (sin 3, cos 3). */
 static void paper_table1_k_robot_twist_map(const kg_real pose[6], kg_real M[36])
 {
     const kg_real p_x = pose[0];
@@ -1371,129 +1408,99 @@ static void paper_table1_k_robot_twist_map(const kg_real pose[6], kg_real M[36])
     (void)p_x;
     (void)p_y;
     (void)q_z;
-    const kg_real w0 = KG_COS(psi_x);
-    const kg_real w1 = KG_COS(psi_y);
-    const kg_real w2 = w0 + w1;
-    const kg_real w3 = KG_SIN(psi_x);
-    const kg_real w4 = (w3*w3);
-    const kg_real w5 = KG_SIN(psi_y);
-    const kg_real w6 = (w5*w5);
-    const kg_real w7 = w4*w6;
-    const kg_real w8 = (w2*w2) + w7;
-    const kg_real w9 = (KG_C(1.0)/KG_SQRT(w8));
-    const kg_real w10 = w0*w9;
-    const kg_real w11 = w10*w2;
-    const kg_real w12 = w11 + w7*w9;
-    const kg_real w13 = KG_COS(phi);
-    const kg_real w14 = KG_SIN(phi);
-    const kg_real w15 = w14*w5;
-    const kg_real w16 = w1*w3;
-    const kg_real w17 = w16*w9;
-    const kg_real w18 = w12*w13 + w15*w17;
-    const kg_real w19 = w4*w9;
-    const kg_real w20 = (w0*w0);
-    const kg_real w21 = w20*w9;
-    const kg_real w22 = w2*w3;
-    const kg_real w23 = (KG_C(1.0)/(w8*KG_SQRT(w8)));
-    const kg_real w24 = w3*w6;
-    const kg_real w25 = w0*w24;
-    const kg_real w26 = w22 - w25;
-    const kg_real w27 = w23*w26;
-    const kg_real w28 = w22*w27;
-    const kg_real w29 = w5*w9;
-    const kg_real w30 = w10*w3;
-    const kg_real w31 = w30*w5;
-    const kg_real w32 = w22*w29 - w31;
-    const kg_real w33 = w13*w32;
-    const kg_real w34 = w1*w14;
-    const kg_real w35 = w2*w9;
-    const kg_real w36 = w33 + w34*w35;
-    const kg_real w37 = w4*w5;
-    const kg_real w38 = w2*w5;
-    const kg_real w39 = w0*w38;
-    const kg_real w40 = w1*w13;
-    const kg_real w41 = w3*w40;
-    const kg_real w42 = w15 - w41;
-    const kg_real w43 = -w1*w37 + w38;
-    const kg_real w44 = w23*w43;
-    const kg_real w45 = w10*w5;
-    const kg_real w46 = w1*w19;
-    const kg_real w47 = w0*w5;
-    const kg_real w48 = w22*w9;
-    const kg_real w49 = w10*w24;
-    const kg_real w50 = w48 - w49;
-    const kg_real w51 = w10*w38;
-    const kg_real w52 = -w19*w5 - w51;
-    const kg_real w53 = w0*w1;
-    const kg_real w54 = w0*w2;
-    const kg_real w55 = w27*w54 + w27*w7 - w30 - w48 + KG_C(2.0)*w49;
-    const kg_real w56 = w41*w5;
-    const kg_real w57 = w3*w47;
-    const kg_real w58 = -w21*w5 - w27*w57 + w28*w5 + w51;
-    const kg_real w59 = w14*w58;
-    const kg_real w60 = (w1*w1);
-    const kg_real w61 = w14*w60;
-    const kg_real w62 = w44*w54 + w44*w7 - w45 + KG_C(2.0)*w46*w5;
-    const kg_real w63 = w3*w9;
-    const kg_real w64 = w24*w9;
-    const kg_real w65 = w1*w2*w3*w9 - w10*w16 + w2*w23*w3*w43*w5 - w44*w57 - w64;
-    const kg_real w66 = w14*w65;
-    const kg_real w67 = w38*w9;
-    const kg_real w68 = w15*w3;
-    const kg_real w69 = w13*w5;
-    const kg_real w70 = w3*w34;
-    const kg_real w71 = w69 + w70;
-    const kg_real w72 = w1*w13*w3*w5*w9 - w12*w14;
-    const kg_real w73 = w14*w32;
-    const kg_real w74 = w1*w13*w2*w9 - w73;
-    const kg_real w75 = w1*w15;
-    const kg_real w76 = w15*w16;
-    const kg_real w77 = w13*w58;
-    const kg_real w78 = w2*w34;
-    const kg_real w79 = w3*w69;
-    const kg_real w80 = w13*w65;
-    const kg_real w81 = KG_C(30.0)*w1*w2*w9 - KG_C(30.0)*w12;
-    const kg_real w82 = w1*w2*w23*w26 - w17 - w55;
-    const kg_real w83 = KG_C(30.0)*w13;
-    const kg_real w84 = KG_C(120.0)*w34;
-    const kg_real w85 = w1*w2*w23*w43 - w1*w29 - w62 - w67;
-    const kg_real w86 = KG_C(120.0)*w40;
+    const kg_real w0 = KG_COS(phi);
+    const kg_real w1 = KG_SIN(psi_y);
+    const kg_real w2 = w0*w1;
+    const kg_real w3 = KG_SIN(phi);
+    const kg_real w4 = KG_COS(psi_y);
+    const kg_real w5 = KG_SIN(psi_x);
+    const kg_real w6 = w4*w5;
+    const kg_real w7 = w3*w6;
+    const kg_real w8 = w2 + w7;
+    const kg_real w9 = KG_COS(psi_x);
+    const kg_real w10 = KG_C(0.75)*w9;
+    const kg_real w11 = KG_C(0.75)*w4;
+    const kg_real w12 = w10 + w11;
+    const kg_real w13 = (w1*w1);
+    const kg_real w14 = (w5*w5);
+    const kg_real w15 = KG_C(0.5625)*w14;
+    const kg_real w16 = (w12*w12) + w13*w15;
+    const kg_real w17 = (KG_C(1.0)/w16);
+    const kg_real w18 = w1*w15;
+    const kg_real w19 = w12*w17;
+    const kg_real w20 = -w1*w10*w19 - w17*w18;
+    const kg_real w21 = w13*w5;
+    const kg_real w22 = KG_C(0.5625)*w21;
+    const kg_real w23 = -w11*w19*w5 - w17*w22;
+    const kg_real w24 = w3*w9;
+    const kg_real w25 = w1*w3;
+    const kg_real w26 = -w0*w6 + w25;
+    const kg_real w27 = w0*w9;
+    const kg_real w28 = w4*w9;
+    const kg_real w29 = (KG_C(1.0)/KG_SQRT(w16));
+    const kg_real w30 = KG_C(30.0)*w12;
+    const kg_real w31 = w29*w30;
+    const kg_real w32 = KG_C(22.5)*w29;
+    const kg_real w33 = w13*w14;
+    const kg_real w34 = KG_C(30.0)*w12*w29*w4 - w31*w9 - w32*w33;
+    const kg_real w35 = w32*w6;
+    const kg_real w36 = KG_C(22.5)*w1*w29*w5*w9 - w1*w31*w5 - w1*w35;
+    const kg_real w37 = KG_C(120.0)*w25;
+    const kg_real w38 = (KG_C(1.0)/(w16*KG_SQRT(w16)));
+    const kg_real w39 = KG_C(0.75)*w12;
+    const kg_real w40 = -w22*w9 + w39*w5;
+    const kg_real w41 = w38*w40;
+    const kg_real w42 = w30*w41;
+    const kg_real w43 = KG_C(22.5)*w33;
+    const kg_real w44 = KG_C(30.0)*w12*w29*w5 + KG_C(30.0)*w12*w38*w4*w40 - KG_C(45.0)*w21*w29*w9 + KG_C(22.5)*w29*w5*w9 - w35 - w41*w43 - w42*w9;
+    const kg_real w45 = w1*w9;
+    const kg_real w46 = w1*w5;
+    const kg_real w47 = w1*w6;
+    const kg_real w48 = -w1*w28*w32 + KG_C(22.5)*w1*w29*(w9*w9) + KG_C(22.5)*w1*w38*w40*w5*w9 - w31*w45 - KG_C(22.5)*w41*w47 - w42*w46;
+    const kg_real w49 = KG_C(120.0)*w4;
+    const kg_real w50 = w1*w29*w4;
+    const kg_real w51 = w1*w39 - w18*w4;
+    const kg_real w52 = w38*w51;
+    const kg_real w53 = w30*w52;
+    const kg_real w54 = KG_C(22.5)*w1*w29*w9 - w1*w31 + KG_C(30.0)*w12*w38*w4*w51 - KG_C(45.0)*w14*w50 - w43*w52 - KG_C(22.5)*w50 - w53*w9;
+    const kg_real w55 = KG_C(22.5)*w1*w38*w5*w51*w9 + KG_C(45.0)*w13*w29*w5 + KG_C(22.5)*w29*w4*w5*w9 - w31*w6 - w32*(w4*w4)*w5 - w46*w53 - KG_C(22.5)*w47*w52;
+    const kg_real w56 = KG_C(120.0)*w2;
     M[0] = KG_C(0.0);
     M[1] = KG_C(0.0);
     M[2] = KG_C(0.0);
     M[3] = KG_C(0.0);
-    M[4] = -w16*w42 + w18*(w12 - w19 - w21*w6 - w25*w27 + w28) + w36*(w2*w3*w5*w9 - w27*w37 - w27*w39 - w31);
-    M[5] = w18*(-KG_C(2.0)*w16*w45 + w2*w23*w3*w43 - w25*w44 - w29*w3) + w36*(w0*w6*w9 - w1*w11 - w37*w44 - w39*w44 - w46) - w42*w47;
+    M[4] = w0 + w20*w8;
+    M[5] = w23*w8 - w24;
     M[6] = KG_C(0.0);
     M[7] = KG_C(0.0);
-    M[8] = -w18*w50 - w36*w52 - w42*w53;
+    M[8] = KG_C(0.0);
     M[9] = KG_C(0.0);
-    M[10] = w20*w61 + w50*(-w14*w55 + w27*w56 + w40*w45) + w52*(w1*w13*w2*w23*w26 - w41*w9 - w59);
-    M[11] = w50*(w13*w60*w63 - w13*w64 - w14*w62 + w44*w56) + w52*(w1*w13*w2*w23*w43 - w13*w67 - w29*w40 - w66) + w53*(w1*w13 - w68);
+    M[10] = w20*w26 + w3;
+    M[11] = w23*w26 + w27;
     M[12] = KG_C(0.0);
     M[13] = KG_C(0.0);
-    M[14] = (w71*w71) + (w72*w72) + (w74*w74);
+    M[14] = KG_C(1.0);
     M[15] = KG_C(0.0);
-    M[16] = -w0*w40*w71 + w72*(w10*w75 + w13*w55 + w27*w76) + w74*(w27*w78 - w70*w9 + w77);
-    M[17] = w71*(w34 + w79) + w72*(w13*w62 - w14*w64 + w44*w76 + w61*w63) + w74*(-w15*w35 + w44*w78 - w75*w9 + w80);
+    M[16] = w20*w28;
+    M[17] = w23*w28 + w5;
     M[18] = KG_C(1.0);
     M[19] = KG_C(0.0);
-    M[20] = -w14*w81 - KG_C(120.0)*w15 + KG_C(60.0)*w33 + KG_C(120.0)*w41;
+    M[20] = -w0*w36 + KG_C(120.0)*w0*w4*w5 - w3*w34 - w37;
     M[21] = KG_C(0.0);
-    M[22] = w0*w84 + KG_C(60.0)*w59 + w82*w83;
-    M[23] = KG_C(60.0)*w66 - KG_C(120.0)*w68 + w83*w85 + w86;
+    M[22] = w0*w44 + w24*w49 - w3*w48;
+    M[23] = w0*w49 + w0*w54 - w3*w55 - w37*w5;
     M[24] = KG_C(0.0);
     M[25] = KG_C(1.0);
-    M[26] = w13*w81 + KG_C(120.0)*w69 + KG_C(120.0)*w70 + KG_C(60.0)*w73;
+    M[26] = w0*w34 - w3*w36 + w56 + KG_C(120.0)*w7;
     M[27] = KG_C(0.0);
-    M[28] = -w0*w86 + KG_C(30.0)*w14*w82 - KG_C(60.0)*w77;
-    M[29] = KG_C(30.0)*w14*w85 + KG_C(120.0)*w79 - KG_C(60.0)*w80 + w84;
+    M[28] = w0*w48 - w27*w49 + w3*w44;
+    M[29] = w0*w55 + w3*w49 + w3*w54 + w5*w56;
     M[30] = KG_C(0.0);
     M[31] = KG_C(0.0);
     M[32] = KG_C(0.0);
     M[33] = KG_C(1.0);
-    M[34] = -KG_C(120.0)*w16;
-    M[35] = -KG_C(120.0)*w47;
+    M[34] = -KG_C(120.0)*w6;
+    M[35] = -KG_C(120.0)*w45;
 }
 
 
@@ -2398,14 +2405,16 @@ static void paper_table1_step_trig(kg_real *x, kg_real h, kg_real *c, kg_real *s
 
 /* docs/conventions.md's bottom working mode, rules 1-3, from bottom_mode_terms. */
 static int paper_table1_bottom_rules(const kg_real side[3], const kg_real det_a[1],
-                                const kg_real offset[3])
+                                const kg_real offset[6])
 {
     int i;
     for (i = 0; i < 3; ++i) {
         if (!(side[i] * rod_sides[i] > KG_C(0.0))) {
             return 0;
         }
-        if (!(offset[i] > RAIL_OFFSET_MIN && offset[i] < RAIL_OFFSET_MAX)) {
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!(offset[i] * rail_inside_sign[i] > KG_C(0.0))) {
             return 0;
         }
     }
@@ -2414,7 +2423,7 @@ static int paper_table1_bottom_rules(const kg_real side[3], const kg_real det_a[
 
 static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3])
 {
-    kg_real side[3], det_a[1], offset[3];
+    kg_real side[3], det_a[1], offset[6];
     paper_table1_k_bottom_mode_terms(d, pose, side, det_a, offset);
     return paper_table1_bottom_rules(side, det_a, offset);
 }
@@ -2422,7 +2431,7 @@ static int paper_table1_bottom_in_mode(const kg_real d[3], const kg_real pose[3]
 /* The same for a candidate (p_x, p_y, phi, cos phi, sin phi) of the FK. */
 static int paper_table1_candidate_in_mode(const kg_real d[3], const kg_real cand[5])
 {
-    kg_real side[3], det_a[1], offset[3], pose_cs[4];
+    kg_real side[3], det_a[1], offset[6], pose_cs[4];
     pose_cs[0] = cand[0];
     pose_cs[1] = cand[1];
     pose_cs[2] = cand[3];
@@ -2933,12 +2942,12 @@ static int paper_table1_newton_top(const kg_real theta1[3], kg_real theta2[3], i
 /* Passive angles seeding Newton when no previous state is given (NumPy: estimate_seed):
  * the pose to second order from home, pose_m ~ home_m + (J_mk + H_mkl dtheta_l / 2)
  * dtheta_k, through the closed-form IK; where that is out of reach, the level platform
- * cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2. cos2, sin2 receive
+ * cos(theta_i2) of top_level_seed. cos2, sin2 receive
  * cos/sin(seed) from the same terms, so Newton's first iteration needs no sincos. */
 static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3], kg_real cos2[3],
                                   kg_real sin2[3])
 {
-    kg_real delta[3], guess[3], k1[3], k2[3], elev[3], ce[3], se[3];
+    kg_real delta[3], guess[3], k1[3], k2[3], elev[3], ce[3], se[3], level[3];
     int i, j, l, ok = 1;
     for (i = 0; i < 3; ++i) {
         delta[i] = theta1[i] - home_theta1[i];
@@ -2958,6 +2967,9 @@ static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3],
     for (i = 0; i < 3; ++i) {
         ok = ok && KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0);
     }
+    if (!ok) {
+        paper_table1_k_top_level_seed(theta1, level);
+    }
     for (i = 0; i < 3; ++i) {
         if (ok) {
             /* seed = -(acos(k) + elev); its cos/sin by the angle sum, no trig. */
@@ -2966,7 +2978,7 @@ static void paper_table1_estimate_seed(const kg_real theta1[3], kg_real seed[3],
             cos2[i] = k * ce[i] - sk * se[i];
             sin2[i] = -(sk * ce[i] + k * se[i]);
         } else {
-            const kg_real c2 = paper_table1_clip1((R_C - R_B - L_1 * KG_COS(theta1[i])) / L_2);
+            const kg_real c2 = paper_table1_clip1(level[i]);
             seed[i] = -KG_ACOS(c2);
             cos2[i] = c2;
             sin2[i] = -KG_SQRT(KG_C(1.0) - c2 * c2);
@@ -3962,11 +3974,11 @@ static kg_real paper_table1_top_gamma(const kg_real m12[9], const kg_real m13[9]
  * eta <= 1/4 proves a root x* within eta of the returned iterate and no other within
  * R = min(1 / (beta gamma), pi / 2) of it (pi / 2: the ball stays one on the torus).
  * Any other mode then differs in some leg by >= R - eta, so its S joint, on a circle of
- * radius l_2 about its knee, lies >= 2 l_2 sin((R - eta) / 2) away; and an S joint moves
- * by at most |dq| + r_c (|dpsi_x| + |dpsi_y| + |dpsi_z|) <= 2 d (d: the metric's
- * distance, Cauchy-Schwarz), so that mode is >= l_2 sin((R - eta) / 2) from x*'s pose.
- * With d0 = d(previous, answer) and e = TOP_POSE_PER_RAD l_2 eta bounding the answer's
- * own pose error, 2 (d0 + e) < l_2 sin((R - eta) / 2) leaves no other mode nearer.
+ * radius l_2,i about its knee, lies >= 2 l_2,min sin((R - eta) / 2) away; and an S joint
+ * moves by at most |dq| + r_c (|dpsi_x| + |dpsi_y| + |dpsi_z|) <= 2 d (d: the metric's
+ * distance, Cauchy-Schwarz), so that mode is >= l_2,min sin((R - eta) / 2) from x*'s pose.
+ * With d0 = d(previous, answer) and e = TOP_POSE_PER_RAD l_2,max eta bounding the answer's
+ * own pose error, 2 (d0 + e) < l_2,min sin((R - eta) / 2) leaves no other mode nearer.
  * Returns 1 with pose6 and limits filled, else 0 (the global solve decides). */
 static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previous[3],
                                const kg_real prev6[6], kg_real pose6[6], paper_table1_top_terms *limits)
@@ -4019,14 +4031,18 @@ static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previ
         return 0;
     }
     d0 = KG_SQRT(paper_table1_top_distance(pose6, prev6));
-    e = TOP_POSE_PER_RAD * L_2 * eta;
-    return KG_C(2.0) * (d0 + e) < L_2 * KG_SIN(KG_C(0.5) * (radius - eta));
+    e = TOP_POSE_PER_RAD * L_2_MAX * eta;
+    return KG_C(2.0) * (d0 + e) < L_2_MIN * KG_SIN(KG_C(0.5) * (radius - eta));
 }
 
 #ifdef KG_USE_FLOAT
+/* rad: the encoders' zeros o_i, theta_i1 (reading) = physical angle - o_i */
+static const kg_real active_zero[3] = { KG_C(0.0), KG_C(0.0), KG_C(0.0) };
+
 /* Passive angles of a top pose in whichever mode it lies (not only the working one, as
- * top_ik_full): per leg the knee branch theta_i1 = +-acos(k1) - elev nearest the given
- * theta1, and its theta_i2 = -+acos(k2) - elev (Eq. 20). Returns 0 where out of reach. */
+ * top_ik_full): per leg the knee branch theta_i1 + o_i = +-acos(k1) - elev nearest the
+ * given theta1 (k1, elev are of the physical angle, theta1 the encoder reading), and its
+ * theta_i2 = -+acos(k2) - elev (Eq. 20). Returns 0 where out of reach. */
 static int paper_table1_top_seed_of(const kg_real pose[3], const kg_real theta1[3], kg_real th2[3])
 {
     kg_real k1[3], k2[3], elev[3], ce[3], se[3];
@@ -4039,7 +4055,8 @@ static int paper_table1_top_seed_of(const kg_real pose[3], const kg_real theta1[
         }
         a1 = KG_ACOS(k1[i]);
         a2 = KG_ACOS(k2[i]);
-        if (KG_FABS(paper_table1_wrap(a1 - elev[i] - theta1[i])) <= KG_FABS(paper_table1_wrap(-a1 - elev[i] - theta1[i]))) {
+        const kg_real physical = theta1[i] + active_zero[i];
+        if (KG_FABS(paper_table1_wrap(a1 - elev[i] - physical)) <= KG_FABS(paper_table1_wrap(-a1 - elev[i] - physical))) {
             th2[i] = -a2 - elev[i];
         } else {
             th2[i] = a2 - elev[i];

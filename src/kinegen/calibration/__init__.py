@@ -63,16 +63,14 @@ def theta_offsets(model, p):
 def check_regenerated(geometry, model, p, q, x_nom, out_root=None):
     """Max |tip| difference (mm) between the model and the regenerated robot of geometry.
 
-    The regenerated robot reads theta_i1 = reading + the identified offset (the file
-    cannot hold the offsets yet). Raises CalibrationError where the regenerated robot's
-    FK refuses a row.
+    The calibrated file carries the identified encoder zeros (top.active_angle_zero_deg),
+    so the regenerated robot takes the same readings. Raises CalibrationError where the
+    regenerated robot's FK refuses a row.
     """
     from kinegen.robot import Robot, load_numpy_module
 
     robot = Robot(geometry, load_numpy_module(geometry, out_root))
-    q_true = np.array(q, float)
-    q_true[:, 3:] += theta_offsets(model, p)
-    r = robot.fk(q_true, check=False)
+    r = robot.fk(np.asarray(q, float), check=False)
     bad = np.flatnonzero(np.asarray(r.status) != 0)
     if bad.size:
         raise CheckFailed(
@@ -272,10 +270,8 @@ def run_calibration(
     comments = [
         f"kinegen calibrate: {geometry.name} calibrated from {measurements}",
         f"{label} tip error after calibration {cal.errors[which]['rms_mm']:.4f} mm RMS",
-        "encoder zero offsets of theta_11, theta_21, theta_31 [deg] (theta = reading + offset): "
-        + ", ".join(f"{math.degrees(o):.6f}" for o in offsets),
-        "  they await the per-leg key top.active_angle_zero_deg; until then add them to the "
-        "readings",
+        "encoder zeros of theta_11, theta_21, theta_31 (theta = reading + zero) are in "
+        "top.active_angle_zero_deg",
         "slider zero offsets are written into bottom.slider_reference along the rail",
     ]
     text = geometry_text(geometry, calibrated_symbols(model, p), name, comments)

@@ -105,6 +105,12 @@ def _deg(rad):
     return repr(float(f"{math.degrees(rad):.12g}"))
 
 
+def _legs(values, fmt, scalar=True):
+    """One value where the three legs agree (and ``scalar``), else an array of three."""
+    texts = [fmt(v) for v in values]
+    return texts[0] if scalar and len(set(texts)) == 1 else f"[{', '.join(texts)}]"
+
+
 def _pair(p):
     return f"[{_num(p[0])}, {_num(p[1])}]"
 
@@ -113,22 +119,24 @@ def geometry_text(geometry, symbols, name, comments=()):
     """TOML text of a geometry with the calibrated per-leg symbol values ``symbols``.
 
     The slider zero offsets z_i are written into slider_reference along the rail
-    (s_i = a_i + (d_i + z_i) u = (a_i + z_i u) + d_i u). The file format has one rail
-    direction, one top radius and one link length for all legs: the three symbols of a
-    tied parameter are equal by construction and the first is written.
+    (s_i = a_i + (d_i + z_i) u_i = (a_i + z_i u_i) + d_i u_i). The rail directions (one
+    where the sliders agree), the top's radii, links, angles and encoder zeros are
+    written per leg (one value where the legs agree).
     """
     b, t, h = geometry.bottom, geometry.top, geometry.home
-    gam = symbols["gamma_1"]
-    u = (math.cos(gam), math.sin(gam))
+    dirs = [(math.cos(symbols[f"gamma_{i}"]), math.sin(symbols[f"gamma_{i}"])) for i in (1, 2, 3)]
     a = [
         (
             symbols[f"a{i}_x"] + symbols[f"z_{i}"] * u[0],
             symbols[f"a{i}_y"] + symbols[f"z_{i}"] * u[1],
         )
-        for i in (1, 2, 3)
+        for i, u in zip((1, 2, 3), dirs, strict=True)
     ]
     bj = [(symbols[f"b{i}_x"], symbols[f"b{i}_y"]) for i in (1, 2, 3)]
     rho = [symbols[f"rho_{i}"] for i in (1, 2, 3)]
+    # the rail width across the rails' mean direction, as the loader checks it
+    mx, my = sum(u[0] for u in dirs), sum(u[1] for u in dirs)
+    u = (mx / math.hypot(mx, my), my / math.hypot(mx, my))
     offsets = [p[0] * u[1] - p[1] * u[0] for p in a]
     width = max(offsets) - min(offsets)
     lines = [f"# {c}" for c in comments]
@@ -137,7 +145,7 @@ def geometry_text(geometry, symbols, name, comments=()):
         f"needle_length = {_num(symbols['needle_length'])}",
         "",
         "[bottom]",
-        f"rail_direction = {_pair(u)}",
+        f"rail_direction = {_legs(dirs, _pair)}",
         f"rail_width = {_num(width)}",
         f"slider_reference = [{', '.join(_pair(p) for p in a)}]",
         f"platform_joints = [{', '.join(_pair(p) for p in bj)}]",
@@ -146,13 +154,21 @@ def geometry_text(geometry, symbols, name, comments=()):
         f"rod_sides = [{', '.join(str(s) for s in b.rod_sides)}]",
         "",
         "[top]",
-        f"base_radius = {_num(symbols['r_b1'])}",
-        f"platform_radius = {_num(symbols['r_c1'])}",
-        f"lower_link = {_num(symbols['l_11'])}",
-        f"upper_link = {_num(symbols['l_21'])}",
+        f"base_radius = {_legs([symbols[f'r_b{i}'] for i in (1, 2, 3)], _num)}",
+        f"platform_radius = {_legs([symbols[f'r_c{i}'] for i in (1, 2, 3)], _num)}",
+        f"lower_link = {_legs([symbols[f'l_1{i}'] for i in (1, 2, 3)], _num)}",
+        f"upper_link = {_legs([symbols[f'l_2{i}'] for i in (1, 2, 3)], _num)}",
+        f"base_angle_deg = {_legs(t.base_angle, _deg, scalar=False)}",
+        f"platform_angle_deg = {_legs(t.platform_angle, _deg, scalar=False)}",
+        f"active_angle_zero_deg = {_legs([symbols[f'o_{i}'] for i in (1, 2, 3)], _deg)}",
         f"active_angle_deg = [{_deg(t.active_angle[0])}, {_deg(t.active_angle[1])}]",
-        f"s_joint_cone_deg = {_deg(t.s_joint_cone)}",
-        f"tilt_limit_deg = {_deg(t.tilt_limit)}",
+    ]
+    lines += [
+        f"{key} = {_deg(v)}"
+        for key, v in (("s_joint_cone_deg", t.s_joint_cone), ("tilt_limit_deg", t.tilt_limit))
+        if v is not None  # an omitted limit stays omitted
+    ]
+    lines += [
         "",
         "[home]",
         f"p_x = {_num(h[0])}",

@@ -2,10 +2,9 @@
 the identification Jacobian, all from the SymPy model in ``derivation/calibration.py``.
 
 The parameter table (``parameter_table``) names every calibration parameter, its unit
-kind, its key in the geometry TOML file (or why it has none yet) and the per-leg
-symbols of the derivation it moves: today's file has one base radius for all legs, so
-``top.base_radius`` moves r_b1, r_b2, r_b3 together; when the file gains per-leg keys,
-the table gets one row per leg and nothing else changes.
+kind, its key in the geometry TOML file (or why it has none) and the per-leg symbols
+of the derivation it moves: one row per leg for the top's radii, links and encoder
+zeros, and the rail direction of each slider (the file holds a value per leg).
 
 The derivation's expressions are turned into NumPy functions with ``sympy.lambdify``
 (cse on): the calibration evaluates them for a few hundred poses per iteration, where
@@ -78,12 +77,13 @@ def parameter_table() -> list[Parameter]:
     """The geometry parameters the current file format can carry, plus encoder zeros."""
     rows = [
         Parameter(
-            "rail_angle",
-            "bottom.rail_direction",
+            f"rail_angle_{i}",
+            f"bottom.rail_direction[{i - 1}]",
             ANGLE,
-            ("gamma_1", "gamma_2", "gamma_3"),
-            "angle of u from x_s; written as [cos, sin]; one direction for all rails today",
+            (f"gamma_{i}",),
+            f"angle of u_{i} (slider {i}'s rail) from x_s; written as [cos, sin]",
         )
+        for i in (1, 2, 3)
     ]
     for i in (1, 2, 3):
         for c, k in (("x", 0), ("y", 1)):
@@ -112,22 +112,25 @@ def parameter_table() -> list[Parameter]:
                 f"written into bottom.slider_reference[{i - 1}] along the rail",
             )
         )
-    rows += [
-        Parameter("r_b", "top.base_radius", LENGTH, ("r_b1", "r_b2", "r_b3"), "all legs"),
-        Parameter("r_c", "top.platform_radius", LENGTH, ("r_c1", "r_c2", "r_c3"), "all legs"),
-        Parameter("l_1", "top.lower_link", LENGTH, ("l_11", "l_12", "l_13"), "all legs"),
-        Parameter("l_2", "top.upper_link", LENGTH, ("l_21", "l_22", "l_23"), "all legs"),
-        Parameter("needle_length", "needle_length", LENGTH, ("needle_length",)),
-    ]
+    for name, key, sym in (
+        ("r_b", "base_radius", "r_b{}"),
+        ("r_c", "platform_radius", "r_c{}"),
+        ("l_1", "lower_link", "l_1{}"),
+        ("l_2", "upper_link", "l_2{}"),
+    ):
+        rows += [
+            Parameter(f"{name}_{i}", f"top.{key}[{i - 1}]", LENGTH, (sym.format(i),))
+            for i in (1, 2, 3)
+        ]
+    rows.append(Parameter("needle_length", "needle_length", LENGTH, ("needle_length",)))
     for i in (1, 2, 3):
         rows.append(
             Parameter(
                 f"theta_zero_{i}",
-                None,
+                f"top.active_angle_zero_deg[{i - 1}]",
                 ANGLE,
                 (f"o_{i}",),
-                f"encoder zero of theta_{i}1 (theta = reading + offset); awaits the per-leg "
-                f"key top.active_angle_zero_deg[{i - 1}]",
+                f"encoder zero of theta_{i}1 (theta = reading + offset)",
             )
         )
     return rows
@@ -136,20 +139,19 @@ def parameter_table() -> list[Parameter]:
 def nominal_symbols(geometry) -> dict[str, float]:
     """Values of every per-leg derivation symbol for a geometry file (offsets zero)."""
     b, t = geometry.bottom, geometry.top
-    gam = math.atan2(b.rail_direction[1], b.rail_direction[0])
-    out = {f"gamma_{i}": gam for i in (1, 2, 3)}
+    out = {f"gamma_{i + 1}": math.atan2(u[1], u[0]) for i, u in enumerate(b.directions)}
     for i in range(3):
         out[f"a{i + 1}_x"], out[f"a{i + 1}_y"] = b.slider_reference[i]
         out[f"b{i + 1}_x"], out[f"b{i + 1}_y"] = b.platform_joints[i]
         out[f"rho_{i + 1}"] = b.rod_lengths[i]
         out[f"z_{i + 1}"] = 0.0
-        out[f"r_b{i + 1}"] = t.base_radius
-        out[f"alpha_{i + 1}"] = 2.0 * math.pi * i / 3.0
-        out[f"r_c{i + 1}"] = t.platform_radius
-        out[f"beta_{i + 1}"] = 2.0 * math.pi * i / 3.0
-        out[f"l_1{i + 1}"] = t.lower_link
-        out[f"l_2{i + 1}"] = t.upper_link
-        out[f"o_{i + 1}"] = 0.0
+        out[f"r_b{i + 1}"] = t.base_radius[i]
+        out[f"alpha_{i + 1}"] = t.base_angle[i]
+        out[f"r_c{i + 1}"] = t.platform_radius[i]
+        out[f"beta_{i + 1}"] = t.platform_angle[i]
+        out[f"l_1{i + 1}"] = t.lower_link[i]
+        out[f"l_2{i + 1}"] = t.upper_link[i]
+        out[f"o_{i + 1}"] = t.active_angle_zero[i]
     out["needle_length"] = geometry.needle_length
     return {k: float(v) for k, v in out.items()}
 
@@ -248,14 +250,16 @@ class Model:
         x[:, 6], x[:, 7], x[:, 8] = pose[:, 4], pose[:, 5], par[:, 2]
         from kinegen.reference import rxyz
 
+        t = g.top
         for k in range(len(q)):
             rot = rxyz(x[k, 6], x[k, 7], x[k, 8])
             for i in range(3):
-                al = 2.0 * math.pi * i / 3.0
+                al, be = t.base_angle[i], t.platform_angle[i]
                 e = np.array([math.cos(al), math.sin(al), 0.0])
-                o3 = x[k, 3:6] + rot @ (g.top.platform_radius * e)
-                th1 = q[k, 3 + i]
-                knee = g.top.base_radius * e + g.top.lower_link * (
+                c = t.platform_radius[i] * np.array([math.cos(be), math.sin(be), 0.0])
+                o3 = x[k, 3:6] + rot @ c
+                th1 = q[k, 3 + i] + t.active_angle_zero[i]
+                knee = t.base_radius[i] * e + t.lower_link[i] * (
                     math.cos(th1) * e - math.sin(th1) * np.array([0.0, 0.0, 1.0])
                 )
                 v = o3 - knee

@@ -141,7 +141,7 @@ def bottom_working_mode(kin, d, pose):
     side, det_a, offset = kin.bottom_mode_terms(d, pose)
     rule1 = (side * kin.ROD_SIDES > 0.0).all(-1)
     rule2 = det_a[..., 0] * kin.HOME_DET_A_SIGN > 0.0
-    rule3 = ((offset > kin.RAIL_OFFSET_MIN) & (offset < kin.RAIL_OFFSET_MAX)).all(-1)
+    rule3 = (offset * kin.RAIL_INSIDE_SIGN > 0.0).all(-1)
     return rule1 & rule2 & rule3
 
 

@@ -18,9 +18,10 @@ def bottom_ik_expr(kin, pose):
 
 
 def top_ik_expr(kin, pose):
-    """Active and passive angles of a top pose (Eq. 20, closed form) and k1, k2."""
+    """Active angles (encoder readings: physical - o_i) and passive angles of a top pose
+    (Eq. 20, closed form) and k1, k2."""
     k1, k2, elev, _, _ = kin.top_ik_terms(pose)
-    return casadi.acos(k1) - elev, -casadi.acos(k2) - elev, k1, k2
+    return casadi.acos(k1) - elev - casadi.DM(kin.ACTIVE_ZERO), -casadi.acos(k2) - elev, k1, k2
 
 
 def ik_expr(kin, pose6):
@@ -84,7 +85,7 @@ def limit_terms_expr(kin, pose6):
         "s_above": s_above,
         "side": side,
         "det_a": det_a,
-        "offset": offset,
+        "rail_inside": offset * casadi.DM(kin.RAIL_INSIDE_SIGN),  # > 0: rule 3
         "dets": dets,
     }
 

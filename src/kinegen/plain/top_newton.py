@@ -71,15 +71,15 @@ def estimate_seed(kin, theta1):
     pose_m ~ home_m + J_mk dtheta_k + H_mkl dtheta_k dtheta_l / 2 (median error 0.45 mm
     over the test workspace against 3.8 mm to first order: about half a Newton iteration
     less), and its passive angles come from the closed-form IK; where that estimate is out of
-    reach, the level platform (q = (0, 0, q_z), no tilt) gives
-    cos(theta_i2) = (r_c - r_b - l_1 cos(theta_i1)) / l_2 with the S joint above the knee.
+    reach, the level platform (q = (0, 0, q_z), no tilt) gives cos(theta_i2)
+    (the kernel top_level_seed) with the S joint above the knee.
     """
     delta = theta1 - kin.HOME_ACTUATORS[3:]
     second = numpy.einsum("mkl,...k,...l->...m", kin.HOME_TOP_HESSIAN, delta, delta)
     guess = kin.HOME_POSE[3:] + delta @ kin.HOME_TOP_JACOBIAN.T + 0.5 * second
     k1, k2, elev, _, _ = kin.top_ik_terms(guess)
     from_ik = -numpy.arccos(numpy.clip(k2, -1.0, 1.0)) - elev
-    c2 = (kin.R_C - kin.R_B - kin.L_1 * numpy.cos(theta1)) / kin.L_2
+    c2 = kin.top_level_seed(theta1)[0]
     level = -numpy.arccos(numpy.clip(c2, -1.0, 1.0))
     ok = ((numpy.abs(k1) <= 1.0) & (numpy.abs(k2) <= 1.0)).all(-1, keepdims=True)
     return numpy.where(ok, from_ik, level)

@@ -19,11 +19,12 @@ from .top_terms import top_distance, top_pose6_principal, top_previous_ok
 # The tracking certificate's constants (the C backend's TOP_NOISE, TOP_POSE_PER_RAD):
 # D's rounding error is below EPS TOP_NOISE (measured at most 5.3 EPS x the scale in
 # float over 200,000 random joint sets: 16 keeps a factor 3);
-# a joint change eta moves the pose by at most TOP_POSE_PER_RAD L_2 eta in the metric
-# (each S joint by <= 2 L_2 eta; the 120-degree platform then by |dq| <= 2 L_2 eta and
-# r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; a factor 2 in hand).
+# a joint change eta moves the pose by at most TOP_POSE_PER_RAD L_2_MAX eta in the
+# metric (each S joint by <= 2 L_2_MAX eta; the 120-degree platform then by |dq| <= 2
+# L_2_MAX eta and r_c |dpsi| <= 6 x that for |psi_y| <= pi/3; a factor 2 in hand; a
+# platform whose joints pin it less well scales the factor: the generated module's
+# TOP_POSE_PER_RAD, from derivation/constants.top_pose_per_rad).
 TOP_NOISE = 16.0  # x TOP_RESIDUAL_SCALE
-TOP_POSE_PER_RAD = 32.0
 
 
 def top_gamma(m12, m13, m23):
@@ -53,10 +54,10 @@ def top_tracked(kin, theta1, previous):
     inf-norm, on the last step: beta = ||J^-1||, eta = ||step|| + beta EPS TOP_NOISE,
     gamma = _top_gamma; h = beta gamma eta <= 1/4 proves a root within eta and no other
     within R = min(1 / (beta gamma), pi / 2). Any other mode differs in some leg by
-    >= R - eta, its S joint by >= 2 L_2 sin((R - eta) / 2), so its pose by
-    >= L_2 sin((R - eta) / 2) in the metric (an S joint moves by at most twice the
-    metric's distance); 2 (d0 + e) < L_2 sin((R - eta) / 2), d0 the distance from
-    previous, e = TOP_POSE_PER_RAD L_2 eta, leaves no other mode nearer.
+    >= R - eta, its S joint by >= 2 L_2_MIN sin((R - eta) / 2), so its pose by
+    >= L_2_MIN sin((R - eta) / 2) in the metric (an S joint moves by at most twice the
+    metric's distance); 2 (d0 + e) < L_2_MIN sin((R - eta) / 2), d0 the distance from
+    previous, e = TOP_POSE_PER_RAD L_2_MAX eta, leaves no other mode nearer.
     """
     n = theta1.shape[0]
     inside = (theta1 >= kin.THETA_MIN) & (theta1 <= kin.THETA_MAX)
@@ -97,6 +98,6 @@ def top_tracked(kin, theta1, previous):
     prev6 = top_pose6_principal(kin, safe_prev)
     with numpy.errstate(invalid="ignore"):
         d0 = numpy.sqrt(top_distance(kin, pose6, prev6))
-        e = TOP_POSE_PER_RAD * kin.L_2 * eta
-        ok &= 2.0 * (d0 + e) < kin.L_2 * numpy.sin(0.5 * (radius - eta))
+        e = kin.TOP_POSE_PER_RAD * kin.L_2_MAX * eta
+        ok &= 2.0 * (d0 + e) < kin.L_2_MIN * numpy.sin(0.5 * (radius - eta))
     return pose6, ok, cos_tilt, link_c

@@ -185,6 +185,19 @@ def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, dur
         stats["seconds"]["solve"] += first["seconds"]["solve"]
         stats["seconds"]["build"] += first["seconds"]["build"]
         stats["seconds"]["eval"] += first["seconds"]["eval"]
+    if phases is not None and stats["return_status"] == "Solved_To_Acceptable_Level":
+        # IPOPT stopped on its acceptable tolerances: a stall (mu collapsed early, heavy
+        # regularization), not an optimum. Restart once from that point with its
+        # multipliers, as a re-plan does (measured: a minimum-time plan stalled at
+        # 11.13 s restarts to the 7.50 s optimum in 16 iterations).
+        again, more = _trajectory_with(
+            robot, module, f, options, task, start_pose, start_q, None, durations, stats["state"]
+        )
+        if again is not None:
+            more["restarted_from"] = {k: stats[k] for k in ("return_status", "iterations")}
+            for k in ("solve", "build", "eval"):
+                more["seconds"][k] += stats["seconds"][k]
+            phases, stats = again, more
     return phases, stats
 
 
