@@ -87,8 +87,8 @@ typedef struct paper_table1_fail {
  * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
  * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: docs/conventions.md rules 2-3).
  * Operations:
- *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_ik_terms (1): add/sub 8, mul 2, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (1): add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
  *     around the kernels: 3 sqrt
  */
 int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fail *fail);
@@ -105,7 +105,7 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 16, div 0, sqrt 0, pow 5 (as mul), trig 0
  *     around the kernels: the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, 2 polynomial sin/cos updates of phi, 1 adjugate inverse norm (the certificate)
  */
 int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BOTTOM_MODES][3],
@@ -117,8 +117,8 @@ int paper_table1_bottom_fk_all(const kg_real d[3], kg_real poses[PAPER_TABLE1_BO
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
- *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 16, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_mode_terms_trig (per root): add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 0
  *     around the kernels: as bottom_fk_all, + 1 fmod per root (angle wrap)
  */
 int paper_table1_bottom_fk(const kg_real d[3], kg_real pose[3], paper_table1_fail *fail);
@@ -138,7 +138,7 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
  * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
  * WRONG_MODE (det dD/dtheta_i2 has left its home sign: docs/conventions.md top rule 4).
  * Operations:
- *     top_ik_solution (1): add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *     top_ik_solution (1): add/sub 155, mul 196, div 12, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *     around the kernels: none
  */
 int paper_table1_top_ik(const kg_real pose[3], kg_real theta1[3], paper_table1_fail *fail);
@@ -226,9 +226,9 @@ int paper_table1_parasitic(const kg_real top_pose[3], kg_real out[3]);
 
 /* Actuators q (6) of a pose (6). fail->leg: 1..3 bottom, 4..6 top legs 1..3.
  * Operations:
- *     bottom_ik_terms (1): add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
- *     bottom_mode_terms (1): add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *     top_ik_solution (1): add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *     bottom_ik_terms (1): add/sub 8, mul 2, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *     bottom_mode_terms (1): add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     top_ik_solution (1): add/sub 155, mul 196, div 12, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *     around the kernels: 3 sqrt
  */
 int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail);
@@ -237,8 +237,8 @@ int paper_table1_ik(const kg_real pose[6], kg_real q[6], paper_table1_fail *fail
  * Operations:
  *     bottom_poly (1): add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     bottom_from_t (per root): add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
- *     bottom_mode_terms_trig (per root): add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
+ *     bottom_residual_trig (2 per root, 6 in float (+5, 8 in float, from previous)): add/sub 33, mul 16, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *     bottom_mode_terms_trig (per root): add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 0
  *     top_biquadratic (1): add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     top_pair_forms (1): add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
  *     top_resultant_x1 (1): add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
@@ -255,7 +255,7 @@ int paper_table1_fk_nearest(const kg_real q[6], const kg_real previous[6], kg_re
 
 /* T_sc (16, row-major 4x4) of a pose (6). Fails: BAD_INPUT.
  * Operations:
- *     robot_transform (1): add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
+ *     robot_transform (1): add/sub 27, mul 62, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
  *     around the kernels: none
  */
 int paper_table1_transform(const kg_real pose[6], kg_real T_sc[16]);
@@ -271,9 +271,9 @@ int paper_table1_needle_tip(const kg_real pose[6], kg_real tip[3]);
  * singularity measure); J_pose and J_twist only on success.
  * Fails: BAD_INPUT, SINGULAR (a type-II determinant is zero or J overflows).
  * Operations:
- *     bottom_jacobian (1): add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *     top_jacobian (1): add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
- *     robot_twist_map (1): add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
+ *     bottom_jacobian (1): add/sub 56, mul 56, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *     top_jacobian (1): add/sub 193, mul 299, div 3, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
+ *     robot_twist_map (1): add/sub 62, mul 147, div 3, sqrt 2, pow 5 (as mul), trig 6 (sin 3, cos 3)
  *     around the kernels: a 6x6 by 6x6 product (216 mul)
  */
 int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_pose[36],
@@ -333,25 +333,26 @@ int paper_table1_real_size(void);
 
 /* Operation counts of every derived kernel (straight-line code; integer powers as
  * products, half-integer ones as sqrt):
- *   bottom_ik_terms: add/sub 8, mul 4, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_ik_terms: add/sub 8, mul 2, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
  *   bottom_poly: add/sub 50, mul 66, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   bottom_from_t: add/sub 45, mul 67, div 0, sqrt 0, pow 6 (as mul), trig 0
- *   bottom_residual_trig: add/sub 33, mul 19, div 0, sqrt 0, pow 5 (as mul), trig 0
- *   bottom_mode_terms: add/sub 31, mul 26, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *   bottom_mode_terms_trig: add/sub 30, mul 27, div 0, sqrt 0, pow 0 (as mul), trig 0
- *   bottom_jacobian: add/sub 56, mul 59, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
- *   top_parasitic: add/sub 7, mul 16, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
+ *   bottom_residual_trig: add/sub 33, mul 16, div 0, sqrt 0, pow 5 (as mul), trig 0
+ *   bottom_mode_terms: add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *   bottom_mode_terms_trig: add/sub 25, mul 20, div 0, sqrt 0, pow 0 (as mul), trig 0
+ *   bottom_jacobian: add/sub 56, mul 56, div 1, sqrt 0, pow 0 (as mul), trig 2 (sin 1, cos 1)
+ *   top_parasitic: add/sub 8, mul 23, div 1, sqrt 1, pow 3 (as mul), trig 5 (sin 2, cos 2, atan2 1)
  *   top_parasitic_q: add/sub 4, mul 10, div 0, sqrt 0, pow 0 (as mul), trig 6 (sin 3, cos 3)
- *   top_ik_terms: add/sub 25, mul 45, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
- *   top_jacobian: add/sub 171, mul 253, div 12, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
- *   top_ik_solution: add/sub 135, mul 169, div 13, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
+ *   top_ik_terms: add/sub 25, mul 46, div 7, sqrt 4, pow 9 (as mul), trig 7 (sin 2, cos 2, atan2 3)
+ *   top_level_seed: add/sub 3, mul 0, div 0, sqrt 0, pow 0 (as mul), trig 3 (cos 3)
+ *   top_jacobian: add/sub 193, mul 299, div 3, sqrt 2, pow 5 (as mul), trig 10 (sin 5, cos 5)
+ *   top_ik_solution: add/sub 155, mul 196, div 12, sqrt 7, pow 9 (as mul), trig 10 (sin 2, cos 2, acos 3, atan2 3)
  *   top_fk_terms: add/sub 79, mul 96, div 10, sqrt 4, pow 6 (as mul), trig 3 (atan2 3)
  *   top_constraints_trig: add/sub 48, mul 48, div 0, sqrt 0, pow 9 (as mul), trig 0
  *   top_pair_forms: add/sub 34, mul 24, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   top_biquadratic: add/sub 46, mul 28, div 0, sqrt 0, pow 6 (as mul), trig 0
  *   top_resultant_x1: add/sub 398, mul 806, div 0, sqrt 0, pow 18 (as mul), trig 0
- *   robot_transform: add/sub 24, mul 47, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
- *   robot_twist_map: add/sub 108, mul 196, div 2, sqrt 2, pow 8 (as mul), trig 6 (sin 3, cos 3)
+ *   robot_transform: add/sub 27, mul 62, div 1, sqrt 1, pow 3 (as mul), trig 6 (sin 3, cos 3)
+ *   robot_twist_map: add/sub 62, mul 147, div 3, sqrt 2, pow 5 (as mul), trig 6 (sin 3, cos 3)
  */
 
 #ifdef __cplusplus
