@@ -79,7 +79,7 @@ def estimate_seed(kin, theta1):
     guess = kin.HOME_POSE[3:] + delta @ kin.HOME_TOP_JACOBIAN.T + 0.5 * second
     k1, k2, elev, _, _ = kin.top_ik_terms(guess)
     from_ik = -numpy.arccos(numpy.clip(k2, -1.0, 1.0)) - elev
-    c2 = kin.top_level_seed(theta1)[0]
+    c2 = kin.top_level_seed(theta1).cos2
     level = -numpy.arccos(numpy.clip(c2, -1.0, 1.0))
     ok = ((numpy.abs(k1) <= 1.0) & (numpy.abs(k2) <= 1.0)).all(-1, keepdims=True)
     return numpy.where(ok, from_ik, level)
