@@ -21,7 +21,7 @@ from kinegen.plain.results import wrap
 # theta_i1 whose polynomial has tight root clusters: a mode there was missed by the
 # previous pipeline (default: 7 of the 8 scipy modes) or, in one batch's rounding, by
 # the new one before Newton's step was capped (asymmetric).
-HARD = {
+HARD = {  # a case that once lost a mode, per geometry (the per-leg one has none recorded)
     "paper_table1": [[-1.4043264761785879, -0.8113577619805806, -1.4079780853248112]],
     "asymmetric": [[-1.0750989247922647, -0.16722791655311808, -1.0650175083389581]],
 }
@@ -49,7 +49,7 @@ def _whole_workspace(robot, rng, per_region):
 def test_fk_all_in_a_batch_finds_every_scipy_mode(any_robot, rng):
     kin, g = any_robot.kin, any_robot.geometry
     checked = _whole_workspace(any_robot, rng, 3)
-    checked = np.concatenate([checked, HARD[g.name]])
+    checked = np.concatenate([checked, np.reshape(HARD.get(g.name, []), (-1, 3))])
     if g.name == "paper_table1":
         checked = np.concatenate([checked, MANY_MODES])
     filler = _whole_workspace(any_robot, rng, 100)

@@ -147,20 +147,32 @@ def scipy_top_fk(g, theta1, x0):
     return root(top_equations(g, theta1), x0, method="lm", tol=1e-14)
 
 
+def _platform_axis(pose):
+    """z_c of top poses (q_z, psi_x, psi_y): R_x(psi_x) R_y(psi_y) e_z."""
+    sx, cx, sy, cy = np.sin(pose[:, 1]), np.cos(pose[:, 1]), np.sin(pose[:, 2]), np.cos(pose[:, 2])
+    return np.stack([sy, -sx * cy, cx * cy], -1)
+
+
 def sample_top_workspace(robot, n, rng, region="uniform"):
     """n top poses (q_z, psi_x, psi_y) the top IK accepts inside every limit (rejection).
 
     region "uniform": uniform over q_z in (0, l_1 + l_2] and the tilt disk (psi_x, psi_y
     with tilt <= the limit); "low": q_z within 50 mm of the lowest reachable q_z (found
     from a uniform sample), the lower edge; "tilt": tilt within
-    0.5 deg of its limit; "cone": some S joint within 0.5 deg of its cone; "singular":
+    0.5 deg of its limit (no limit in the file: within 5 deg of the highest tilt a
+    uniform sample reaches); "cone": some S joint within 0.5 deg of its cone; "singular":
     the 5 % of a uniform sample closest to the type-II singularity (largest condition
     number of the top pose Jacobian). No singularity margin: every accepted pose is kept.
     """
     kin, g = robot.kin, robot.geometry
     top_max = max(a + b for a, b in zip(g.top.lower_link, g.top.upper_link, strict=True))
-    # no tilt limit in the file: sample up to 60 deg (the rules bound it anyway)
+    # no tilt limit in the file: sample up to 60 deg (the rules bound it anyway), and
+    # the "tilt" edge is the highest tilt a uniform sample reaches (the cone bounds it)
     tilt_max = np.radians(60.0) if g.top.tilt_limit is None else g.top.tilt_limit
+    band = np.radians(0.5)
+    if region == "tilt" and g.top.tilt_limit is None:
+        zc = _platform_axis(sample_top_workspace(robot, 2000, rng))
+        tilt_max, band = float(np.arccos(zc[:, 2]).max()), np.radians(5.0)
     floor = 0.0
     if region == "low":
         floor = max(0.0, sample_top_workspace(robot, 2000, rng)[:, 0].min() - 10.0)
@@ -172,7 +184,7 @@ def sample_top_workspace(robot, n, rng, region="uniform"):
         hi = floor + 60.0 if region == "low" else top_max
         qz = rng.uniform(floor, hi, m)
         if region == "tilt":
-            tilt = tilt_max - rng.uniform(0.0, np.radians(0.5), m)
+            tilt = tilt_max - rng.uniform(0.0, band, m)
         else:
             tilt = tilt_max * np.sqrt(rng.uniform(0.0, 1.0, m))
         az = rng.uniform(-np.pi, np.pi, m)
