@@ -31,8 +31,10 @@ from kinegen.robot import Robot
 
 FOLDER = paths.GENERATED / "paper_table1" / "c"
 TRACKING = np.array([0.5, 0.5, 0.005, 0.5, 0.005, 0.005])  # one 1 kHz tick, mm and rad
-# The budgets of issue 14 (Cortex-M4F, float), instructions worst case.
-GOALS = {"ik": 2_000, "fk_nearest": 10_000}
+# The budgets of issue 14 (Cortex-M4F, float), instructions worst case (and worst/mean
+# <= 3 for each).
+GOALS = {"ik": 2_000, "fk": 60_000, "fk_nearest": 10_000}
+RATIO_GOAL = 3.0
 
 
 def rows(kin, n, n_random, seed=14):
@@ -92,9 +94,21 @@ def main():
                 )
             if which == "m4":
                 for name, goal in GOALS.items():
-                    worst = int(out[name].instructions.max())
-                    verdict = "met" if worst <= goal else "NOT met"
-                    print(f"goal {name} <= {goal:,} worst: {worst:,} ({verdict})")
+                    ins = out[name].instructions
+                    worst, ratio = int(ins.max()), ins.max() / ins.mean()
+                    verdict = "met" if worst <= goal and ratio <= RATIO_GOAL else "NOT met"
+                    print(
+                        f"goal {name} <= {goal:,} worst, worst/mean <= {RATIO_GOAL:g}: "
+                        f"{worst:,}, {ratio:.2f} ({verdict})"
+                    )
+                # Tracking: the fast path answers alone where its certificate holds.
+                ws = out["fk_nearest"].instructions[:n_ws]
+                p = np.percentile(ws, [50, 90, 99])
+                fast = float(np.mean(ws <= GOALS["fk_nearest"]))
+                print(
+                    f"fk_nearest over the tracking rows: median {p[0]:,.0f}, p90 {p[1]:,.0f}, "
+                    f"p99 {p[2]:,.0f}; {fast:.1%} within {GOALS['fk_nearest']:,}"
+                )
     if args.write:
         write_counts(Robot.default().geometry.sha256, n_ws, len(data["pose"]) - n_ws, measured)
 

@@ -42,7 +42,7 @@ extern "C" {
 /* Status codes (kinegen.status): the same numbers in every backend. */
 enum paper_table1_status {
     PAPER_TABLE1_OK = 0, /* success */
-    PAPER_TABLE1_BAD_INPUT = 1, /* an input is NaN or Inf */
+    PAPER_TABLE1_BAD_INPUT = 1, /* an input is NaN or Inf (or, in the IK, a pose angle beyond 64 rad) */
     PAPER_TABLE1_UNREACHABLE = 2, /* a leg cannot close its loop (the pose or actuator set is out of reach) */
     PAPER_TABLE1_JOINT_LIMIT = 3, /* a stroke, active-angle, S-joint cone or tilt limit is exceeded */
     PAPER_TABLE1_SINGULAR = 4, /* a Jacobian is singular (or an elimination degenerates) */
@@ -84,7 +84,7 @@ typedef struct paper_table1_fail {
 /* ---------------------------------------------------------------- bottom module */
 
 /* Slider displacements d (3) [mm] of a bottom pose (p_x, p_y, phi).
- * Fails: BAD_INPUT, UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
+ * Fails: BAD_INPUT (also |phi| > 64 rad), UNREACHABLE (leg, RAIL_REACH), JOINT_LIMIT (leg, STROKE),
  * WRONG_MODE (the pose lies beyond det A = 0 or a joint crosses a rail: docs/conventions.md rules 2-3).
  * Operations:
  *     bottom_ik_terms (1): add/sub 8, mul 2, div 0, sqrt 0, pow 2 (as mul), trig 2 (sin 1, cos 1)
@@ -134,7 +134,7 @@ int paper_table1_bottom_fk_nearest(const kg_real d[3], const kg_real previous[3]
 /* ---------------------------------------------------------------- top module */
 
 /* Active angles theta_i1 (3) [rad] of a top pose (q_z, psi_x, psi_y): closed form.
- * Fails: BAD_INPUT, UNREACHABLE (leg, LEG_REACH), JOINT_LIMIT (leg, ACTIVE_ANGLE;
+ * Fails: BAD_INPUT (also |psi_x| or |psi_y| > 64 rad), UNREACHABLE (leg, LEG_REACH), JOINT_LIMIT (leg, ACTIVE_ANGLE;
  * 0, TILT; leg, CONE), UNREACHABLE (q_z <= 0, or an S joint below its knee),
  * WRONG_MODE (det dD/dtheta_i2 has left its home sign: docs/conventions.md top rule 4).
  * Operations:
@@ -301,34 +301,40 @@ int paper_table1_real_size(void);
  * 8749 workspace rows (mean, worst) and 1186 adversarial ones (all):
  *                          Cortex-M4F float            Cortex-M7 double
  *   function              mean   worst  +hostile      mean   worst  +hostile
- *   bottom_ik               332      424    4,364       360      444    2,048
+ *   bottom_ik               338      428      428       366      448      448
  *   bottom_fk_all         7,151   12,952   12,952     5,491    9,812    9,812
  *   bottom_fk             7,438   13,436   13,436     5,802   10,328   10,328
  *   bottom_fk_nearest     3,526   15,696   15,696     2,531   11,484   11,484
- *   top_ik                1,399    1,444    5,452     1,524    1,564    3,228
- *   top_ik_full           1,386    1,428    5,436     1,507    1,544    3,208
+ *   top_ik                1,403    1,448    1,448     1,536    1,576    1,576
+ *   top_ik_full           1,390    1,432    1,432     1,516    1,556    1,556
  *   top_fk_joints         9,815  194,408  417,248    10,780  134,792  464,180
- *   top_fk_all          205,014  410,920  410,920   222,960  477,352  477,352
- *   top_fk              202,333  409,176  409,176   219,882  475,332  475,332
- *   top_fk_nearest      163,556  419,936  419,936   144,307  482,716  482,716
- *   top_fk6             163,542  419,920  419,920   144,288  482,700  482,700
+ *   top_fk_all          129,383  277,448  277,448   222,960  477,352  477,352
+ *   top_fk              126,702  275,700  275,700   219,882  475,332  475,332
+ *   top_fk_nearest       89,486  285,980  285,980   108,758  482,724  482,724
+ *   top_fk6              89,472  285,968  285,968   108,740  482,704  482,704
  *   parasitic               301      324    4,272       356      380    2,044
- *   ik                    1,724    1,876    5,740     1,915    2,032    3,568
- *   fk                  202,247  416,340  416,340   224,122  480,764  480,764
- *   fk_nearest          163,213  422,336  422,336   146,445  484,472  484,472
+ *   ik                    1,733    1,884    1,884     1,931    2,048    2,048
+ *   fk                  129,638  283,796  283,796   224,122  480,764  480,764
+ *   fk_nearest           91,655  290,224  290,224   111,147  484,476  484,476
  *   transform               570      676    4,544       634      732    2,336
  *   needle_tip              431      536    4,404       467      564    2,172
  *   jacobian              5,251    5,696   17,176     5,428    5,840   10,548
  *   singularity           1,520    1,864    9,472     1,609    1,928    5,028
  * What bounds the worst case: every loop has a fixed cap. The top FK (top_fk_all and
- * every top or whole-robot FK): 9 Sylvester determinants, the root cascade's bounded
- * steps, at most 4 Newton polishes of at most 24 iterations per real root (two per
- * root in practice). top_fk_joints: at most 10 Newton iterations from a seed
+ * every top or whole-robot FK): double, 9 Sylvester determinants, the root cascade's
+ * bounded steps, at most 4 Newton polishes of at most 24 iterations per real root (two
+ * per root in practice); float, the 128-point theta_22 scan (at most 32 starts, each
+ * with at most 6 refinement or 8 fold steps) and at most 4 polishes of at most 16
+ * iterations per start. The tail is the global solve itself: fk_nearest answers from
+ * its tracking certificate alone in about half the target sample's rows (previous one
+ * fast tick away), else it costs what fk costs. top_fk_joints: at most 10 Newton iterations from a seed
  * (NEWTON_SEEDED_MAX_ITER), at most 500 without one (50 from the estimate, 8 x 50
  * along the continuation, 50 from its end); the bottom FK's root finder and polish run bounded step counts;
  * Newton's sin/cos of a wild iterate (beyond 64 rad) are taken of the wrapped angle.
  * "+hostile": the worst with the adversarial rows; an input angle beyond about 200 rad
- * costs libm's exact argument reduction (some 4,000 instructions per sin/cos, M4F).
+ * costs libm's exact argument reduction (some 4,000 instructions per sin/cos, M4F):
+ * the IK refuses pose angles beyond 64 rad (BAD_INPUT) before any trig, the pose-only
+ * functions (transform, needle_tip, parasitic, jacobian, singularity) still pay it.
  */
 
 /* Operation counts of every derived kernel (straight-line code; integer powers as

@@ -33,7 +33,8 @@ def bottom_ik(kin, pose):
     """Slider displacements d (..., 3) of bottom poses (p_x, p_y, phi) (..., 3)."""
     pose = rows(pose, "pose", 3, "bottom_ik")
     status, leg, limit = new_status(pose.shape[:-1])
-    flag(status, leg, limit, ~numpy.isfinite(pose).all(-1), BAD_INPUT)
+    bad = ~numpy.isfinite(pose).all(-1) | ~(numpy.abs(pose[..., 2]) <= kin.POSE_ANGLE_MAX)
+    flag(status, leg, limit, bad, BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, 0.0)
     proj, disc = kin.bottom_ik_terms(safe)
     flag_legs(status, leg, limit, disc < 0.0, UNREACHABLE, LIMIT_RAIL_REACH)
@@ -50,7 +51,9 @@ def top_ik_full(kin, pose):
     """Active and passive angles (..., 6) = theta_i1, theta_i2 of top poses (q_z, psi_x, psi_y)."""
     pose = rows(pose, "pose", 3, "top_ik_full")
     status, leg, limit = new_status(pose.shape[:-1])
-    flag(status, leg, limit, ~numpy.isfinite(pose).all(-1), BAD_INPUT)
+    angles = numpy.abs(pose[..., 1:]) <= kin.POSE_ANGLE_MAX
+    bad = ~numpy.isfinite(pose).all(-1) | ~angles.all(-1)
+    flag(status, leg, limit, bad, BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, kin.HOME_POSE[3:])
     # One kernel for the closed form and every limit and mode term of its solution (as
     # the C backend); rows with |k| > 1 get NaN there and are flagged first.

@@ -13,7 +13,7 @@
  * - float: where the modes crowd together (several theta_22 within 0.01 rad, common
  *   in the workspace) |P| there is 1e-10 of its size on the unit circle, below float's
  *   rounding in any global representation of P, and its roots are lost. The float
- *   build scans theta_22 instead: on a 96-point grid, each of the four back-
+ *   build scans theta_22 instead: on a 128-point grid, each of the four back-
  *   substituted branches (theta_12, theta_32 from the bilinear forms D_12, D_23)
  *   gives the signed D_13, evaluated directly from the geometry (rounding relative to
  *   its own terms). Its sign changes, the vertices of its local minima (near-double
@@ -272,89 +272,252 @@ static void KG_TG(back_substitute)(kg_real c2, kg_real s2, const kg_real M12[9],
 
 #ifdef KG_USE_FLOAT
 #define KG_TG_SCAN 128 /* theta_22 grid points (spacing 0.049 rad) */
-#define KG_TG_SCAN_COS KG_C(0.99879545620517241) /* cos, sin(2 pi / 128) */
-#define KG_TG_SCAN_SIN KG_C(0.049067674327418015)
 #define KG_TG_FOLD_STEPS 8 /* bisections locating where a branch ends */
 #define KG_TG_REFINE_STEPS 6
 #define KG_TG_REFINE_TOL KG_C(1e-4) /* rad: a bracket this narrow is start enough */
 
-/* One scan point theta_22 (cos c2, sin s2): the signed D_13 of the four branches
- * (theta_12 branch a, theta_32 branch b) at h[2 a + b]; *ok1, *ok3: whether D_12 = 0
- * and D_23 = 0 have real solutions theta_12, theta_32 there (h only where both). */
-static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const kg_real M13[9],
-                            const kg_real M23[9], kg_real h[4], int *ok1, int *ok3)
+/* (cos, sin)(2 pi j / 128), j = 0..127: the scan's grid, exact to the last bit (a rotation
+ * recurrence drifts by ~1e-5 over the circle in float, and the starts inherit it). */
+static const kg_real KG_TG(grid)[KG_TG_SCAN][2] = {
+    {KG_C(1.0), KG_C(0.0)},
+    {KG_C(0.9987954562051724), KG_C(0.049067674327418015)},
+    {KG_C(0.9951847266721969), KG_C(0.0980171403295606)},
+    {KG_C(0.989176509964781), KG_C(0.14673047445536175)},
+    {KG_C(0.9807852804032304), KG_C(0.19509032201612825)},
+    {KG_C(0.970031253194544), KG_C(0.24298017990326387)},
+    {KG_C(0.9569403357322088), KG_C(0.29028467725446233)},
+    {KG_C(0.9415440651830208), KG_C(0.33688985339222005)},
+    {KG_C(0.9238795325112867), KG_C(0.3826834323650898)},
+    {KG_C(0.9039892931234433), KG_C(0.4275550934302821)},
+    {KG_C(0.881921264348355), KG_C(0.47139673682599764)},
+    {KG_C(0.8577286100002721), KG_C(0.5141027441932217)},
+    {KG_C(0.8314696123025452), KG_C(0.5555702330196022)},
+    {KG_C(0.8032075314806449), KG_C(0.5956993044924334)},
+    {KG_C(0.773010453362737), KG_C(0.6343932841636455)},
+    {KG_C(0.7409511253549591), KG_C(0.6715589548470183)},
+    {KG_C(0.7071067811865476), KG_C(0.7071067811865475)},
+    {KG_C(0.6715589548470183), KG_C(0.7409511253549591)},
+    {KG_C(0.6343932841636455), KG_C(0.773010453362737)},
+    {KG_C(0.5956993044924335), KG_C(0.8032075314806448)},
+    {KG_C(0.5555702330196023), KG_C(0.8314696123025452)},
+    {KG_C(0.5141027441932217), KG_C(0.8577286100002721)},
+    {KG_C(0.4713967368259978), KG_C(0.8819212643483549)},
+    {KG_C(0.4275550934302822), KG_C(0.9039892931234433)},
+    {KG_C(0.38268343236508984), KG_C(0.9238795325112867)},
+    {KG_C(0.33688985339222005), KG_C(0.9415440651830208)},
+    {KG_C(0.29028467725446233), KG_C(0.9569403357322089)},
+    {KG_C(0.24298017990326398), KG_C(0.970031253194544)},
+    {KG_C(0.19509032201612833), KG_C(0.9807852804032304)},
+    {KG_C(0.14673047445536175), KG_C(0.989176509964781)},
+    {KG_C(0.09801714032956077), KG_C(0.9951847266721968)},
+    {KG_C(0.049067674327418126), KG_C(0.9987954562051724)},
+    {KG_C(0.0), KG_C(1.0)},
+    {KG_C(-0.04906767432741801), KG_C(0.9987954562051724)},
+    {KG_C(-0.09801714032956065), KG_C(0.9951847266721969)},
+    {KG_C(-0.14673047445536164), KG_C(0.989176509964781)},
+    {KG_C(-0.1950903220161282), KG_C(0.9807852804032304)},
+    {KG_C(-0.24298017990326387), KG_C(0.970031253194544)},
+    {KG_C(-0.29028467725446216), KG_C(0.9569403357322089)},
+    {KG_C(-0.33688985339221994), KG_C(0.9415440651830208)},
+    {KG_C(-0.3826834323650897), KG_C(0.9238795325112867)},
+    {KG_C(-0.42755509343028186), KG_C(0.9039892931234434)},
+    {KG_C(-0.4713967368259977), KG_C(0.881921264348355)},
+    {KG_C(-0.5141027441932217), KG_C(0.8577286100002721)},
+    {KG_C(-0.555570233019602), KG_C(0.8314696123025455)},
+    {KG_C(-0.5956993044924334), KG_C(0.8032075314806449)},
+    {KG_C(-0.6343932841636454), KG_C(0.7730104533627371)},
+    {KG_C(-0.6715589548470184), KG_C(0.740951125354959)},
+    {KG_C(-0.7071067811865475), KG_C(0.7071067811865476)},
+    {KG_C(-0.7409511253549589), KG_C(0.6715589548470186)},
+    {KG_C(-0.773010453362737), KG_C(0.6343932841636455)},
+    {KG_C(-0.8032075314806448), KG_C(0.5956993044924335)},
+    {KG_C(-0.8314696123025453), KG_C(0.5555702330196022)},
+    {KG_C(-0.857728610000272), KG_C(0.5141027441932218)},
+    {KG_C(-0.8819212643483549), KG_C(0.47139673682599786)},
+    {KG_C(-0.9039892931234433), KG_C(0.42755509343028203)},
+    {KG_C(-0.9238795325112867), KG_C(0.3826834323650899)},
+    {KG_C(-0.9415440651830207), KG_C(0.33688985339222033)},
+    {KG_C(-0.9569403357322088), KG_C(0.2902846772544624)},
+    {KG_C(-0.970031253194544), KG_C(0.24298017990326407)},
+    {KG_C(-0.9807852804032304), KG_C(0.1950903220161286)},
+    {KG_C(-0.989176509964781), KG_C(0.1467304744553618)},
+    {KG_C(-0.9951847266721968), KG_C(0.09801714032956083)},
+    {KG_C(-0.9987954562051724), KG_C(0.049067674327417966)},
+    {KG_C(-1.0), KG_C(0.0)},
+    {KG_C(-0.9987954562051724), KG_C(-0.049067674327417724)},
+    {KG_C(-0.9951847266721969), KG_C(-0.09801714032956059)},
+    {KG_C(-0.989176509964781), KG_C(-0.14673047445536158)},
+    {KG_C(-0.9807852804032304), KG_C(-0.19509032201612836)},
+    {KG_C(-0.970031253194544), KG_C(-0.24298017990326382)},
+    {KG_C(-0.9569403357322089), KG_C(-0.2902846772544621)},
+    {KG_C(-0.9415440651830208), KG_C(-0.3368898533922201)},
+    {KG_C(-0.9238795325112868), KG_C(-0.38268343236508967)},
+    {KG_C(-0.9039892931234434), KG_C(-0.4275550934302818)},
+    {KG_C(-0.881921264348355), KG_C(-0.47139673682599764)},
+    {KG_C(-0.8577286100002721), KG_C(-0.5141027441932216)},
+    {KG_C(-0.8314696123025455), KG_C(-0.555570233019602)},
+    {KG_C(-0.8032075314806449), KG_C(-0.5956993044924332)},
+    {KG_C(-0.7730104533627371), KG_C(-0.6343932841636453)},
+    {KG_C(-0.7409511253549591), KG_C(-0.6715589548470184)},
+    {KG_C(-0.7071067811865477), KG_C(-0.7071067811865475)},
+    {KG_C(-0.6715589548470187), KG_C(-0.7409511253549589)},
+    {KG_C(-0.6343932841636459), KG_C(-0.7730104533627367)},
+    {KG_C(-0.5956993044924331), KG_C(-0.803207531480645)},
+    {KG_C(-0.5555702330196022), KG_C(-0.8314696123025452)},
+    {KG_C(-0.5141027441932218), KG_C(-0.857728610000272)},
+    {KG_C(-0.47139673682599786), KG_C(-0.8819212643483549)},
+    {KG_C(-0.4275550934302825), KG_C(-0.9039892931234431)},
+    {KG_C(-0.38268343236509034), KG_C(-0.9238795325112865)},
+    {KG_C(-0.33688985339221994), KG_C(-0.9415440651830208)},
+    {KG_C(-0.29028467725446244), KG_C(-0.9569403357322088)},
+    {KG_C(-0.24298017990326412), KG_C(-0.970031253194544)},
+    {KG_C(-0.19509032201612866), KG_C(-0.9807852804032303)},
+    {KG_C(-0.1467304744553623), KG_C(-0.9891765099647809)},
+    {KG_C(-0.09801714032956045), KG_C(-0.9951847266721969)},
+    {KG_C(-0.04906767432741803), KG_C(-0.9987954562051724)},
+    {KG_C(0.0), KG_C(-1.0)},
+    {KG_C(0.04906767432741766), KG_C(-0.9987954562051724)},
+    {KG_C(0.09801714032956009), KG_C(-0.9951847266721969)},
+    {KG_C(0.14673047445536194), KG_C(-0.9891765099647809)},
+    {KG_C(0.1950903220161283), KG_C(-0.9807852804032304)},
+    {KG_C(0.24298017990326376), KG_C(-0.970031253194544)},
+    {KG_C(0.29028467725446205), KG_C(-0.9569403357322089)},
+    {KG_C(0.3368898533922196), KG_C(-0.9415440651830209)},
+    {KG_C(0.38268343236509), KG_C(-0.9238795325112866)},
+    {KG_C(0.42755509343028214), KG_C(-0.9039892931234433)},
+    {KG_C(0.4713967368259976), KG_C(-0.881921264348355)},
+    {KG_C(0.5141027441932216), KG_C(-0.8577286100002722)},
+    {KG_C(0.5555702330196018), KG_C(-0.8314696123025455)},
+    {KG_C(0.5956993044924329), KG_C(-0.8032075314806453)},
+    {KG_C(0.6343932841636456), KG_C(-0.7730104533627369)},
+    {KG_C(0.6715589548470183), KG_C(-0.7409511253549591)},
+    {KG_C(0.7071067811865474), KG_C(-0.7071067811865477)},
+    {KG_C(0.7409511253549589), KG_C(-0.6715589548470187)},
+    {KG_C(0.7730104533627367), KG_C(-0.6343932841636459)},
+    {KG_C(0.803207531480645), KG_C(-0.5956993044924332)},
+    {KG_C(0.8314696123025452), KG_C(-0.5555702330196022)},
+    {KG_C(0.857728610000272), KG_C(-0.5141027441932219)},
+    {KG_C(0.8819212643483548), KG_C(-0.4713967368259979)},
+    {KG_C(0.9039892931234431), KG_C(-0.42755509343028253)},
+    {KG_C(0.9238795325112865), KG_C(-0.3826834323650904)},
+    {KG_C(0.9415440651830208), KG_C(-0.33688985339222)},
+    {KG_C(0.9569403357322088), KG_C(-0.2902846772544625)},
+    {KG_C(0.970031253194544), KG_C(-0.24298017990326418)},
+    {KG_C(0.9807852804032303), KG_C(-0.19509032201612872)},
+    {KG_C(0.9891765099647809), KG_C(-0.1467304744553624)},
+    {KG_C(0.9951847266721969), KG_C(-0.0980171403295605)},
+    {KG_C(0.9987954562051724), KG_C(-0.04906767432741809)},
+};
+
+/* The scan's starts: theta_22 and its (cos, sin). */
+typedef struct KG_TG(starts) {
+    kg_real phi[KG_TG_MAX_CANDIDATES];
+    kg_real cs[KG_TG_MAX_CANDIDATES][2];
+    int n, overflow;
+} KG_TG(starts);
+
+/* A grid point theta_22 = x with its cos and sin: the scan's points between grid
+ * points take their trig from the nearest one by the angle sum (a libm sinf/cosf call
+ * costs 100-300 instructions on a Cortex-M4F, this about 20). */
+typedef struct KG_TG(base) {
+    kg_real x, c, s;
+} KG_TG(base);
+
+/* cos, sin of x: the angle sum from b with the Taylor series of the difference where
+ * |x - b->x| <= 0.1 (truncation below 3e-17; the scan's points lie within two grid
+ * steps, 0.098 rad), libm elsewhere. */
+static void KG_TG(trig_near)(const KG_TG(base) *b, kg_real x, kg_real *c, kg_real *s)
 {
-    const kg_real v2[3] = {KG_C(1.0), c2, s2};
-    kg_real row[3], col[3], v1[2][3], v3[2][3], lin[2][3];
-    int i, a, b, side;
-    for (i = 0; i < 3; ++i) {
-        row[i] = v2[0] * M23[i] + v2[1] * M23[3 + i] + v2[2] * M23[6 + i];
-        col[i] = M12[3 * i] * v2[0] + M12[3 * i + 1] * v2[1] + M12[3 * i + 2] * v2[2];
-    }
-    lin[0][0] = col[1]; /* a cos + b sin + c = 0 of theta_12 (side 0), theta_32 (side 1) */
-    lin[0][1] = col[2];
-    lin[0][2] = col[0];
-    lin[1][0] = row[1];
-    lin[1][1] = row[2];
-    lin[1][2] = row[0];
-    for (side = 0; side < 2; ++side) {
-        const kg_real la = lin[side][0], lb = lin[side][1];
-        const kg_real hh = KG_SQRT(la * la + lb * lb);
-        const kg_real inv = hh > KG_C(0.0) ? KG_C(1.0) / hh : KG_C(0.0);
-        const kg_real arg = -lin[side][2] * inv, cb = la * inv, sb = lb * inv;
-        const int ok = hh > KG_C(0.0) && KG_FABS(arg) <= KG_C(1.0);
-        const kg_real sh = ok ? KG_SQRT(KG_C(1.0) - arg * arg) : KG_C(0.0);
-        kg_real (*v)[3] = side == 0 ? v1 : v3;
-        for (a = 0; a < 2; ++a) { /* base - half, base + half (as linear_roots) */
-            const kg_real sgn = a == 0 ? KG_C(-1.0) : KG_C(1.0);
-            v[a][0] = KG_C(1.0);
-            v[a][1] = cb * arg - sgn * sb * sh;
-            v[a][2] = sb * arg + sgn * cb * sh;
-        }
-        if (side == 0) {
-            *ok1 = ok;
-        } else {
-            *ok3 = ok;
-        }
-    }
-    for (a = 0; a < 2; ++a) {
-        for (b = 0; b < 2; ++b) {
-            kg_real s = KG_C(0.0);
-            int j;
-            for (i = 0; i < 3; ++i) {
-                for (j = 0; j < 3; ++j) {
-                    s += v1[a][i] * M13[3 * i + j] * v3[b][j];
-                }
-            }
-            h[2 * a + b] = s;
-        }
+    const kg_real d = x - b->x;
+    if (KG_FABS(d) <= KG_C(0.1)) {
+        const kg_real u = d * d;
+        const kg_real sd = d + d * u * (KG_C(-1.6666666666666666e-01) +
+                                        u * (KG_C(8.3333333333333332e-03) +
+                                             u * (KG_C(-1.9841269841269841e-04) +
+                                                  u * KG_C(2.7557319223985893e-06))));
+        const kg_real cd = KG_C(1.0) + u * (KG_C(-0.5) +
+                                            u * (KG_C(4.1666666666666664e-02) +
+                                                 u * (KG_C(-1.3888888888888889e-03) +
+                                                      u * (KG_C(2.4801587301587302e-05) -
+                                                           u * KG_C(2.7557319223985888e-07)))));
+        *c = b->c * cd - b->s * sd;
+        *s = b->s * cd + b->c * sd;
+    } else {
+        *c = KG_COS(x);
+        *s = KG_SIN(x);
     }
 }
 
-/* Add a start theta_22 = phi (with cos, sin) unless the list is full. */
-static void KG_TG(add)(kg_real phi, kg_real c, kg_real s, kg_real out[KG_TG_MAX_CANDIDATES],
-                       kg_real cs[KG_TG_MAX_CANDIDATES][2], int *n, int *overflow)
+/* Both unit vectors (cos, sin) of theta with a cos(theta) + b sin(theta) + c = 0
+ * (base -/+ half, as linear_roots) at v[0..1], v[2..3]; returns whether they are real. */
+static int KG_TG(branch_pair)(kg_real a, kg_real b, kg_real c, kg_real v[4])
 {
-    if (*n >= KG_TG_MAX_CANDIDATES) {
-        *overflow = 1;
+    const kg_real hh = KG_SQRT(a * a + b * b);
+    const kg_real inv = hh > KG_C(0.0) ? KG_C(1.0) / hh : KG_C(0.0);
+    const kg_real arg = -c * inv, cb = a * inv, sb = b * inv;
+    const int ok = hh > KG_C(0.0) && KG_FABS(arg) <= KG_C(1.0);
+    const kg_real sh = ok ? KG_SQRT(KG_C(1.0) - arg * arg) : KG_C(0.0);
+    const kg_real ca = cb * arg, sa = sb * arg, cs = cb * sh, ss = sb * sh;
+    v[0] = ca + ss; /* base - half */
+    v[1] = sa - cs;
+    v[2] = ca - ss; /* base + half */
+    v[3] = sa + cs;
+    return ok;
+}
+
+/* One scan point theta_22 (cos c2, sin s2): the signed D_13 of the four branches
+ * (theta_12 branch a, theta_32 branch b) at h[2 a + b]; *ok1, *ok3: whether D_12 = 0
+ * and D_23 = 0 have real solutions theta_12, theta_32 there (h only where both).
+ * Written out (no loops): the scan's inner loop, 130 calls and more per solve. */
+static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const kg_real M13[9],
+                            const kg_real M23[9], kg_real h[4], int *ok1, int *ok3)
+{
+    kg_real v1[4], v3[4];
+    /* theta_12 from (M12 v2) . v1 = 0, theta_32 from (v2^T M23) v3 = 0 (v = (1, c, s)) */
+    *ok1 = KG_TG(branch_pair)(M12[3] + M12[4] * c2 + M12[5] * s2,
+                              M12[6] + M12[7] * c2 + M12[8] * s2,
+                              M12[0] + M12[1] * c2 + M12[2] * s2, v1);
+    *ok3 = KG_TG(branch_pair)(M23[1] + c2 * M23[4] + s2 * M23[7],
+                              M23[2] + c2 * M23[5] + s2 * M23[8],
+                              M23[0] + c2 * M23[3] + s2 * M23[6], v3);
+    {
+        /* w_b = M13 v3[b]; D_13 of pair (a, b) = v1[a] . w_b */
+        const kg_real w00 = M13[0] + M13[1] * v3[0] + M13[2] * v3[1];
+        const kg_real w01 = M13[3] + M13[4] * v3[0] + M13[5] * v3[1];
+        const kg_real w02 = M13[6] + M13[7] * v3[0] + M13[8] * v3[1];
+        const kg_real w10 = M13[0] + M13[1] * v3[2] + M13[2] * v3[3];
+        const kg_real w11 = M13[3] + M13[4] * v3[2] + M13[5] * v3[3];
+        const kg_real w12 = M13[6] + M13[7] * v3[2] + M13[8] * v3[3];
+        h[0] = w00 + v1[0] * w01 + v1[1] * w02;
+        h[1] = w10 + v1[0] * w11 + v1[1] * w12;
+        h[2] = w00 + v1[2] * w01 + v1[3] * w02;
+        h[3] = w10 + v1[2] * w11 + v1[3] * w12;
+    }
+}
+
+/* Add a start theta_22 = phi (cos, sin from the grid point b) unless the list is full. */
+static void KG_TG(add)(KG_TG(starts) *st, kg_real phi, const KG_TG(base) *b)
+{
+    if (st->n >= KG_TG_MAX_CANDIDATES) {
+        st->overflow = 1;
         return;
     }
-    out[*n] = phi;
-    cs[*n][0] = c;
-    cs[*n][1] = s;
-    *n += 1;
+    st->phi[st->n] = phi;
+    KG_TG(trig_near)(b, phi, &st->cs[st->n][0], &st->cs[st->n][1]);
+    st->n += 1;
 }
 
 /* Where between lo (both branches real) and hi (one not) a branch ends: bisection. */
 static kg_real KG_TG(fold)(kg_real lo, kg_real hi, const kg_real M12[9], const kg_real M13[9],
-                           const kg_real M23[9])
+                           const kg_real M23[9], const KG_TG(base) *b)
 {
     int it;
     for (it = 0; it < KG_TG_FOLD_STEPS; ++it) {
         const kg_real mid = KG_C(0.5) * (lo + hi);
-        kg_real h[4];
+        kg_real h[4], cm, sm;
         int ok1, ok3;
-        KG_TG(branches)(KG_COS(mid), KG_SIN(mid), M12, M13, M23, h, &ok1, &ok3);
+        KG_TG(trig_near)(b, mid, &cm, &sm);
+        KG_TG(branches)(cm, sm, M12, M13, M23, h, &ok1, &ok3);
         if (ok1 && ok3) {
             lo = mid;
         } else {
@@ -369,14 +532,16 @@ static kg_real KG_TG(fold)(kg_real lo, kg_real hi, const kg_real M12[9], const k
  * for Newton needs no more; the linear interpolant alone can land nearer a
  * neighbouring mode where two zeros share a grid cell). */
 static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real h1,
-                             const kg_real M12[9], const kg_real M13[9], const kg_real M23[9])
+                             const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                             const KG_TG(base) *b)
 {
     kg_real x = x0 + (x1 - x0) * h0 / (h0 - h1);
     int it, side = 0;
     for (it = 0; it < KG_TG_REFINE_STEPS && KG_FABS(x1 - x0) > KG_TG_REFINE_TOL; ++it) {
-        kg_real h[4];
+        kg_real h[4], cx, sx;
         int ok1, ok3;
-        KG_TG(branches)(KG_COS(x), KG_SIN(x), M12, M13, M23, h, &ok1, &ok3);
+        KG_TG(trig_near)(b, x, &cx, &sx);
+        KG_TG(branches)(cx, sx, M12, M13, M23, h, &ok1, &ok3);
         if (!(ok1 && ok3) || h[k] == KG_C(0.0)) {
             break;
         }
@@ -405,8 +570,7 @@ static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real 
  * hide between (a near-double root, as a complex pair within KG_TOP_TOUCH_TOL rad
  * would be): its vertex is a start, and both its crossings where it crosses. */
 static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real x2, kg_real b,
-                          kg_real out[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
-                          int *n, int *overflow)
+                          const KG_TG(base) *g, KG_TG(starts) *st)
 {
     const kg_real d0 = (m - a) / (x1 - x0), d1 = (b - m) / (x2 - x1);
     const kg_real c2 = (d1 - d0) / (x2 - x0); /* p(x) = m + d (x - x1) + c2 (x - x1)^2 */
@@ -427,24 +591,26 @@ static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real 
          * (its crossings, or a third of the spacing), for two zeros it may not show. */
         const kg_real w0 = KG_SQRT(KG_FABS(vtx / c2)), w1 = (x2 - x0) / KG_C(6.0);
         const kg_real w = w0 > w1 ? w0 : w1;
-        KG_TG(add)(x, KG_COS(x), KG_SIN(x), out, cs, n, overflow);
-        KG_TG(add)(x - w, KG_COS(x - w), KG_SIN(x - w), out, cs, n, overflow);
-        KG_TG(add)(x + w, KG_COS(x + w), KG_SIN(x + w), out, cs, n, overflow);
+        KG_TG(add)(st, x, g);
+        KG_TG(add)(st, x - w, g);
+        KG_TG(add)(st, x + w, g);
     }
 }
 
-/* Starts theta_22 for the float build: see the file's comment. Returns the count;
- * *overflow is set when more than KG_TG_MAX_CANDIDATES were found. */
-static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
-                       kg_real phi[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
-                       int *overflow)
+/* Starts theta_22 for the float build (see the file's comment) into st; st->overflow
+ * is set when more than KG_TG_MAX_CANDIDATES were found. */
+static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                        KG_TG(starts) *st)
 {
     const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real h[3][4] = {{KG_C(0.0)}}, c = KG_C(1.0), s = KG_C(0.0); /* h[2]: this point */
-    int ok[3] = {0, 0, 0}, j, k, n = 0;
-    *overflow = 0;
+    kg_real h[3][4] = {{KG_C(0.0)}}; /* h[2]: this point */
+    int ok[3] = {0, 0, 0}, j, k;
+    st->n = 0;
+    st->overflow = 0;
     for (j = 0; j <= KG_TG_SCAN + 1; ++j) { /* two more: the grid closes the circle */
         const kg_real th = step * (kg_real)j, prev = th - step;
+        const kg_real *cs = KG_TG(grid)[j % KG_TG_SCAN], *cs_next = KG_TG(grid)[(j + 1) % KG_TG_SCAN];
+        const KG_TG(base) g = {th, cs[0], cs[1]}; /* the trig of every start near th */
         int ok1, ok3;
         for (k = 0; k < 4; ++k) {
             h[0][k] = h[1][k];
@@ -452,33 +618,29 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
         }
         ok[0] = ok[1];
         ok[1] = ok[2];
-        KG_TG(branches)(c, s, M12, M13, M23, h[2], &ok1, &ok3);
+        KG_TG(branches)(cs[0], cs[1], M12, M13, M23, h[2], &ok1, &ok3);
         ok[2] = ok1 && ok3;
-        {
-            const kg_real cn = c * KG_TG_SCAN_COS - s * KG_TG_SCAN_SIN;
-            s = s * KG_TG_SCAN_COS + c * KG_TG_SCAN_SIN;
-            c = cn;
-        }
         if (j == 0) {
             continue;
         }
         if (ok[1] != ok[2] && j <= KG_TG_SCAN) {
             /* A branch ends in between: start at its end, and treat [end, valid point]
              * as a cell (its sign changes are modes close to the fold). */
-            const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23)
-                                    : KG_TG(fold)(th, prev, M12, M13, M23);
-            const kg_real cf = KG_COS(f), sf = KG_SIN(f), other = ok[1] ? prev : th;
+            const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23, &g)
+                                    : KG_TG(fold)(th, prev, M12, M13, M23, &g);
+            const kg_real other = ok[1] ? prev : th;
             const kg_real *hv = ok[1] ? h[1] : h[2];
-            kg_real hf[4];
+            kg_real hf[4], cf, sf;
             int f1, f3;
             kg_real hi[4], inner;
             int i1 = 0, i3 = 0;
-            KG_TG(add)(f, cf, sf, phi, cs, &n, overflow);
+            KG_TG(trig_near)(&g, f, &cf, &sf);
+            KG_TG(add)(st, f, &g);
             KG_TG(branches)(cf, sf, M12, M13, M23, hf, &f1, &f3);
             for (k = 0; k < 4; ++k) {
                 if ((hf[k] < KG_C(0.0)) != (hv[k] < KG_C(0.0))) {
-                    const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23);
-                    KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+                    const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23, &g);
+                    KG_TG(add)(st, x, &g);
                 }
             }
             /* The valid point's minimum test with the fold as its outer neighbour: the
@@ -490,13 +652,13 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
                 }
                 i1 = i3 = 1;
             } else if (ok[2]) {
-                KG_TG(branches)(KG_COS(inner), KG_SIN(inner), M12, M13, M23, hi, &i1, &i3);
+                KG_TG(branches)(cs_next[0], cs_next[1], M12, M13, M23, hi, &i1, &i3); /* th + step */
             }
             for (k = 0; i1 && i3 && k < 4; ++k) {
                 if (ok[1]) {
-                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], phi, cs, &n, overflow);
+                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], &g, st);
                 } else {
-                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], phi, cs, &n, overflow);
+                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], &g, st);
                 }
             }
         }
@@ -506,18 +668,20 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
         for (k = 0; k < 4; ++k) { /* sign changes: the zero inside */
             const kg_real a = h[1][k], b = h[2][k];
             if ((a < KG_C(0.0)) != (b < KG_C(0.0))) {
-                const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23);
-                KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+                const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23, &g);
+                KG_TG(add)(st, x, &g);
             }
         }
         if (!ok[0] || j < 2) {
             continue;
         }
-        for (k = 0; k < 4; ++k) { /* local minima of |D_13| */
-            KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], phi, cs, &n, overflow);
+        for (k = 0; k < 4; ++k) { /* local minima of |D_13| (vertex tests again) */
+            const kg_real m = KG_FABS(h[1][k]);
+            if (m <= KG_FABS(h[0][k]) && m <= KG_FABS(h[2][k])) {
+                KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], &g, st);
+            }
         }
     }
-    return n;
 }
 #endif /* KG_USE_FLOAT */
 
