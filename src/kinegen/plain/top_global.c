@@ -409,10 +409,10 @@ static const kg_real KG_TG(grid)[KG_TG_SCAN][2] = {
     {KG_C(0.9987954562051724), KG_C(-0.04906767432741809)},
 };
 
-/* The scan's starts: theta_22 and its (cos, sin). */
+/* The scan's starts theta_22 (their cos, sin: KG_TG(start_trig); angles only, the list
+ * is part of the top FK's worst stack on a Cortex-M4F). */
 typedef struct KG_TG(starts) {
     kg_real phi[KG_TG_MAX_CANDIDATES];
-    kg_real cs[KG_TG_MAX_CANDIDATES][2];
     int n, overflow;
 } KG_TG(starts);
 
@@ -495,16 +495,35 @@ static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const 
     }
 }
 
-/* Add a start theta_22 = phi (cos, sin from the grid point b) unless the list is full. */
-static void KG_TG(add)(KG_TG(starts) *st, kg_real phi, const KG_TG(base) *b)
+/* Add a start theta_22 = phi unless the list is full. */
+static void KG_TG(add)(KG_TG(starts) *st, kg_real phi)
 {
     if (st->n >= KG_TG_MAX_CANDIDATES) {
         st->overflow = 1;
         return;
     }
     st->phi[st->n] = phi;
-    KG_TG(trig_near)(b, phi, &st->cs[st->n][0], &st->cs[st->n][1]);
     st->n += 1;
+}
+
+/* cos, sin of a start phi: from the grid point nearest it (a scan start lies within two
+ * grid steps of the grid point it was found at, most within half a step of some). */
+static void KG_TG(start_trig)(kg_real phi, kg_real *c, kg_real *s)
+{
+    const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
+    const kg_real t = phi / step + KG_C(0.5);
+    KG_TG(base) b;
+    int j = 0;
+    /* starts lie in [-step, 2 pi + 2 step] but for vertex sides (libm then, from j = 0);
+     * truncation rounds t in [-0.5, 0) to 0, one step away at most */
+    if (t >= KG_C(0.0) && t < KG_C(2.0) * (kg_real)KG_TG_SCAN) {
+        j = (int)t;
+    }
+    b.x = (kg_real)j * step;
+    j %= KG_TG_SCAN;
+    b.c = KG_TG(grid)[j][0];
+    b.s = KG_TG(grid)[j][1];
+    KG_TG(trig_near)(&b, phi, c, s);
 }
 
 /* Where between lo (both branches real) and hi (one not) a branch ends: bisection. */
@@ -570,7 +589,7 @@ static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real 
  * hide between (a near-double root, as a complex pair within KG_TOP_TOUCH_TOL rad
  * would be): its vertex is a start, and both its crossings where it crosses. */
 static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real x2, kg_real b,
-                          const KG_TG(base) *g, KG_TG(starts) *st)
+                          KG_TG(starts) *st)
 {
     const kg_real d0 = (m - a) / (x1 - x0), d1 = (b - m) / (x2 - x1);
     const kg_real c2 = (d1 - d0) / (x2 - x0); /* p(x) = m + d (x - x1) + c2 (x - x1)^2 */
@@ -591,9 +610,9 @@ static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real 
          * (its crossings, or a third of the spacing), for two zeros it may not show. */
         const kg_real w0 = KG_SQRT(KG_FABS(vtx / c2)), w1 = (x2 - x0) / KG_C(6.0);
         const kg_real w = w0 > w1 ? w0 : w1;
-        KG_TG(add)(st, x, g);
-        KG_TG(add)(st, x - w, g);
-        KG_TG(add)(st, x + w, g);
+        KG_TG(add)(st, x);
+        KG_TG(add)(st, x - w);
+        KG_TG(add)(st, x + w);
     }
 }
 
@@ -635,12 +654,12 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
             kg_real hi[4], inner;
             int i1 = 0, i3 = 0;
             KG_TG(trig_near)(&g, f, &cf, &sf);
-            KG_TG(add)(st, f, &g);
+            KG_TG(add)(st, f);
             KG_TG(branches)(cf, sf, M12, M13, M23, hf, &f1, &f3);
             for (k = 0; k < 4; ++k) {
                 if ((hf[k] < KG_C(0.0)) != (hv[k] < KG_C(0.0))) {
                     const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23, &g);
-                    KG_TG(add)(st, x, &g);
+                    KG_TG(add)(st, x);
                 }
             }
             /* The valid point's minimum test with the fold as its outer neighbour: the
@@ -656,9 +675,9 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
             }
             for (k = 0; i1 && i3 && k < 4; ++k) {
                 if (ok[1]) {
-                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], &g, st);
+                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], st);
                 } else {
-                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], &g, st);
+                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], st);
                 }
             }
         }
@@ -669,7 +688,7 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
             const kg_real a = h[1][k], b = h[2][k];
             if ((a < KG_C(0.0)) != (b < KG_C(0.0))) {
                 const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23, &g);
-                KG_TG(add)(st, x, &g);
+                KG_TG(add)(st, x);
             }
         }
         if (!ok[0] || j < 2) {
@@ -678,7 +697,7 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
         for (k = 0; k < 4; ++k) { /* local minima of |D_13| (vertex tests again) */
             const kg_real m = KG_FABS(h[1][k]);
             if (m <= KG_FABS(h[0][k]) && m <= KG_FABS(h[2][k])) {
-                KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], &g, st);
+                KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], st);
             }
         }
     }
