@@ -52,6 +52,14 @@
 #define KG_FMOD fmod
 #endif
 #define KG_REAL_DEFINED
+/* Keeps a function's frame out of its caller's (gcc and clang inline static functions
+ * called once, adding their frames together): the worst stack is then the deepest call
+ * chain, not the sum of every branch. */
+#if defined(__GNUC__)
+#define KG_NOINLINE __attribute__((noinline))
+#else
+#define KG_NOINLINE
+#endif
 #define KG_PI KG_C(3.1415926535897931)
 
 /* Solver settings (the NumPy backend's, scaled for float where eps matters). */
@@ -133,13 +141,26 @@ static const kg_real home_theta1[3] = { KG_C(-0.65696999865881822), KG_C(-0.6569
 /* A Newton seed beyond this (rad) is BAD_INPUT: at 1e10 rad a step is below one ulp, so
  * Newton "converged" without moving (NumPy: SEED_ANGLE_MAX). */
 #define SEED_ANGLE_MAX KG_C(64.0)
+/* A pose angle beyond this (rad) is BAD_INPUT in the IK (as NumPy): no reachable pose
+ * needs it, and beyond ~200 rad libm's exact argument reduction costs some 4,000
+ * instructions per sin/cos on a Cortex-M4F (issue 14: the IK's worst case). */
+#define POSE_ANGLE_MAX KG_C(64.0)
 #define CONTINUATION_STEPS 8
 #define POLY_DEGREE 4
 #define TOP_POLY_DEGREE 16
 #define TOP_OFFSET KG_C(-1.5707963267948966) /* x_i = tan((theta_i2 - TOP_OFFSET) / 2) */
 #define TOP_ROTATE_T KG_C(0.99999999999999989) /* tan(-TOP_OFFSET / 2): x = (u + t) / (1 - t u) */
 #define TOP_RESIDUAL_SCALE KG_C(265663.54913536005) /* mm^2: the size of D_ij's terms */
-#define KG_TOP_POLISH_MAX_ITER 24 /* Newton from a root converges in 3-6 steps */
+#define KG_TOP_POLISH_MAX_ITER 24 /* Newton from a root converges in 3-6 steps (as NumPy) */
+#ifdef KG_USE_FLOAT
+/* Newton from a float scan start converges in 1-6 steps; a start that needs more mostly
+ * wanders (1 % of starts, the worst rows' cost: 12 such starts x 24 steps). 16 finds the
+ * same modes as 24 on tests/test_c_top_fk_all.py's rows (13 of NumPy's missed, both). */
+#define KG_TOP_POLISH_FLOAT_ITER 16
+#define KG_TOP_POLISH_ITER KG_TOP_POLISH_FLOAT_ITER
+#else
+#define KG_TOP_POLISH_ITER KG_TOP_POLISH_MAX_ITER
+#endif
 /* D's rounding error is below eps TOP_NOISE: measured at most 5.3 eps x the scale (float
  * kernel against double, 200,000 random joint sets); 16 keeps a factor 3. */
 #define TOP_NOISE (KG_C(16.0) * TOP_RESIDUAL_SCALE)
@@ -2444,7 +2465,7 @@ int paper_table1_bottom_ik(const kg_real pose[3], kg_real d[3], paper_table1_fai
 {
     kg_real proj[3], disc[3], out[3];
     int i;
-    if (!paper_table1_finite(pose, 3)) {
+    if (!paper_table1_finite(pose, 3) || !(KG_FABS(pose[2]) <= POSE_ANGLE_MAX)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     paper_table1_k_bottom_ik_terms(pose, proj, disc);
@@ -2828,7 +2849,8 @@ int paper_table1_top_ik_full(const kg_real pose[3], kg_real theta[6], paper_tabl
 {
     kg_real k1[3], k2[3], out[6], knee[3], s_above[3], cos_tilt[1], link_c[9], det[1];
     int i, status;
-    if (!paper_table1_finite(pose, 3)) {
+    if (!paper_table1_finite(pose, 3) || !(KG_FABS(pose[1]) <= POSE_ANGLE_MAX) ||
+        !(KG_FABS(pose[2]) <= POSE_ANGLE_MAX)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
     }
     paper_table1_k_top_ik_solution(pose, k1, k2, out, knee, s_above, cos_tilt, link_c, det);
@@ -3149,7 +3171,7 @@ int paper_table1_top_fk_joints(const kg_real theta1[3], const kg_real seed[3], k
  * - float: where the modes crowd together (several theta_22 within 0.01 rad, common
  *   in the workspace) |P| there is 1e-10 of its size on the unit circle, below float's
  *   rounding in any global representation of P, and its roots are lost. The float
- *   build scans theta_22 instead: on a 96-point grid, each of the four back-
+ *   build scans theta_22 instead: on a 128-point grid, each of the four back-
  *   substituted branches (theta_12, theta_32 from the bilinear forms D_12, D_23)
  *   gives the signed D_13, evaluated directly from the geometry (rounding relative to
  *   its own terms). Its sign changes, the vertices of its local minima (near-double
@@ -3408,89 +3430,271 @@ static void KG_TG(back_substitute)(kg_real c2, kg_real s2, const kg_real M12[9],
 
 #ifdef KG_USE_FLOAT
 #define KG_TG_SCAN 128 /* theta_22 grid points (spacing 0.049 rad) */
-#define KG_TG_SCAN_COS KG_C(0.99879545620517241) /* cos, sin(2 pi / 128) */
-#define KG_TG_SCAN_SIN KG_C(0.049067674327418015)
 #define KG_TG_FOLD_STEPS 8 /* bisections locating where a branch ends */
 #define KG_TG_REFINE_STEPS 6
 #define KG_TG_REFINE_TOL KG_C(1e-4) /* rad: a bracket this narrow is start enough */
 
-/* One scan point theta_22 (cos c2, sin s2): the signed D_13 of the four branches
- * (theta_12 branch a, theta_32 branch b) at h[2 a + b]; *ok1, *ok3: whether D_12 = 0
- * and D_23 = 0 have real solutions theta_12, theta_32 there (h only where both). */
-static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const kg_real M13[9],
-                            const kg_real M23[9], kg_real h[4], int *ok1, int *ok3)
+/* (cos, sin)(2 pi j / 128), j = 0..127: the scan's grid, exact to the last bit (a rotation
+ * recurrence drifts by ~1e-5 over the circle in float, and the starts inherit it). */
+static const kg_real KG_TG(grid)[KG_TG_SCAN][2] = {
+    {KG_C(1.0), KG_C(0.0)},
+    {KG_C(0.9987954562051724), KG_C(0.049067674327418015)},
+    {KG_C(0.9951847266721969), KG_C(0.0980171403295606)},
+    {KG_C(0.989176509964781), KG_C(0.14673047445536175)},
+    {KG_C(0.9807852804032304), KG_C(0.19509032201612825)},
+    {KG_C(0.970031253194544), KG_C(0.24298017990326387)},
+    {KG_C(0.9569403357322088), KG_C(0.29028467725446233)},
+    {KG_C(0.9415440651830208), KG_C(0.33688985339222005)},
+    {KG_C(0.9238795325112867), KG_C(0.3826834323650898)},
+    {KG_C(0.9039892931234433), KG_C(0.4275550934302821)},
+    {KG_C(0.881921264348355), KG_C(0.47139673682599764)},
+    {KG_C(0.8577286100002721), KG_C(0.5141027441932217)},
+    {KG_C(0.8314696123025452), KG_C(0.5555702330196022)},
+    {KG_C(0.8032075314806449), KG_C(0.5956993044924334)},
+    {KG_C(0.773010453362737), KG_C(0.6343932841636455)},
+    {KG_C(0.7409511253549591), KG_C(0.6715589548470183)},
+    {KG_C(0.7071067811865476), KG_C(0.7071067811865475)},
+    {KG_C(0.6715589548470183), KG_C(0.7409511253549591)},
+    {KG_C(0.6343932841636455), KG_C(0.773010453362737)},
+    {KG_C(0.5956993044924335), KG_C(0.8032075314806448)},
+    {KG_C(0.5555702330196023), KG_C(0.8314696123025452)},
+    {KG_C(0.5141027441932217), KG_C(0.8577286100002721)},
+    {KG_C(0.4713967368259978), KG_C(0.8819212643483549)},
+    {KG_C(0.4275550934302822), KG_C(0.9039892931234433)},
+    {KG_C(0.38268343236508984), KG_C(0.9238795325112867)},
+    {KG_C(0.33688985339222005), KG_C(0.9415440651830208)},
+    {KG_C(0.29028467725446233), KG_C(0.9569403357322089)},
+    {KG_C(0.24298017990326398), KG_C(0.970031253194544)},
+    {KG_C(0.19509032201612833), KG_C(0.9807852804032304)},
+    {KG_C(0.14673047445536175), KG_C(0.989176509964781)},
+    {KG_C(0.09801714032956077), KG_C(0.9951847266721968)},
+    {KG_C(0.049067674327418126), KG_C(0.9987954562051724)},
+    {KG_C(0.0), KG_C(1.0)},
+    {KG_C(-0.04906767432741801), KG_C(0.9987954562051724)},
+    {KG_C(-0.09801714032956065), KG_C(0.9951847266721969)},
+    {KG_C(-0.14673047445536164), KG_C(0.989176509964781)},
+    {KG_C(-0.1950903220161282), KG_C(0.9807852804032304)},
+    {KG_C(-0.24298017990326387), KG_C(0.970031253194544)},
+    {KG_C(-0.29028467725446216), KG_C(0.9569403357322089)},
+    {KG_C(-0.33688985339221994), KG_C(0.9415440651830208)},
+    {KG_C(-0.3826834323650897), KG_C(0.9238795325112867)},
+    {KG_C(-0.42755509343028186), KG_C(0.9039892931234434)},
+    {KG_C(-0.4713967368259977), KG_C(0.881921264348355)},
+    {KG_C(-0.5141027441932217), KG_C(0.8577286100002721)},
+    {KG_C(-0.555570233019602), KG_C(0.8314696123025455)},
+    {KG_C(-0.5956993044924334), KG_C(0.8032075314806449)},
+    {KG_C(-0.6343932841636454), KG_C(0.7730104533627371)},
+    {KG_C(-0.6715589548470184), KG_C(0.740951125354959)},
+    {KG_C(-0.7071067811865475), KG_C(0.7071067811865476)},
+    {KG_C(-0.7409511253549589), KG_C(0.6715589548470186)},
+    {KG_C(-0.773010453362737), KG_C(0.6343932841636455)},
+    {KG_C(-0.8032075314806448), KG_C(0.5956993044924335)},
+    {KG_C(-0.8314696123025453), KG_C(0.5555702330196022)},
+    {KG_C(-0.857728610000272), KG_C(0.5141027441932218)},
+    {KG_C(-0.8819212643483549), KG_C(0.47139673682599786)},
+    {KG_C(-0.9039892931234433), KG_C(0.42755509343028203)},
+    {KG_C(-0.9238795325112867), KG_C(0.3826834323650899)},
+    {KG_C(-0.9415440651830207), KG_C(0.33688985339222033)},
+    {KG_C(-0.9569403357322088), KG_C(0.2902846772544624)},
+    {KG_C(-0.970031253194544), KG_C(0.24298017990326407)},
+    {KG_C(-0.9807852804032304), KG_C(0.1950903220161286)},
+    {KG_C(-0.989176509964781), KG_C(0.1467304744553618)},
+    {KG_C(-0.9951847266721968), KG_C(0.09801714032956083)},
+    {KG_C(-0.9987954562051724), KG_C(0.049067674327417966)},
+    {KG_C(-1.0), KG_C(0.0)},
+    {KG_C(-0.9987954562051724), KG_C(-0.049067674327417724)},
+    {KG_C(-0.9951847266721969), KG_C(-0.09801714032956059)},
+    {KG_C(-0.989176509964781), KG_C(-0.14673047445536158)},
+    {KG_C(-0.9807852804032304), KG_C(-0.19509032201612836)},
+    {KG_C(-0.970031253194544), KG_C(-0.24298017990326382)},
+    {KG_C(-0.9569403357322089), KG_C(-0.2902846772544621)},
+    {KG_C(-0.9415440651830208), KG_C(-0.3368898533922201)},
+    {KG_C(-0.9238795325112868), KG_C(-0.38268343236508967)},
+    {KG_C(-0.9039892931234434), KG_C(-0.4275550934302818)},
+    {KG_C(-0.881921264348355), KG_C(-0.47139673682599764)},
+    {KG_C(-0.8577286100002721), KG_C(-0.5141027441932216)},
+    {KG_C(-0.8314696123025455), KG_C(-0.555570233019602)},
+    {KG_C(-0.8032075314806449), KG_C(-0.5956993044924332)},
+    {KG_C(-0.7730104533627371), KG_C(-0.6343932841636453)},
+    {KG_C(-0.7409511253549591), KG_C(-0.6715589548470184)},
+    {KG_C(-0.7071067811865477), KG_C(-0.7071067811865475)},
+    {KG_C(-0.6715589548470187), KG_C(-0.7409511253549589)},
+    {KG_C(-0.6343932841636459), KG_C(-0.7730104533627367)},
+    {KG_C(-0.5956993044924331), KG_C(-0.803207531480645)},
+    {KG_C(-0.5555702330196022), KG_C(-0.8314696123025452)},
+    {KG_C(-0.5141027441932218), KG_C(-0.857728610000272)},
+    {KG_C(-0.47139673682599786), KG_C(-0.8819212643483549)},
+    {KG_C(-0.4275550934302825), KG_C(-0.9039892931234431)},
+    {KG_C(-0.38268343236509034), KG_C(-0.9238795325112865)},
+    {KG_C(-0.33688985339221994), KG_C(-0.9415440651830208)},
+    {KG_C(-0.29028467725446244), KG_C(-0.9569403357322088)},
+    {KG_C(-0.24298017990326412), KG_C(-0.970031253194544)},
+    {KG_C(-0.19509032201612866), KG_C(-0.9807852804032303)},
+    {KG_C(-0.1467304744553623), KG_C(-0.9891765099647809)},
+    {KG_C(-0.09801714032956045), KG_C(-0.9951847266721969)},
+    {KG_C(-0.04906767432741803), KG_C(-0.9987954562051724)},
+    {KG_C(0.0), KG_C(-1.0)},
+    {KG_C(0.04906767432741766), KG_C(-0.9987954562051724)},
+    {KG_C(0.09801714032956009), KG_C(-0.9951847266721969)},
+    {KG_C(0.14673047445536194), KG_C(-0.9891765099647809)},
+    {KG_C(0.1950903220161283), KG_C(-0.9807852804032304)},
+    {KG_C(0.24298017990326376), KG_C(-0.970031253194544)},
+    {KG_C(0.29028467725446205), KG_C(-0.9569403357322089)},
+    {KG_C(0.3368898533922196), KG_C(-0.9415440651830209)},
+    {KG_C(0.38268343236509), KG_C(-0.9238795325112866)},
+    {KG_C(0.42755509343028214), KG_C(-0.9039892931234433)},
+    {KG_C(0.4713967368259976), KG_C(-0.881921264348355)},
+    {KG_C(0.5141027441932216), KG_C(-0.8577286100002722)},
+    {KG_C(0.5555702330196018), KG_C(-0.8314696123025455)},
+    {KG_C(0.5956993044924329), KG_C(-0.8032075314806453)},
+    {KG_C(0.6343932841636456), KG_C(-0.7730104533627369)},
+    {KG_C(0.6715589548470183), KG_C(-0.7409511253549591)},
+    {KG_C(0.7071067811865474), KG_C(-0.7071067811865477)},
+    {KG_C(0.7409511253549589), KG_C(-0.6715589548470187)},
+    {KG_C(0.7730104533627367), KG_C(-0.6343932841636459)},
+    {KG_C(0.803207531480645), KG_C(-0.5956993044924332)},
+    {KG_C(0.8314696123025452), KG_C(-0.5555702330196022)},
+    {KG_C(0.857728610000272), KG_C(-0.5141027441932219)},
+    {KG_C(0.8819212643483548), KG_C(-0.4713967368259979)},
+    {KG_C(0.9039892931234431), KG_C(-0.42755509343028253)},
+    {KG_C(0.9238795325112865), KG_C(-0.3826834323650904)},
+    {KG_C(0.9415440651830208), KG_C(-0.33688985339222)},
+    {KG_C(0.9569403357322088), KG_C(-0.2902846772544625)},
+    {KG_C(0.970031253194544), KG_C(-0.24298017990326418)},
+    {KG_C(0.9807852804032303), KG_C(-0.19509032201612872)},
+    {KG_C(0.9891765099647809), KG_C(-0.1467304744553624)},
+    {KG_C(0.9951847266721969), KG_C(-0.0980171403295605)},
+    {KG_C(0.9987954562051724), KG_C(-0.04906767432741809)},
+};
+
+/* The scan's starts theta_22 (their cos, sin: KG_TG(start_trig); angles only, the list
+ * is part of the top FK's worst stack on a Cortex-M4F). */
+typedef struct KG_TG(starts) {
+    kg_real phi[KG_TG_MAX_CANDIDATES];
+    int n, overflow;
+} KG_TG(starts);
+
+/* A grid point theta_22 = x with its cos and sin: the scan's points between grid
+ * points take their trig from the nearest one by the angle sum (a libm sinf/cosf call
+ * costs 100-300 instructions on a Cortex-M4F, this about 20). */
+typedef struct KG_TG(base) {
+    kg_real x, c, s;
+} KG_TG(base);
+
+/* cos, sin of x: the angle sum from b with the Taylor series of the difference where
+ * |x - b->x| <= 0.1 (truncation below 3e-17; the scan's points lie within two grid
+ * steps, 0.098 rad), libm elsewhere. */
+static void KG_TG(trig_near)(const KG_TG(base) *b, kg_real x, kg_real *c, kg_real *s)
 {
-    const kg_real v2[3] = {KG_C(1.0), c2, s2};
-    kg_real row[3], col[3], v1[2][3], v3[2][3], lin[2][3];
-    int i, a, b, side;
-    for (i = 0; i < 3; ++i) {
-        row[i] = v2[0] * M23[i] + v2[1] * M23[3 + i] + v2[2] * M23[6 + i];
-        col[i] = M12[3 * i] * v2[0] + M12[3 * i + 1] * v2[1] + M12[3 * i + 2] * v2[2];
-    }
-    lin[0][0] = col[1]; /* a cos + b sin + c = 0 of theta_12 (side 0), theta_32 (side 1) */
-    lin[0][1] = col[2];
-    lin[0][2] = col[0];
-    lin[1][0] = row[1];
-    lin[1][1] = row[2];
-    lin[1][2] = row[0];
-    for (side = 0; side < 2; ++side) {
-        const kg_real la = lin[side][0], lb = lin[side][1];
-        const kg_real hh = KG_SQRT(la * la + lb * lb);
-        const kg_real inv = hh > KG_C(0.0) ? KG_C(1.0) / hh : KG_C(0.0);
-        const kg_real arg = -lin[side][2] * inv, cb = la * inv, sb = lb * inv;
-        const int ok = hh > KG_C(0.0) && KG_FABS(arg) <= KG_C(1.0);
-        const kg_real sh = ok ? KG_SQRT(KG_C(1.0) - arg * arg) : KG_C(0.0);
-        kg_real (*v)[3] = side == 0 ? v1 : v3;
-        for (a = 0; a < 2; ++a) { /* base - half, base + half (as linear_roots) */
-            const kg_real sgn = a == 0 ? KG_C(-1.0) : KG_C(1.0);
-            v[a][0] = KG_C(1.0);
-            v[a][1] = cb * arg - sgn * sb * sh;
-            v[a][2] = sb * arg + sgn * cb * sh;
-        }
-        if (side == 0) {
-            *ok1 = ok;
-        } else {
-            *ok3 = ok;
-        }
-    }
-    for (a = 0; a < 2; ++a) {
-        for (b = 0; b < 2; ++b) {
-            kg_real s = KG_C(0.0);
-            int j;
-            for (i = 0; i < 3; ++i) {
-                for (j = 0; j < 3; ++j) {
-                    s += v1[a][i] * M13[3 * i + j] * v3[b][j];
-                }
-            }
-            h[2 * a + b] = s;
-        }
+    const kg_real d = x - b->x;
+    if (KG_FABS(d) <= KG_C(0.1)) {
+        const kg_real u = d * d;
+        const kg_real sd = d + d * u * (KG_C(-1.6666666666666666e-01) +
+                                        u * (KG_C(8.3333333333333332e-03) +
+                                             u * (KG_C(-1.9841269841269841e-04) +
+                                                  u * KG_C(2.7557319223985893e-06))));
+        const kg_real cd = KG_C(1.0) + u * (KG_C(-0.5) +
+                                            u * (KG_C(4.1666666666666664e-02) +
+                                                 u * (KG_C(-1.3888888888888889e-03) +
+                                                      u * (KG_C(2.4801587301587302e-05) -
+                                                           u * KG_C(2.7557319223985888e-07)))));
+        *c = b->c * cd - b->s * sd;
+        *s = b->s * cd + b->c * sd;
+    } else {
+        *c = KG_COS(x);
+        *s = KG_SIN(x);
     }
 }
 
-/* Add a start theta_22 = phi (with cos, sin) unless the list is full. */
-static void KG_TG(add)(kg_real phi, kg_real c, kg_real s, kg_real out[KG_TG_MAX_CANDIDATES],
-                       kg_real cs[KG_TG_MAX_CANDIDATES][2], int *n, int *overflow)
+/* Both unit vectors (cos, sin) of theta with a cos(theta) + b sin(theta) + c = 0
+ * (base -/+ half, as linear_roots) at v[0..1], v[2..3]; returns whether they are real. */
+static int KG_TG(branch_pair)(kg_real a, kg_real b, kg_real c, kg_real v[4])
 {
-    if (*n >= KG_TG_MAX_CANDIDATES) {
-        *overflow = 1;
+    const kg_real hh = KG_SQRT(a * a + b * b);
+    const kg_real inv = hh > KG_C(0.0) ? KG_C(1.0) / hh : KG_C(0.0);
+    const kg_real arg = -c * inv, cb = a * inv, sb = b * inv;
+    const int ok = hh > KG_C(0.0) && KG_FABS(arg) <= KG_C(1.0);
+    const kg_real sh = ok ? KG_SQRT(KG_C(1.0) - arg * arg) : KG_C(0.0);
+    const kg_real ca = cb * arg, sa = sb * arg, cs = cb * sh, ss = sb * sh;
+    v[0] = ca + ss; /* base - half */
+    v[1] = sa - cs;
+    v[2] = ca - ss; /* base + half */
+    v[3] = sa + cs;
+    return ok;
+}
+
+/* One scan point theta_22 (cos c2, sin s2): the signed D_13 of the four branches
+ * (theta_12 branch a, theta_32 branch b) at h[2 a + b]; *ok1, *ok3: whether D_12 = 0
+ * and D_23 = 0 have real solutions theta_12, theta_32 there (h only where both).
+ * Written out (no loops): the scan's inner loop, 130 calls and more per solve. */
+static void KG_TG(branches)(kg_real c2, kg_real s2, const kg_real M12[9], const kg_real M13[9],
+                            const kg_real M23[9], kg_real h[4], int *ok1, int *ok3)
+{
+    kg_real v1[4], v3[4];
+    /* theta_12 from (M12 v2) . v1 = 0, theta_32 from (v2^T M23) v3 = 0 (v = (1, c, s)) */
+    *ok1 = KG_TG(branch_pair)(M12[3] + M12[4] * c2 + M12[5] * s2,
+                              M12[6] + M12[7] * c2 + M12[8] * s2,
+                              M12[0] + M12[1] * c2 + M12[2] * s2, v1);
+    *ok3 = KG_TG(branch_pair)(M23[1] + c2 * M23[4] + s2 * M23[7],
+                              M23[2] + c2 * M23[5] + s2 * M23[8],
+                              M23[0] + c2 * M23[3] + s2 * M23[6], v3);
+    {
+        /* w_b = M13 v3[b]; D_13 of pair (a, b) = v1[a] . w_b */
+        const kg_real w00 = M13[0] + M13[1] * v3[0] + M13[2] * v3[1];
+        const kg_real w01 = M13[3] + M13[4] * v3[0] + M13[5] * v3[1];
+        const kg_real w02 = M13[6] + M13[7] * v3[0] + M13[8] * v3[1];
+        const kg_real w10 = M13[0] + M13[1] * v3[2] + M13[2] * v3[3];
+        const kg_real w11 = M13[3] + M13[4] * v3[2] + M13[5] * v3[3];
+        const kg_real w12 = M13[6] + M13[7] * v3[2] + M13[8] * v3[3];
+        h[0] = w00 + v1[0] * w01 + v1[1] * w02;
+        h[1] = w10 + v1[0] * w11 + v1[1] * w12;
+        h[2] = w00 + v1[2] * w01 + v1[3] * w02;
+        h[3] = w10 + v1[2] * w11 + v1[3] * w12;
+    }
+}
+
+/* Add a start theta_22 = phi unless the list is full. */
+static void KG_TG(add)(KG_TG(starts) *st, kg_real phi)
+{
+    if (st->n >= KG_TG_MAX_CANDIDATES) {
+        st->overflow = 1;
         return;
     }
-    out[*n] = phi;
-    cs[*n][0] = c;
-    cs[*n][1] = s;
-    *n += 1;
+    st->phi[st->n] = phi;
+    st->n += 1;
+}
+
+/* cos, sin of a start phi: from the grid point nearest it (a scan start lies within two
+ * grid steps of the grid point it was found at, most within half a step of some). */
+static void KG_TG(start_trig)(kg_real phi, kg_real *c, kg_real *s)
+{
+    const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
+    const kg_real t = phi / step + KG_C(0.5);
+    KG_TG(base) b;
+    int j = 0;
+    /* starts lie in [-step, 2 pi + 2 step] but for vertex sides (libm then, from j = 0);
+     * truncation rounds t in [-0.5, 0) to 0, one step away at most */
+    if (t >= KG_C(0.0) && t < KG_C(2.0) * (kg_real)KG_TG_SCAN) {
+        j = (int)t;
+    }
+    b.x = (kg_real)j * step;
+    j %= KG_TG_SCAN;
+    b.c = KG_TG(grid)[j][0];
+    b.s = KG_TG(grid)[j][1];
+    KG_TG(trig_near)(&b, phi, c, s);
 }
 
 /* Where between lo (both branches real) and hi (one not) a branch ends: bisection. */
 static kg_real KG_TG(fold)(kg_real lo, kg_real hi, const kg_real M12[9], const kg_real M13[9],
-                           const kg_real M23[9])
+                           const kg_real M23[9], const KG_TG(base) *b)
 {
     int it;
     for (it = 0; it < KG_TG_FOLD_STEPS; ++it) {
         const kg_real mid = KG_C(0.5) * (lo + hi);
-        kg_real h[4];
+        kg_real h[4], cm, sm;
         int ok1, ok3;
-        KG_TG(branches)(KG_COS(mid), KG_SIN(mid), M12, M13, M23, h, &ok1, &ok3);
+        KG_TG(trig_near)(b, mid, &cm, &sm);
+        KG_TG(branches)(cm, sm, M12, M13, M23, h, &ok1, &ok3);
         if (ok1 && ok3) {
             lo = mid;
         } else {
@@ -3505,14 +3709,16 @@ static kg_real KG_TG(fold)(kg_real lo, kg_real hi, const kg_real M12[9], const k
  * for Newton needs no more; the linear interpolant alone can land nearer a
  * neighbouring mode where two zeros share a grid cell). */
 static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real h1,
-                             const kg_real M12[9], const kg_real M13[9], const kg_real M23[9])
+                             const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                             const KG_TG(base) *b)
 {
     kg_real x = x0 + (x1 - x0) * h0 / (h0 - h1);
     int it, side = 0;
     for (it = 0; it < KG_TG_REFINE_STEPS && KG_FABS(x1 - x0) > KG_TG_REFINE_TOL; ++it) {
-        kg_real h[4];
+        kg_real h[4], cx, sx;
         int ok1, ok3;
-        KG_TG(branches)(KG_COS(x), KG_SIN(x), M12, M13, M23, h, &ok1, &ok3);
+        KG_TG(trig_near)(b, x, &cx, &sx);
+        KG_TG(branches)(cx, sx, M12, M13, M23, h, &ok1, &ok3);
         if (!(ok1 && ok3) || h[k] == KG_C(0.0)) {
             break;
         }
@@ -3541,8 +3747,7 @@ static kg_real KG_TG(refine)(int k, kg_real x0, kg_real x1, kg_real h0, kg_real 
  * hide between (a near-double root, as a complex pair within KG_TOP_TOUCH_TOL rad
  * would be): its vertex is a start, and both its crossings where it crosses. */
 static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real x2, kg_real b,
-                          kg_real out[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
-                          int *n, int *overflow)
+                          KG_TG(starts) *st)
 {
     const kg_real d0 = (m - a) / (x1 - x0), d1 = (b - m) / (x2 - x1);
     const kg_real c2 = (d1 - d0) / (x2 - x0); /* p(x) = m + d (x - x1) + c2 (x - x1)^2 */
@@ -3563,24 +3768,26 @@ static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real 
          * (its crossings, or a third of the spacing), for two zeros it may not show. */
         const kg_real w0 = KG_SQRT(KG_FABS(vtx / c2)), w1 = (x2 - x0) / KG_C(6.0);
         const kg_real w = w0 > w1 ? w0 : w1;
-        KG_TG(add)(x, KG_COS(x), KG_SIN(x), out, cs, n, overflow);
-        KG_TG(add)(x - w, KG_COS(x - w), KG_SIN(x - w), out, cs, n, overflow);
-        KG_TG(add)(x + w, KG_COS(x + w), KG_SIN(x + w), out, cs, n, overflow);
+        KG_TG(add)(st, x);
+        KG_TG(add)(st, x - w);
+        KG_TG(add)(st, x + w);
     }
 }
 
-/* Starts theta_22 for the float build: see the file's comment. Returns the count;
- * *overflow is set when more than KG_TG_MAX_CANDIDATES were found. */
-static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
-                       kg_real phi[KG_TG_MAX_CANDIDATES], kg_real cs[KG_TG_MAX_CANDIDATES][2],
-                       int *overflow)
+/* Starts theta_22 for the float build (see the file's comment) into st; st->overflow
+ * is set when more than KG_TG_MAX_CANDIDATES were found. */
+static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                        KG_TG(starts) *st)
 {
     const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real h[3][4] = {{KG_C(0.0)}}, c = KG_C(1.0), s = KG_C(0.0); /* h[2]: this point */
-    int ok[3] = {0, 0, 0}, j, k, n = 0;
-    *overflow = 0;
+    kg_real h[3][4] = {{KG_C(0.0)}}; /* h[2]: this point */
+    int ok[3] = {0, 0, 0}, j, k;
+    st->n = 0;
+    st->overflow = 0;
     for (j = 0; j <= KG_TG_SCAN + 1; ++j) { /* two more: the grid closes the circle */
         const kg_real th = step * (kg_real)j, prev = th - step;
+        const kg_real *cs = KG_TG(grid)[j % KG_TG_SCAN], *cs_next = KG_TG(grid)[(j + 1) % KG_TG_SCAN];
+        const KG_TG(base) g = {th, cs[0], cs[1]}; /* the trig of every start near th */
         int ok1, ok3;
         for (k = 0; k < 4; ++k) {
             h[0][k] = h[1][k];
@@ -3588,33 +3795,29 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
         }
         ok[0] = ok[1];
         ok[1] = ok[2];
-        KG_TG(branches)(c, s, M12, M13, M23, h[2], &ok1, &ok3);
+        KG_TG(branches)(cs[0], cs[1], M12, M13, M23, h[2], &ok1, &ok3);
         ok[2] = ok1 && ok3;
-        {
-            const kg_real cn = c * KG_TG_SCAN_COS - s * KG_TG_SCAN_SIN;
-            s = s * KG_TG_SCAN_COS + c * KG_TG_SCAN_SIN;
-            c = cn;
-        }
         if (j == 0) {
             continue;
         }
         if (ok[1] != ok[2] && j <= KG_TG_SCAN) {
             /* A branch ends in between: start at its end, and treat [end, valid point]
              * as a cell (its sign changes are modes close to the fold). */
-            const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23)
-                                    : KG_TG(fold)(th, prev, M12, M13, M23);
-            const kg_real cf = KG_COS(f), sf = KG_SIN(f), other = ok[1] ? prev : th;
+            const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23, &g)
+                                    : KG_TG(fold)(th, prev, M12, M13, M23, &g);
+            const kg_real other = ok[1] ? prev : th;
             const kg_real *hv = ok[1] ? h[1] : h[2];
-            kg_real hf[4];
+            kg_real hf[4], cf, sf;
             int f1, f3;
             kg_real hi[4], inner;
             int i1 = 0, i3 = 0;
-            KG_TG(add)(f, cf, sf, phi, cs, &n, overflow);
+            KG_TG(trig_near)(&g, f, &cf, &sf);
+            KG_TG(add)(st, f);
             KG_TG(branches)(cf, sf, M12, M13, M23, hf, &f1, &f3);
             for (k = 0; k < 4; ++k) {
                 if ((hf[k] < KG_C(0.0)) != (hv[k] < KG_C(0.0))) {
-                    const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23);
-                    KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+                    const kg_real x = KG_TG(refine)(k, f, other, hf[k], hv[k], M12, M13, M23, &g);
+                    KG_TG(add)(st, x);
                 }
             }
             /* The valid point's minimum test with the fold as its outer neighbour: the
@@ -3626,13 +3829,13 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
                 }
                 i1 = i3 = 1;
             } else if (ok[2]) {
-                KG_TG(branches)(KG_COS(inner), KG_SIN(inner), M12, M13, M23, hi, &i1, &i3);
+                KG_TG(branches)(cs_next[0], cs_next[1], M12, M13, M23, hi, &i1, &i3); /* th + step */
             }
             for (k = 0; i1 && i3 && k < 4; ++k) {
                 if (ok[1]) {
-                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], phi, cs, &n, overflow);
+                    KG_TG(vertex)(inner, hi[k], other, hv[k], f, hf[k], st);
                 } else {
-                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], phi, cs, &n, overflow);
+                    KG_TG(vertex)(f, hf[k], other, hv[k], inner, hi[k], st);
                 }
             }
         }
@@ -3642,18 +3845,20 @@ static int KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real
         for (k = 0; k < 4; ++k) { /* sign changes: the zero inside */
             const kg_real a = h[1][k], b = h[2][k];
             if ((a < KG_C(0.0)) != (b < KG_C(0.0))) {
-                const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23);
-                KG_TG(add)(x, KG_COS(x), KG_SIN(x), phi, cs, &n, overflow);
+                const kg_real x = KG_TG(refine)(k, prev, th, a, b, M12, M13, M23, &g);
+                KG_TG(add)(st, x);
             }
         }
         if (!ok[0] || j < 2) {
             continue;
         }
-        for (k = 0; k < 4; ++k) { /* local minima of |D_13| */
-            KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], phi, cs, &n, overflow);
+        for (k = 0; k < 4; ++k) { /* local minima of |D_13| (vertex tests again) */
+            const kg_real m = KG_FABS(h[1][k]);
+            if (m <= KG_FABS(h[0][k]) && m <= KG_FABS(h[2][k])) {
+                KG_TG(vertex)(prev - step, h[0][k], prev, h[1][k], th, h[2][k], st);
+            }
         }
     }
-    return n;
 }
 #endif /* KG_USE_FLOAT */
 
@@ -3679,7 +3884,7 @@ static int paper_table1_top_polish(const paper_table1_top_set *set, kg_real th2[
     kg_real D[3], J[9], det[1], step[3], res = KG_C(0.0), acc = KG_C(0.0);
     kg_real last = KG_NEWTON_STEP_TOL;
     int it, i;
-    for (it = 1; it <= KG_TOP_POLISH_MAX_ITER; ++it) {
+    for (it = 1; it <= KG_TOP_POLISH_ITER; ++it) {
         kg_real jmax = KG_C(0.0), smax = KG_C(0.0);
         paper_table1_k_top_constraints_trig(set->cos1, set->sin1, cos2, sin2, D, J, det);
         for (i = 0; i < 9; ++i) {
@@ -3743,7 +3948,9 @@ static void paper_table1_top_keep(paper_table1_top_set *set, const kg_real cos2[
 }
 
 /* Back-substitute a root theta_22 (cos c2, sin s2) and polish the pairs that nearly
- * close D_13 (the smallest, and every one below KG_TOP_PAIR_TOL x the scale). */
+ * close D_13 (the smallest, and every one below KG_TOP_PAIR_TOL x the scale: polishing
+ * only the pair whose D_13 the float scan saw vanish loses modes, 219 against 11 of
+ * tests/test_c_top_fk_all.py's 3,254 rows; Newton from the others finds them). */
 static void paper_table1_top_from_root(paper_table1_top_set *set, kg_real t2, kg_real c2, kg_real s2,
                                   const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
 {
@@ -3784,13 +3991,16 @@ static int paper_table1_top_candidates(const kg_real theta1[3], paper_table1_top
 {
     kg_real m12[9], m13[9], m23[9];
 #ifdef KG_USE_FLOAT
-    kg_real phi[KG_TG_MAX_CANDIDATES], cs[KG_TG_MAX_CANDIDATES][2];
+    paper_table1_tg_starts starts;
 #else
     kg_real e12[9], e13[9], e23[9], R[25], coeffs[TOP_POLY_DEGREE + 1], roots[TOP_POLY_DEGREE];
     kg_real scale = KG_C(0.0);
     int pass;
 #endif
-    int status, n_roots, k, i;
+    int status, k, i;
+#ifndef KG_USE_FLOAT
+    int n_roots;
+#endif
     set->n = 0;
     set->overflow = 0;
     status = paper_table1_check_top_inputs(theta1, 0, fail);
@@ -3805,9 +4015,12 @@ static int paper_table1_top_candidates(const kg_real theta1[3], paper_table1_top
 #ifdef KG_USE_FLOAT
     /* Float: starts from the theta_22 scan of the back-substituted branches (the file
      * top_global.c says why not P's roots). */
-    n_roots = paper_table1_tg_scan(m12, m13, m23, phi, cs, &set->overflow);
-    for (k = 0; k < n_roots; ++k) {
-        paper_table1_top_from_root(set, phi[k], cs[k][0], cs[k][1], m12, m13, m23);
+    paper_table1_tg_scan(m12, m13, m23, &starts);
+    set->overflow = starts.overflow;
+    for (k = 0; k < starts.n; ++k) {
+        kg_real c2, s2;
+        paper_table1_tg_start_trig(starts.phi[k], &c2, &s2);
+        paper_table1_top_from_root(set, starts.phi[k], c2, s2, m12, m13, m23);
     }
 #else
     paper_table1_k_top_biquadratic(set->cos1, set->sin1, e12, e13, e23);
@@ -3969,23 +4182,27 @@ static kg_real paper_table1_top_gamma(const kg_real m12[9], const kg_real m13[9]
 /* The tracking fast path (NumPy: _top_tracked): Newton from the passive angles of the
  * previous pose, certified a posteriori, answering only where it provably gives the
  * global answer (the mode nearest previous among all). The certificate, in theta2 with
- * the inf-norm: J, D at the iterate before the last step, beta = ||J^-1||,
- * eta = ||step|| + beta TOP_NOISE eps (D's rounding), gamma (top_gamma); h = beta gamma
- * eta <= 1/4 proves a root x* within eta of the returned iterate and no other within
- * R = min(1 / (beta gamma), pi / 2) of it (pi / 2: the ball stays one on the torus).
- * Any other mode then differs in some leg by >= R - eta, so its S joint, on a circle of
- * radius l_2,i about its knee, lies >= 2 l_2,min sin((R - eta) / 2) away; and an S joint
- * moves by at most |dq| + r_c (|dpsi_x| + |dpsi_y| + |dpsi_z|) <= 2 d (d: the metric's
- * distance, Cauchy-Schwarz), so that mode is >= l_2,min sin((R - eta) / 2) from x*'s pose.
- * With d0 = d(previous, answer) and e = TOP_POSE_PER_RAD l_2,max eta bounding the answer's
- * own pose error, 2 (d0 + e) < l_2,min sin((R - eta) / 2) leaves no other mode nearer.
- * Returns 1 with pose6 and limits filled, else 0 (the global solve decides). */
-static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previous[3],
+ * the inf-norm: J, D at x0, the iterate before the last step, beta = ||J^-1||,
+ * eta = ||step|| + beta TOP_NOISE eps (D's rounding), gamma (top_gamma). Kantorovich
+ * (Ortega and Rheinboldt 12.6.2): h = beta gamma eta <= 1/2 proves a root x* within
+ * t* = (1 - sqrt(1 - 2h)) / (beta gamma) <= 2 eta of x0, hence within t* - eta <= eta of
+ * the returned iterate x0 - step, and no other within t** = (1 + sqrt(1 - 2h)) /
+ * (beta gamma) of x0, hence none within R = t** - t* = 2 sqrt(1 - 2h) / (beta gamma) of
+ * x* (R capped at pi / 2: the ball stays one on the torus). Any other mode then differs
+ * from x* in some leg by >= R (wrapped), so its S joint, on a circle of radius l_2,i
+ * about its knee, lies >= 2 l_2,min sin(R / 2) away; and an S joint moves by at most |dq| + r_c
+ * (|dpsi_x| + |dpsi_y| + |dpsi_z|) <= 2 d (d: the metric's distance, Cauchy-Schwarz),
+ * so that mode is >= l_2,min sin(R / 2) from x*'s pose. With d0 = d(previous, answer)
+ * and e = TOP_POSE_PER_RAD l_2,max eta bounding the answer's own pose error (|answer -
+ * x*| <= eta), 2 (d0 + e) < l_2,min sin(R / 2) leaves no other mode nearer. (Until issue 14 this
+ * took h <= 1/4 and R = 1 / (beta gamma) - eta: the same proof, with R 1.4-2 times
+ * smaller.) Returns 1 with pose6 and limits filled, else 0 (the global solve decides). */
+static KG_NOINLINE int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previous[3],
                                const kg_real prev6[6], kg_real pose6[6], paper_table1_top_terms *limits)
 {
     kg_real theta[6], cos1[3], sin1[3], cos2[3], sin2[3], D[3], J[9], det[1], step[3];
     kg_real m12[9], m13[9], m23[9], knee[3], s_above[3], cos_sum[1];
-    kg_real beta, gamma, eta, radius, smax = KG_C(0.0), d0, e;
+    kg_real beta, gamma, eta, h, radius, smax = KG_C(0.0), d0, e;
     int it, i;
     if (paper_table1_top_ik_full(previous, theta, 0) != PAPER_TABLE1_OK) {
         return 0;
@@ -4014,11 +4231,12 @@ static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previ
     gamma = paper_table1_top_gamma(m12, m13, m23);
     beta = paper_table1_inv_norm3(J);
     eta = smax + beta * KG_EPS * TOP_NOISE;
-    radius = KG_C(1.0) / (beta * gamma);
-    radius = radius < KG_C(0.5) * KG_PI ? radius : KG_C(0.5) * KG_PI;
-    if (!(beta * gamma * eta <= KG_C(0.25)) || !paper_table1_finite(cos2, 3) || !paper_table1_finite(sin2, 3)) {
+    h = beta * gamma * eta;
+    if (!(h <= KG_C(0.5)) || !paper_table1_finite(cos2, 3) || !paper_table1_finite(sin2, 3)) {
         return 0;
     }
+    radius = KG_C(2.0) * KG_SQRT(KG_C(1.0) - KG_C(2.0) * h) / (beta * gamma);
+    radius = radius < KG_C(0.5) * KG_PI ? radius : KG_C(0.5) * KG_PI;
     paper_table1_k_top_fk_terms(cos1, sin1, cos2, sin2, pose6, knee, s_above, limits->cos_tilt,
                            limits->link_c, cos_sum);
     if (KG_FABS(pose6[5]) > KG_C(0.5) * KG_PI) { /* the principal branch, as top_mode_pose */
@@ -4032,7 +4250,7 @@ static int paper_table1_top_tracked(const kg_real theta1[3], const kg_real previ
     }
     d0 = KG_SQRT(paper_table1_top_distance(pose6, prev6));
     e = TOP_POSE_PER_RAD * L_2_MAX * eta;
-    return KG_C(2.0) * (d0 + e) < L_2_MIN * KG_SIN(KG_C(0.5) * (radius - eta));
+    return KG_C(2.0) * (d0 + e) < L_2_MIN * KG_SIN(KG_C(0.5) * radius);
 }
 
 #ifdef KG_USE_FLOAT
@@ -4066,56 +4284,42 @@ static int paper_table1_top_seed_of(const kg_real pose[3], const kg_real theta1[
 }
 #endif
 
-/* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
- * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric.
- * Then the chosen mode's tilt and cone limits. */
-int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
-                   paper_table1_fail *fail)
+/* The global choice (NumPy: _top_fk6_global): every mode (top_candidates), then
+ * previous NULL, the one working mode (WRONG_MODE if none, AMBIGUOUS if two); else the
+ * mode nearest prev6 (previous in pose6 form) by the metric. Then its tilt and cone
+ * limits. A function of its own so that its mode set (576 bytes in float) and the
+ * tracking attempt's terms need not share one stack frame. */
+static KG_NOINLINE int paper_table1_top_fk6_global(const kg_real theta1[3], const kg_real previous[3],
+                                  const kg_real prev6[6], kg_real pose6[6], paper_table1_fail *fail)
 {
     paper_table1_top_set set;
-    paper_table1_top_terms limits, best_limits;
-    kg_real prev6[6], out[6], best[6], best_score = (kg_real)INFINITY;
+    paper_table1_top_terms limits;
+    kg_real out[6], best_score = (kg_real)INFINITY;
     int j, status, count = 0, chosen = -1;
-    static const int lengths[3] = {1, 0, 0};
-    if (previous != 0 && paper_table1_check_top_inputs(theta1, 0, 0) == PAPER_TABLE1_OK &&
-        paper_table1_previous_ok(previous, lengths)) {
-        paper_table1_top_pose6_principal(previous, prev6);
-        if (paper_table1_top_tracked(theta1, previous, prev6, best, &best_limits)) {
-            status = paper_table1_top_limits(&best_limits, fail);
-            if (status != PAPER_TABLE1_OK) {
-                return status;
-            }
-            paper_table1_copy(pose6, best, 6);
-            return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
-        }
-    }
     status = paper_table1_top_candidates(theta1, &set, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    if (previous != 0) {
-        if (!paper_table1_previous_ok(previous, lengths)) {
-            return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
-        }
-        paper_table1_top_pose6_principal(previous, prev6);
+    if (previous != 0 && prev6 == 0) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
 #ifdef KG_USE_FLOAT
-        {
-            /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
-             * one previous tracks is then found by Newton from previous's passive angles
-             * (as the bottom's Newton run from previous joins its roots). */
-            kg_real th2[3], c2[3], s2[3], det, acc;
-            if (paper_table1_top_seed_of(previous, theta1, th2)) {
-                for (j = 0; j < 3; ++j) {
-                    c2[j] = KG_COS(th2[j]);
-                    s2[j] = KG_SIN(th2[j]);
-                }
-                if (paper_table1_top_polish(&set, th2, c2, s2, &det, &acc)) {
-                    paper_table1_top_keep(&set, c2, s2, det, acc);
-                }
+    if (previous != 0) {
+        /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
+         * one previous tracks is then found by Newton from previous's passive angles
+         * (as the bottom's Newton run from previous joins its roots). */
+        kg_real th2[3], c2[3], s2[3], det, acc;
+        if (paper_table1_top_seed_of(previous, theta1, th2)) {
+            for (j = 0; j < 3; ++j) {
+                c2[j] = KG_COS(th2[j]);
+                s2[j] = KG_SIN(th2[j]);
+            }
+            if (paper_table1_top_polish(&set, th2, c2, s2, &det, &acc)) {
+                paper_table1_top_keep(&set, c2, s2, det, acc);
             }
         }
-#endif
     }
+#endif
     for (j = 0; j < set.n; ++j) {
         const int mode = paper_table1_top_mode_pose(&set, j, out, &limits);
         int take;
@@ -4128,23 +4332,55 @@ int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_
         }
         if (take) {
             chosen = j;
-            paper_table1_copy(best, out, 6);
-            best_limits = limits;
         }
     }
     if (previous == 0 && count != 1) {
         status = count == 0 ? PAPER_TABLE1_WRONG_MODE : PAPER_TABLE1_AMBIGUOUS;
         return paper_table1_fail_with(fail, status, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    if (chosen < 0 || !paper_table1_finite(best, 6)) {
+    if (chosen < 0) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    status = paper_table1_top_limits(&best_limits, fail);
+    /* The chosen mode's pose and limit terms again (one kernel call: no second copy of
+     * them kept through the loop). */
+    (void)paper_table1_top_mode_pose(&set, chosen, out, &limits);
+    if (!paper_table1_finite(out, 6)) {
+        return paper_table1_fail_with(fail, PAPER_TABLE1_WRONG_MODE, 0, PAPER_TABLE1_LIMIT_NONE);
+    }
+    status = paper_table1_top_limits(&limits, fail);
     if (status != PAPER_TABLE1_OK) {
         return status;
     }
-    paper_table1_copy(pose6, best, 6);
+    paper_table1_copy(pose6, out, 6);
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
+}
+
+/* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
+ * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric,
+ * first from the tracking fast path where its certificate holds. Then the chosen
+ * mode's tilt and cone limits. */
+int paper_table1_top_fk6(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
+                   paper_table1_fail *fail)
+{
+    kg_real prev6[6];
+    static const int lengths[3] = {1, 0, 0};
+    const int prev_ok = previous != 0 && paper_table1_previous_ok(previous, lengths);
+    if (prev_ok) {
+        paper_table1_top_pose6_principal(previous, prev6);
+    }
+    if (prev_ok && paper_table1_check_top_inputs(theta1, 0, 0) == PAPER_TABLE1_OK) {
+        kg_real best[6];
+        paper_table1_top_terms best_limits;
+        if (paper_table1_top_tracked(theta1, previous, prev6, best, &best_limits)) {
+            const int status = paper_table1_top_limits(&best_limits, fail);
+            if (status != PAPER_TABLE1_OK) {
+                return status;
+            }
+            paper_table1_copy(pose6, best, 6);
+            return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
+        }
+    }
+    return paper_table1_top_fk6_global(theta1, previous, prev_ok ? prev6 : 0, pose6, fail);
 }
 
 int paper_table1_top_fk_nearest(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],
@@ -4278,7 +4514,7 @@ int paper_table1_singularity(const kg_real q[6], const kg_real pose[6], kg_real 
 int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_pose[36],
                     kg_real J_twist[36], kg_real dets[4], paper_table1_fail *fail)
 {
-    kg_real jb[9], jt[9], d4[4], M[36], jp[36], jw[36];
+    kg_real jb[9], jt[9], d4[4], M[36], jw[36];
     int r, c, k;
     if (!paper_table1_finite(q, 6) || !paper_table1_finite(pose, 6)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_BAD_INPUT, 0, PAPER_TABLE1_LIMIT_NONE);
@@ -4291,29 +4527,33 @@ int paper_table1_jacobian(const kg_real q[6], const kg_real pose[6], kg_real J_p
     }
     paper_table1_copy(dets, d4, 4);
     paper_table1_k_robot_twist_map(pose, M);
-    for (k = 0; k < 36; ++k) {
-        jp[k] = KG_C(0.0);
-    }
-    for (r = 0; r < 3; ++r) {
-        for (c = 0; c < 3; ++c) {
-            jp[6 * r + c] = jb[3 * r + c];
-            jp[6 * (r + 3) + c + 3] = jt[3 * r + c];
-        }
-    }
+    /* J_twist = M J_pose with J_pose = diag(jb, jt) (3x3 blocks): the products with the
+     * blocks only (no 36-entry J_pose temporary: stack on a Cortex-M4F). */
     for (r = 0; r < 6; ++r) {
         for (c = 0; c < 6; ++c) {
+            const kg_real *blk = c < 3 ? jb : jt;
+            const int off = c < 3 ? 0 : 3;
             kg_real s = KG_C(0.0);
-            for (k = 0; k < 6; ++k) {
-                s += M[6 * r + k] * jp[6 * k + c];
+            for (k = 0; k < 3; ++k) {
+                s += M[6 * r + off + k] * blk[3 * k + c - off];
             }
             jw[6 * r + c] = s;
         }
     }
-    if (d4[0] == KG_C(0.0) || d4[2] == KG_C(0.0) || !paper_table1_finite(jp, 36) ||
-        !paper_table1_finite(jw, 36)) {
+    /* A non-finite M (huge pose) or block: SINGULAR, as the full product made it. */
+    if (d4[0] == KG_C(0.0) || d4[2] == KG_C(0.0) || !paper_table1_finite(jb, 9) ||
+        !paper_table1_finite(jt, 9) || !paper_table1_finite(M, 36) || !paper_table1_finite(jw, 36)) {
         return paper_table1_fail_with(fail, PAPER_TABLE1_SINGULAR, 0, PAPER_TABLE1_LIMIT_NONE);
     }
-    paper_table1_copy(J_pose, jp, 36);
+    for (k = 0; k < 36; ++k) {
+        J_pose[k] = KG_C(0.0);
+    }
+    for (r = 0; r < 3; ++r) {
+        for (c = 0; c < 3; ++c) {
+            J_pose[6 * r + c] = jb[3 * r + c];
+            J_pose[6 * (r + 3) + c + 3] = jt[3 * r + c];
+        }
+    }
     paper_table1_copy(J_twist, jw, 36);
     return paper_table1_fail_with(fail, PAPER_TABLE1_OK, 0, PAPER_TABLE1_LIMIT_NONE);
 }
