@@ -301,25 +301,25 @@ int paper_table1_real_size(void);
  * 8749 workspace rows (mean, worst) and 1186 adversarial ones (all):
  *                          Cortex-M4F float            Cortex-M7 double
  *   function              mean   worst  +hostile      mean   worst  +hostile
- *   bottom_ik               338      428      428       366      448      448
+ *   bottom_ik               364      456      456       384      464      464
  *   bottom_fk_all         7,151   12,952   12,952     5,491    9,812    9,812
- *   bottom_fk             7,438   13,436   13,436     5,802   10,328   10,328
- *   bottom_fk_nearest     3,526   15,696   15,696     2,531   11,484   11,484
- *   top_ik                1,403    1,448    1,448     1,536    1,576    1,576
- *   top_ik_full           1,390    1,432    1,432     1,516    1,556    1,556
- *   top_fk_joints         9,815  194,408  417,248    10,780  134,792  464,180
- *   top_fk_all          129,614  276,572  276,572   222,960  477,352  477,352
- *   top_fk              127,578  274,824  274,824   220,527  475,980  475,980
- *   top_fk_nearest       89,764  284,748  284,748   108,890  482,972  482,972
- *   top_fk6              89,750  284,732  284,732   108,872  482,952  482,952
- *   parasitic               301      324    4,272       356      380    2,044
- *   ik                    1,733    1,884    1,884     1,931    2,048    2,048
- *   fk                  130,496  282,284  282,284   224,780  481,432  481,432
- *   fk_nearest           91,928  290,456  290,456   111,279  484,724  484,724
- *   transform               570      676    4,544       634      732    2,336
- *   needle_tip              431      536    4,404       467      564    2,172
- *   jacobian              4,594    5,040   16,520     4,823    5,232    9,944
- *   singularity           1,520    1,864    9,472     1,609    1,928    5,028
+ *   bottom_fk             7,489   13,556   13,556     5,836   10,412   10,412
+ *   bottom_fk_nearest     3,526   15,692   15,692     2,531   11,484   11,484
+ *   top_ik                1,457    1,500    1,500     1,594    1,632    1,632
+ *   top_ik_full           1,443    1,488    1,488     1,576    1,616    1,616
+ *   top_fk_joints         9,783  190,860  416,308    10,852  137,628  464,132
+ *   top_fk_all          129,614  276,572  276,572   222,877  460,280  460,280
+ *   top_fk              127,578  274,824  274,824   220,444  458,912  458,912
+ *   top_fk_nearest       89,818  284,816  284,816   108,826  465,964  465,964
+ *   top_fk6              89,804  284,804  284,804   108,808  465,944  465,944
+ *   parasitic               311      332    4,280       365      388    2,056
+ *   ik                    1,814    1,964    1,964     2,008    2,128    2,128
+ *   fk                  130,547  282,336  282,336   224,729  464,232  464,232
+ *   fk_nearest           91,980  290,528  290,528   111,214  472,928  472,928
+ *   transform               594      700    4,568       655      756    2,360
+ *   needle_tip              455      560    4,428       489      588    2,192
+ *   jacobian              4,537    4,984   16,464     4,733    5,144    9,852
+ *   singularity           1,624    1,968    9,576     1,721    2,040    5,140
  * What bounds the worst case: every loop has a fixed cap. The top FK (top_fk_all and
  * every top or whole-robot FK): double, 9 Sylvester determinants, the root cascade's
  * bounded steps, at most 4 Newton polishes of at most 24 iterations per real root (two
