@@ -1,9 +1,9 @@
-"""Tests for templates/c/realroots.h.j2: the derivative-cascade real-root finder in C
-({prefix}_real_roots_cascade, what the bottom FK uses).
+"""Tests for src/kinegen/plain/roots.c: the derivative-cascade real-root finder in C
+(KG_RR(real_roots_cascade), what the bottom FK uses).
 
-The template is rendered for degrees 1..8 (one prefix per degree, all in one
-translation unit), compiled as a shared library with strict warnings (double
-and float builds) and driven through ctypes.  Random polynomials are built
+The source is instantiated for degrees 1..8 (one prefix per degree, all in one
+translation unit, as the C backend inlines it), compiled as a shared library with
+strict warnings (double and float builds) and driven through ctypes.  Random polynomials are built
 from known real roots and complex-conjugate pairs, so the true roots are known
 independently of both the C solver and numpy.roots (also compared).
 """
@@ -16,11 +16,10 @@ import shutil
 import subprocess
 from pathlib import Path
 
-import jinja2
 import numpy as np
 import pytest
 
-TEMPLATE_DIR = Path(__file__).resolve().parents[1] / "templates" / "c"
+PLAIN_ROOTS = Path(__file__).resolve().parents[1] / "src" / "kinegen" / "plain" / "roots.c"
 DEGREES = list(range(1, 9))
 RANDOM_DEGREES = list(range(2, 9))
 N_RANDOM = 2000
@@ -112,12 +111,9 @@ pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc/clang)
 
 
 def render(prefix: str, degree: int) -> str:
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
-        undefined=jinja2.StrictUndefined,
-        keep_trailing_newline=True,
-    )
-    return env.get_template("realroots.h.j2").render(prefix=prefix, degree=degree)
+    """One instance of plain/roots.c: its prefix and degree macros, then the source."""
+    head = f"#define KG_RR(name) {prefix}_##name\n#define KG_RR_DEGREE {degree}\n"
+    return head + PLAIN_ROOTS.read_text()
 
 
 def write_sources(tmp: Path, main: bool = False) -> Path:

@@ -2,9 +2,10 @@
 
 The kernels are printed by ``KinegenCPrinter`` (C99, every literal through ``KG_C``
 and every function through a ``KG_*`` macro, so one switch selects float or double);
-the solvers around them are in templates/c/kinematics.c.j2 and follow the NumPy
-template's semantics. ``check`` compiles the generated C and compares it with the
-NumPy module (used by ``kinegen build``).
+the solvers around them are plain C (src/kinegen/plain/*.c, PLAIN_ORDER), inlined
+into templates/c/kinematics.c.j2, and follow the NumPy backend's plain modules.
+``check`` compiles the generated C and compares it with the NumPy module (used by
+``kinegen build``).
 """
 
 import math
@@ -124,6 +125,24 @@ def _kernel_extra(kernel, printed):
         used |= {str(s) for s in sp.sympify(e).free_symbols}
     printed["unused"] = [str(s) for p in kernel.inputs for s in p.items if str(s) not in used]
     return printed
+
+
+# The plain C solver sources (src/kinegen/plain/<name>.c), inlined after the kernels in
+# this order (each uses only those before it); roots.c is inlined apart, once per degree.
+PLAIN_ORDER = (
+    "results",
+    "linalg3",
+    "step_trig",
+    "bottom_ik",
+    "bottom_fk",
+    "top_ik",
+    "top_newton",
+    "top_global",
+    "top_modes",
+    "top_tracking",
+    "top_fk",
+    "whole_robot",
+)
 
 
 # Which kernels each public C function evaluates, for the header's operation counts:
@@ -246,7 +265,8 @@ def context(desc):
     ops = {k["name"]: k["ops"] for k in ctx["kernels"]}
     c = desc.constants
     ctx.update(
-        plain_top_global_c=c_source("top_global"),
+        plain={name: c_source(name) for name in (*PLAIN_ORDER, "roots")},
+        plain_order=PLAIN_ORDER,
         prefix=desc.name,
         PREFIX=desc.name.upper(),
         modes=c["poly_degree"] + 1,

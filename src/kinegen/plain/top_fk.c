@@ -1,0 +1,154 @@
+/* The top FK's choice: tracking first (top_tracking.c), else every mode (top_modes.c)
+ * and the working one or the one nearest the previous state, then its limits; the
+ * public top_fk6, top_fk_nearest, top_fk (the C twin of plain/top_fk.py's top_fk6).
+ * The including file defines the derived kernel KG_P(k_top_ik_terms) and, in float,
+ * the geometry constant active_zero; KG_NOINLINE; the scalar math; results.c,
+ * bottom_fk.c (previous_ok), top_newton.c, top_modes.c, top_tracking.c.
+ *
+ * C99, no heap, no static mutable state. Inlined by the renderer into the generated
+ * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
+ * (the library's prefix) and every status or limit code through KG_U(NAME).
+ */
+
+#ifdef KG_USE_FLOAT
+/* Passive angles of a top pose in whichever mode it lies (not only the working one, as
+ * top_ik_full): per leg the knee branch theta_i1 + o_i = +-acos(k1) - elev nearest the
+ * given theta1 (k1, elev are of the physical angle, theta1 the encoder reading), and its
+ * theta_i2 = -+acos(k2) - elev (Eq. 20). Returns 0 where out of reach. */
+static int KG_P(top_seed_of)(const kg_real pose[3], const kg_real theta1[3], kg_real th2[3])
+{
+    kg_real k1[3], k2[3], elev[3], ce[3], se[3];
+    int i;
+    KG_P(k_top_ik_terms)(pose, k1, k2, elev, ce, se);
+    for (i = 0; i < 3; ++i) {
+        kg_real a1, a2;
+        if (!(KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0)) || !isfinite(elev[i])) {
+            return 0;
+        }
+        a1 = KG_ACOS(k1[i]);
+        a2 = KG_ACOS(k2[i]);
+        const kg_real physical = theta1[i] + active_zero[i];
+        if (KG_FABS(KG_P(wrap)(a1 - elev[i] - physical)) <= KG_FABS(KG_P(wrap)(-a1 - elev[i] - physical))) {
+            th2[i] = -a2 - elev[i];
+        } else {
+            th2[i] = a2 - elev[i];
+        }
+    }
+    return 1;
+}
+#endif
+
+/* The global choice (NumPy: _top_fk6_global): every mode (top_candidates), then
+ * previous NULL, the one working mode (WRONG_MODE if none, AMBIGUOUS if two); else the
+ * mode nearest prev6 (previous in pose6 form) by the metric. Then its tilt and cone
+ * limits. A function of its own so that its mode set (576 bytes in float) and the
+ * tracking attempt's terms need not share one stack frame. */
+static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_real previous[3],
+                                  const kg_real prev6[6], kg_real pose6[6], KG_P(fail) *fail)
+{
+    KG_P(top_set) set;
+    KG_P(top_terms) limits;
+    kg_real out[6], best_score = (kg_real)INFINITY;
+    int j, status, count = 0, chosen = -1;
+    status = KG_P(top_candidates)(theta1, &set, fail);
+    if (status != KG_U(OK)) {
+        return status;
+    }
+    if (previous != 0 && prev6 == 0) {
+        return KG_P(fail_with)(fail, KG_U(BAD_INPUT), 0, KG_U(LIMIT_NONE));
+    }
+#ifdef KG_USE_FLOAT
+    if (previous != 0) {
+        /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
+         * one previous tracks is then found by Newton from previous's passive angles
+         * (as the bottom's Newton run from previous joins its roots). */
+        kg_real th2[3], c2[3], s2[3], det, acc;
+        if (KG_P(top_seed_of)(previous, theta1, th2)) {
+            for (j = 0; j < 3; ++j) {
+                c2[j] = KG_COS(th2[j]);
+                s2[j] = KG_SIN(th2[j]);
+            }
+            if (KG_P(top_polish)(&set, th2, c2, s2, &det, &acc)) {
+                KG_P(top_keep)(&set, c2, s2, det, acc);
+            }
+        }
+    }
+#endif
+    for (j = 0; j < set.n; ++j) {
+        const int mode = KG_P(top_mode_pose)(&set, j, out, &limits);
+        int take;
+        if (previous == 0) {
+            take = mode && count++ == 0;
+        } else {
+            const kg_real score = KG_P(top_distance)(out, prev6);
+            take = score < best_score;
+            best_score = take ? score : best_score;
+        }
+        if (take) {
+            chosen = j;
+        }
+    }
+    if (previous == 0 && count != 1) {
+        status = count == 0 ? KG_U(WRONG_MODE) : KG_U(AMBIGUOUS);
+        return KG_P(fail_with)(fail, status, 0, KG_U(LIMIT_NONE));
+    }
+    if (chosen < 0) {
+        return KG_P(fail_with)(fail, KG_U(WRONG_MODE), 0, KG_U(LIMIT_NONE));
+    }
+    /* The chosen mode's pose and limit terms again (one kernel call: no second copy of
+     * them kept through the loop). */
+    (void)KG_P(top_mode_pose)(&set, chosen, out, &limits);
+    if (!KG_P(finite)(out, 6)) {
+        return KG_P(fail_with)(fail, KG_U(WRONG_MODE), 0, KG_U(LIMIT_NONE));
+    }
+    status = KG_P(top_limits)(&limits, fail);
+    if (status != KG_U(OK)) {
+        return status;
+    }
+    KG_P(copy)(pose6, out, 6);
+    return KG_P(fail_with)(fail, KG_U(OK), 0, KG_U(LIMIT_NONE));
+}
+
+/* Choose among all modes (NumPy: top_fk6): previous NULL, the one working mode
+ * (WRONG_MODE if none, AMBIGUOUS if two); else the mode nearest previous by the metric,
+ * first from the tracking fast path where its certificate holds. Then the chosen
+ * mode's tilt and cone limits. */
+int KG_P(top_fk6)(const kg_real theta1[3], const kg_real previous[3], kg_real pose6[6],
+                   KG_P(fail) *fail)
+{
+    kg_real prev6[6];
+    static const int lengths[3] = {1, 0, 0};
+    const int prev_ok = previous != 0 && KG_P(previous_ok)(previous, lengths);
+    if (prev_ok) {
+        KG_P(top_pose6_principal)(previous, prev6);
+    }
+    if (prev_ok && KG_P(check_top_inputs)(theta1, 0, 0) == KG_U(OK)) {
+        kg_real best[6];
+        KG_P(top_terms) best_limits;
+        if (KG_P(top_tracked)(theta1, previous, prev6, best, &best_limits)) {
+            const int status = KG_P(top_limits)(&best_limits, fail);
+            if (status != KG_U(OK)) {
+                return status;
+            }
+            KG_P(copy)(pose6, best, 6);
+            return KG_P(fail_with)(fail, KG_U(OK), 0, KG_U(LIMIT_NONE));
+        }
+    }
+    return KG_P(top_fk6_global)(theta1, previous, prev_ok ? prev6 : 0, pose6, fail);
+}
+
+int KG_P(top_fk_nearest)(const kg_real theta1[3], const kg_real previous[3], kg_real pose[3],
+                          KG_P(fail) *fail)
+{
+    kg_real pose6[6];
+    const int status = KG_P(top_fk6)(theta1, previous, pose6, fail);
+    if (status == KG_U(OK)) {
+        KG_P(copy)(pose, pose6 + 2, 3);
+    }
+    return status;
+}
+
+int KG_P(top_fk)(const kg_real theta1[3], kg_real pose[3], KG_P(fail) *fail)
+{
+    return KG_P(top_fk_nearest)(theta1, 0, pose, fail);
+}
