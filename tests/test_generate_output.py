@@ -212,3 +212,15 @@ def test_python_banners_name_the_inputs_hash():
     for rel in ("python/paper_table1_kinematics.py", "casadi/paper_table1_casadi.py"):
         banner = (folder / rel).read_text().splitlines()[:4]
         assert f"# Inputs: sha256 {digest} " in "\n".join(banner) + " ", rel
+
+
+def test_c_banners_name_the_inputs_hash():
+    """Every generated C file's banner (source, header, example, build files, target
+    harness) carries the same inputs hash as its MANIFEST."""
+    folder = paths.GENERATED / "paper_table1"
+    manifest = json.loads((folder / render.MANIFEST).read_text())
+    c_files = [rel for rel in manifest["files"] if rel.startswith("c/")]
+    assert len(c_files) == 8
+    for rel in c_files:
+        banner = "\n".join((folder / rel).read_text().splitlines()[:6])
+        assert f"Inputs: sha256 {manifest['inputs_sha256']} " in banner, rel
