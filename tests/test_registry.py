@@ -38,7 +38,7 @@ def test_casadi_kernels_are_the_ones_its_expressions_call():
 def test_c_kernels_are_the_ones_the_c_solvers_call():
     sources = [*sorted((paths.TEMPLATES / "c").rglob("*.j2")), *sorted(PLAIN.glob("*.c"))]
     text = "".join(p.read_text() for p in sources)
-    assert _called(text, r"_k_{}\(") == _listed("c")
+    assert _called(text, r"(?:_k_|KG_P\(k_){}\)?\(") == _listed("c")  # KG_P(k_name)(
 
 
 def test_generated_modules_define_exactly_the_listed_kernels(robot):
