@@ -1,8 +1,9 @@
 """One set of solver settings (kinegen.plain.settings) in every backend.
 
-The NumPy and CasADi modules are rendered from SolverSettings; the C file's double build
-still spells its macros in the template (its float build has its own, looser values), so
-here they are read from the C templates' text and compared with SolverSettings.
+The NumPy and CasADi modules are rendered from SolverSettings, and so are the C file's
+double build macros (its float build has its own, looser values) and the shared ones:
+here they are read from the generated C and compared with SolverSettings, and the C
+templates must spell them through ``settings`` (no second copy of a number).
 """
 
 import re
@@ -12,6 +13,7 @@ import pytest
 from kinegen import paths
 from kinegen.plain.settings import SETTINGS
 
+C_FILE = paths.GENERATED / "paper_table1" / "c" / "paper_table1_kinematics"
 C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_NEWTON_STEP_TOL": "newton_step_tol",
     "KG_NEWTON_NEAR": "newton_near",
@@ -25,6 +27,7 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_TOP_RESIDUAL_TOL": "top_residual_tol",
     "KG_TOP_ACCURACY_TOL": "top_accuracy_tol",
     "KG_TOP_DEDUPE_TOL": "top_dedupe_tol",
+    "KG_TOP_TOUCH_TOL": "top_root_imag_tol",
 }
 C_BOTH = {  # macros outside the precision branches
     "PREVIOUS_LENGTH_MAX": "previous_length_max",
@@ -40,7 +43,7 @@ C_BOTH = {  # macros outside the precision branches
 def _macros(text):
     found = {}
     for name, value in re.findall(
-        r"^#define\s+(?:\{\{ U \}\}_)?(\w+)\s+(.+?)\s*(?:/\*.*)?$", text, re.M
+        r"^#define\s+(?:PAPER_TABLE1_)?(\w+)\s+(.+?)\s*(?:/\*.*)?$", text, re.M
     ):
         number = re.search(r"[-+]?\d[\d.]*(?:e[-+]?\d+)?", value)
         if number:
@@ -49,7 +52,7 @@ def _macros(text):
 
 
 def test_c_double_build_uses_the_solver_settings():
-    text = (paths.TEMPLATES / "c" / "kinematics.c.j2").read_text()
+    text = C_FILE.with_suffix(".c").read_text()
     double = text[text.index("#else", text.index("#define KG_NEWTON_STEP_TOL")) :]
     got = _macros(double)
     for macro, field in C_DOUBLE.items():
@@ -57,12 +60,22 @@ def test_c_double_build_uses_the_solver_settings():
 
 
 def test_c_shared_macros_use_the_solver_settings():
-    text = "".join(
-        (paths.TEMPLATES / "c" / f).read_text() for f in ("kinematics.c.j2", "kinematics.h.j2")
-    )
+    text = C_FILE.with_suffix(".c").read_text() + C_FILE.with_suffix(".h").read_text()
     got = _macros(text)
     for macro, field in C_BOTH.items():
         assert got[macro] == getattr(SETTINGS, field), macro
+
+
+def test_c_templates_render_the_settings():
+    """Each such macro is rendered from its field (the double block's, for C_DOUBLE)."""
+    text = "".join(
+        (paths.TEMPLATES / "c" / f).read_text() for f in ("kinematics.c.j2", "kinematics.h.j2")
+    )
+    double = text[text.index("#else", text.index("#define KG_NEWTON_STEP_TOL")) :]
+    for macros, where in ((C_DOUBLE, double), (C_BOTH, text)):
+        for macro, field in macros.items():
+            line = re.search(rf"^#define (?:\{{\{{ U \}}\}}_)?{macro} (.*)$", where, re.M)
+            assert line and f"{{{{ settings.{field} }}}}" in line.group(1), macro
 
 
 @pytest.mark.parametrize(
