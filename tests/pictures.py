@@ -4,6 +4,7 @@ it shows, not by its file size)."""
 import numpy as np
 from matplotlib import colormaps
 from matplotlib import image as mpimg
+from scipy.spatial import cKDTree
 
 
 def _rgb(path):
@@ -24,10 +25,7 @@ def colormap_fraction(path, name="viridis", tol=0.03):
     """Fraction of pixels within tol (RGB distance) of the colormap's colours."""
     rgb = _rgb(path)
     cmap = colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3]
-    step = 20000
-    hits = 0
-    for i in range(0, rgb.shape[0], step):
-        chunk = rgb[i : i + step]
-        d = np.min(((chunk[:, None, :] - cmap[None]) ** 2).sum(-1), -1)
-        hits += int((d <= tol * tol).sum())
-    return hits / rgb.shape[0]
+    # A k-d tree over the 256 colours: the brute-force pixel x colour distance table
+    # took a minute on the workspace report's maps.
+    dist, _ = cKDTree(cmap).query(rgb, distance_upper_bound=tol)
+    return float(np.mean(dist <= tol))

@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from kinegen import cbuild, paths, render
-from kinegen.geometry import load_geometry
-from kinegen.robot import Robot, load_numpy_module
+from kinegen.robot import Robot
 
 N_ROWS = 10_000
 N_ROWS_ASYM = 4_000
@@ -52,7 +51,6 @@ FLOAT_TOP_MODE_LOSS = 1e-3
 pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
 
 DEFAULT_C = paths.GENERATED / "paper_table1" / "c"
-EXAMPLES = paths.REPO / "examples"
 
 
 def _asym_c_folder(tmp: Path, desc, label):
@@ -70,22 +68,18 @@ def default_setup(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def asym_setup(tmp_path_factory):
-    from kinegen.derivation.description import describe
-
-    g = load_geometry(EXAMPLES / "asymmetric.toml")
-    kin = load_numpy_module(g, tmp_path_factory.mktemp("asym_np"))
-    folder = _asym_c_folder(tmp_path_factory.mktemp("asym_c"), describe(g), "asymmetric.toml")
+def asym_setup(tmp_path_factory, asym_robot, descriptions):
+    kin = asym_robot.kin
+    desc = descriptions("asymmetric")[1]
+    folder = _asym_c_folder(tmp_path_factory.mktemp("asym_c"), desc, "asymmetric.toml")
     ref = cbuild.reference(kin, np.random.default_rng(7), N_ROWS_ASYM)
     return kin, folder, ref, tmp_path_factory.mktemp("c_asym")
 
 
 @pytest.fixture(scope="module")
-def per_leg_setup(tmp_path_factory, per_leg_robot):
-    from kinegen.derivation.description import describe
-
-    kin, g = per_leg_robot.kin, per_leg_robot.geometry
-    folder = _asym_c_folder(tmp_path_factory.mktemp("per_leg_c"), describe(g), "per_leg.toml")
+def per_leg_setup(tmp_path_factory, per_leg_robot, descriptions):
+    kin, desc = per_leg_robot.kin, descriptions("per_leg")[1]
+    folder = _asym_c_folder(tmp_path_factory.mktemp("per_leg_c"), desc, "per_leg.toml")
     ref = cbuild.reference(kin, np.random.default_rng(11), N_ROWS_PER_LEG)
     return kin, folder, ref, tmp_path_factory.mktemp("c_per_leg")
 

@@ -12,15 +12,14 @@ from pathlib import Path
 import pytest
 
 from kinegen import paths, render
-from kinegen.derivation.description import describe
 from kinegen.geometry import _from_bytes, default_geometry, load_geometry
 
 DEFAULT = default_geometry()
 
 
 @pytest.fixture(scope="module")
-def desc():
-    return describe(DEFAULT)  # derived once; the cases below only render
+def desc(default_description):
+    return default_description  # derived once a session; the cases below only render
 
 
 def _gen(desc, out, geometry=DEFAULT, **kw):

@@ -8,6 +8,8 @@ failure names the one this environment differs in (constraints.txt pins them).
 import json
 from pathlib import Path
 
+import pytest
+
 from kinegen import render
 from kinegen.geometry import default_geometry
 
@@ -36,9 +38,17 @@ def _version_note(committed_manifest):
     )
 
 
-def test_committed_default_is_what_the_pipeline_renders(tmp_path):
-    g = default_geometry()
-    render.generate(g, tmp_path, force=True)
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory, default_description):
+    """Every backend of the default geometry rendered by the pipeline (derived this
+    session): (geometry, output root, generate's report)."""
+    g, out = default_geometry(), tmp_path_factory.mktemp("fresh")
+    report = render.generate(g, out, force=True, describe=lambda _: default_description)
+    return g, out, report
+
+
+def test_committed_default_is_what_the_pipeline_renders(rendered):
+    g, tmp_path, _ = rendered
     fresh, committed = _tree(tmp_path / g.name), _tree(GENERATED / g.name)
     note = _version_note(committed[render.MANIFEST])
     hint = note or "run `kinegen generate --force` from the repository's root"
@@ -55,13 +65,11 @@ def test_a_version_difference_is_named():
     assert "sympy 0.0.1 made the committed files" in _version_note(json.dumps(manifest))
 
 
-def test_every_generated_file_has_a_provenance_header(tmp_path):
+def test_every_generated_file_has_a_provenance_header(rendered):
     """Text files open with a banner; CasADi's serialized .casadi files cannot hold one,
     so MANIFEST.json (geometry hash, inputs hash, version) lists them instead."""
-    import json
-
-    g = default_geometry()
-    files = render.generate(g, tmp_path, force=True)["files"]
+    g, tmp_path, report = rendered
+    files = report["files"]
     manifest = json.loads((tmp_path / g.name / render.MANIFEST).read_text())
     assert manifest["geometry_sha256"] == g.sha256 and sorted(manifest["files"]) == files
     for rel in files:
@@ -71,8 +79,9 @@ def test_every_generated_file_has_a_provenance_header(tmp_path):
         assert "kinegen" in head and g.sha256 in head and "templates/" in head, rel
 
 
-def test_regeneration_is_skipped_when_inputs_are_unchanged(tmp_path):
+def test_regeneration_is_skipped_when_inputs_are_unchanged(tmp_path, default_description):
     g = default_geometry()
-    render.generate(g, tmp_path, backends=["python"], force=True)
+    desc = default_description
+    render.generate(g, tmp_path, backends=["python"], force=True, describe=lambda _: desc)
     again = render.generate(g, tmp_path, backends=["python"])
     assert again["skipped"]

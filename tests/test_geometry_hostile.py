@@ -188,33 +188,33 @@ def _ik_fk_errors(robot, poses, unit):
     return ok, fk.status, np.abs(fk.value - poses[ok] * scale) / scale
 
 
-def test_same_robot_in_mm_and_um(tmp_path):
+@pytest.fixture(scope="module")
+def robot_um(tmp_path_factory):
+    """The default geometry with every length x1000 (micrometres), NumPy and C rendered
+    from one derivation: (Robot, its C folder)."""
+    tmp = tmp_path_factory.mktemp("um")
+    path = tmp / "robot_um.toml"
+    path.write_text(scaled_text(1000.0, "robot_um"))
+    g = load_geometry(path)
+    render.generate(g, tmp / "gen", backends=["python", "c"])
+    return Robot(g, load_numpy_module(g, tmp / "gen")), tmp / "gen" / "robot_um" / "c"
+
+
+def test_same_robot_in_mm_and_um(robot, robot_um):
     """Length tolerances follow the geometry's scale: x1000 solves the same poses."""
     rng = np.random.default_rng(7)
     lo, hi = np.array([-150, -150, -0.5, 200, -0.4, -0.4]), np.array([150, 150, 0.5, 300, 0.4, 0.4])
     poses = rng.uniform(lo, hi, (2000, 6))
-    results = {}
-    for unit, name in [(1.0, "robot_mm"), (1000.0, "robot_um")]:
-        path = tmp_path / f"{name}.toml"
-        path.write_text(scaled_text(unit, name))
-        g = load_geometry(path)
-        robot = Robot(g, load_numpy_module(g, tmp_path / name))
-        results[name] = _ik_fk_errors(robot, poses, unit)
-    (ok_mm, st_mm, err_mm), (ok_um, st_um, err_um) = results.values()
+    ok_mm, st_mm, err_mm = _ik_fk_errors(robot, poses, 1.0)
+    ok_um, st_um, err_um = _ik_fk_errors(robot_um[0], poses, 1000.0)
     assert ok_mm.sum() > 1000 and (ok_mm == ok_um).all()
     assert (st_mm == 0).all() and (st_um == 0).all()  # before: 1,517 of 2,000 failed in um
     assert err_mm.max() < 1e-7 and err_um.max() < 1e-7  # mm and rad, both units
 
 
 @pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
-def test_same_robot_in_um_in_c(tmp_path):
-    path = tmp_path / "robot_um.toml"
-    path.write_text(scaled_text(1000.0, "robot_um"))
-    g = load_geometry(path)
-    render.generate(g, tmp_path / "gen", backends=["c"])
-    c = cbuild.load(
-        cbuild.compile_shared(tmp_path / "gen" / "robot_um" / "c", tmp_path), "robot_um"
-    )
+def test_same_robot_in_um_in_c(robot_um, tmp_path):
+    c = cbuild.load(cbuild.compile_shared(robot_um[1], tmp_path), "robot_um")
     rng = np.random.default_rng(8)
     poses = rng.uniform(
         [-150, -150, -0.5, 200, -0.4, -0.4], [150, 150, 0.5, 300, 0.4, 0.4], (500, 6)

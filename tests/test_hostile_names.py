@@ -60,15 +60,15 @@ def _tree(root):
 
 
 @pytest.fixture(scope="module")
-def two_renders(tmp_path_factory):
+def two_renders(tmp_path_factory, default_description):
     """The same geometry from a hostile and from a benign file name, one derivation."""
     tmp = tmp_path_factory.mktemp("hostile")
     text = _default_text(tmp, "paper_table1")
     hostile, benign = tmp / HOSTILE_FILE, tmp / "benign.toml"
     hostile.write_text(text)
     benign.write_text(text)
-    first = render.generate(load_geometry(benign), tmp / "benign_out", force=True)
-    desc = first["description"]
+    desc = default_description
+    render.generate(load_geometry(benign), tmp / "benign_out", force=True, describe=lambda g: desc)
     out = tmp / "hostile_out"
     render.generate(load_geometry(hostile), out, force=True, describe=lambda g: desc)
     return tmp, tmp / "benign_out" / "paper_table1", tmp / "hostile_out" / "paper_table1"

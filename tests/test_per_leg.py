@@ -14,16 +14,15 @@ import pytest
 from kinegen import reference as ref
 from kinegen import render
 from kinegen import workspace as ws
-from kinegen.derivation.description import describe
 from kinegen.planning import PlanOptions, default_task, plan, replay
 
 TOL = 1e-11
 
 
 @pytest.fixture(scope="module")
-def casadi_module(per_leg_robot, tmp_path_factory):
+def casadi_module(descriptions, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("per_leg_casadi")
-    files = render.render_backend(describe(per_leg_robot.geometry), "casadi", "per_leg.toml")
+    files = render.render_backend(descriptions("per_leg")[1], "casadi", "per_leg.toml")
     for rel, text in files.items():
         (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp / rel).write_text(text)

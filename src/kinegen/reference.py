@@ -122,7 +122,11 @@ def scipy_bottom_modes(g, d, rng, starts=80):
     found = []
     for _ in range(starts):
         x0 = np.r_[rng.uniform(-250, 250, 2), rng.uniform(-np.pi, np.pi)]
-        sol = least_squares(lambda x: bottom_residuals(g, d, x), x0, xtol=1e-15, ftol=1e-15)
+        # MINPACK's Levenberg-Marquardt: the same modes as the default trust region
+        # reflective method, several times faster on this small square system.
+        sol = least_squares(
+            lambda x: bottom_residuals(g, d, x), x0, method="lm", xtol=1e-15, ftol=1e-15
+        )
         if np.abs(sol.fun).max() < 1e-8:
             x = sol.x.copy()
             x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi

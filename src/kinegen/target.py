@@ -91,12 +91,6 @@ def qemu_command(elf, target, args=()):
     return cmd + ["-icount", "shift=0", "-semihosting-config", semi, "-kernel", str(elf)]
 
 
-def self_test(elf, target):
-    """Run the harness's own self-test (``make target-test``): (returncode, stdout)."""
-    res = subprocess.run(qemu_command(elf, target), capture_output=True, text=True, timeout=TIMEOUT)
-    return res.returncode, res.stdout + res.stderr
-
-
 def run(elf, target, calls, modes):
     """Run ``calls`` {function: (a (n, k), b (n, k) or None)} on the target, one row per
     call. Returns {function: Rows}. ``modes``: the geometry's BOTTOM_MODES."""
