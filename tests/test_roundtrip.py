@@ -78,16 +78,19 @@ def test_second_geometry_round_trip(which, asym_robot, per_leg_robot, rng):
         assert np.abs(ref.bottom_residuals(g, qi[:3], pi[:3])).max() < 1e-9
 
 
-def test_long_batches_run_in_blocks_with_the_same_answers(robot, rng):
+def test_long_batches_run_in_blocks_with_the_same_answers(robot, rng, monkeypatch):
     """Batches beyond BLOCK_ROWS are solved block by block (plain.results.in_blocks): the
     answers, statuses and shapes must be those of separate calls on small slices, also
     with a (..., 6) batch shape and a single previous pose broadcast over all rows."""
     kin = robot.kin
+    # Blocks of 2,000 rows instead of 16,384: the same code path at an eighth of the rows
+    # (the slices below stay under a block, so they are solved in one piece).
+    monkeypatch.setattr(kin, "BLOCK_ROWS", 2000)
     n = 2 * kin.BLOCK_ROWS + 123  # three blocks, the last one short
     pose = ref.sample_poses(robot, n, rng)
     pose[::97, 3] = 1e4  # some unreachable rows, so statuses differ between rows
     whole = kin.ik(pose)
-    parts = [kin.ik(pose[i : i + 5000]) for i in range(0, n, 5000)]
+    parts = [kin.ik(pose[i : i + 1000]) for i in range(0, n, 1000)]
     for field in ("value", "status", "leg", "limit"):
         np.testing.assert_array_equal(
             getattr(whole, field), np.concatenate([getattr(r, field) for r in parts])
@@ -102,7 +105,12 @@ def test_long_batches_run_in_blocks_with_the_same_answers(robot, rng):
     # A single previous pose broadcast over the blocks: as separate calls on slices.
     near = kin.fk(q, previous=robot.home)
     flat = q.reshape(-1, 6)
-    parts = [kin.fk(flat[i : i + 5000], previous=robot.home) for i in range(0, m, 5000)]
-    for field in ("value", "status"):
-        expect = np.concatenate([getattr(r, field) for r in parts])
-        np.testing.assert_array_equal(getattr(near, field).reshape(expect.shape), expect)
+    parts = [kin.fk(flat[i : i + 1000], previous=robot.home) for i in range(0, m, 1000)]
+    status = np.concatenate([r.status for r in parts])
+    np.testing.assert_array_equal(near.status.reshape(status.shape), status)
+    # Values to 1e-10, not bit for bit: NumPy's complex multiply is not commutative to
+    # the last bit (a*b != b*a in 1 of 3 elements), and its temporary elision (operands
+    # >= 256 KiB, here a 2,000-row block but not a 1,000-row slice) turns s * (...) into
+    # an in-place (...) *= s inside the top resultant's Sylvester values.
+    value = np.concatenate([r.value for r in parts])
+    np.testing.assert_allclose(near.value.reshape(value.shape), value, rtol=0, atol=1e-10)
