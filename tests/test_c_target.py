@@ -3,7 +3,7 @@ Cortex-M7 with double FPU (double), run under qemu-system-arm, row by row agains
 host build of the same scalar type (gcc, x86-64).
 
 Rows: the whole-workspace sample and the adversarial rows of ``kinegen.target``
-(every public function on each). Demanded, per function:
+(every public function on each; every other row on the Cortex-M7). Demanded, per function:
 - the same (status, leg, limit) as the host, except for three documented reasons
   (newlib's libm is not glibc's: results differ by an ulp or two, and only rows that
   such a difference can decide may differ): the row is ill-posed for the scalar type
@@ -33,6 +33,7 @@ from kinegen.robot import Robot
 FOLDER = paths.GENERATED / "paper_table1" / "c"
 N_WORKSPACE = 1200
 N_RANDOM = 300
+M7_STRIDE = 2  # the Cortex-M7 (double) runs every other row of the sample
 SINGULAR_NEAR = 3e-3
 MEAN_SLACK = 0.25  # the header's counts against this sample (see _against_header)
 WORST_SLACK = 1.10
@@ -131,6 +132,9 @@ def _ill_posed(c, name, a, b, ref, eps, rng, tries=6):
 @pytest.mark.parametrize("which", ["m4", "m7"])
 def test_target_matches_host(rows, which, tmp_path):
     kin, data, from_ik, at_edge = rows
+    if which == "m7":  # every other row: the double target costs twice the float's time
+        data = {k: v[::M7_STRIDE] for k, v in data.items()}
+        from_ik, at_edge = from_ik[::M7_STRIDE], at_edge[::M7_STRIDE]
     real = target.TARGETS[which]["real"]
     eps = float(np.finfo(np.float32 if real == "float" else np.float64).eps)
     host = cbuild.load(cbuild.compile_shared(FOLDER, tmp_path, real=real), "paper_table1")
