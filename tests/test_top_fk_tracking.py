@@ -7,7 +7,7 @@ in the generated C (double and float).
   a 1 kHz loop): wherever the fast path answers, it is the global answer.
 - Previous states near every mode, working or not: the same.
 - Midway between two close modes the certificate must decline (by its own argument:
-  the other mode is at least L_2 sin((R - eta) / 2) away, so a previous state at half
+  the other mode is at least L_2 sin(R / 2) away, so a previous state at half
   that distance from both can never pass), and the global solve decides.
 """
 

@@ -51,13 +51,15 @@ def top_tracked(kin, theta1, previous):
     Newton from the passive angles of the previous pose, certified a posteriori; a row
     is certified only where the answer provably is the global one, the mode nearest
     previous among all (docs/top_fk.md, "Tracking"). The Kantorovich test in theta2,
-    inf-norm, on the last step: beta = ||J^-1||, eta = ||step|| + beta EPS TOP_NOISE,
-    gamma = _top_gamma; h = beta gamma eta <= 1/4 proves a root within eta and no other
-    within R = min(1 / (beta gamma), pi / 2). Any other mode differs in some leg by
-    >= R - eta, its S joint by >= 2 L_2_MIN sin((R - eta) / 2), so its pose by
-    >= L_2_MIN sin((R - eta) / 2) in the metric (an S joint moves by at most twice the
-    metric's distance); 2 (d0 + e) < L_2_MIN sin((R - eta) / 2), d0 the distance from
-    previous, e = TOP_POSE_PER_RAD L_2_MAX eta, leaves no other mode nearer.
+    inf-norm, on the last step, as the C's top_tracked: beta = ||J^-1||, eta = ||step||
+    + beta EPS TOP_NOISE, gamma = _top_gamma, h = beta gamma eta. h <= 1/2 proves (Ortega
+    and Rheinboldt 12.6.2) a root x* within eta of the returned iterate and no other
+    within R = 2 sqrt(1 - 2h) / (beta gamma) of x* (capped at pi / 2). Any other mode
+    differs in some leg by >= R, its S joint by >= 2 L_2_MIN sin(R / 2), so its pose by
+    >= L_2_MIN sin(R / 2) in the metric (an S joint moves by at most twice the metric's
+    distance); 2 (d0 + e) < L_2_MIN sin(R / 2), d0 the distance from previous, e =
+    TOP_POSE_PER_RAD L_2_MAX eta, leaves no other mode nearer. (Until the C took it,
+    this was h <= 1/4 and R = 1 / (beta gamma) - eta: the same proof, a smaller radius.)
     """
     n = theta1.shape[0]
     inside = (theta1 >= kin.THETA_MIN) & (theta1 <= kin.THETA_MAX)
@@ -89,8 +91,10 @@ def top_tracked(kin, theta1, previous):
     noise = TOP_NOISE * kin.TOP_RESIDUAL_SCALE
     with numpy.errstate(invalid="ignore", over="ignore", divide="ignore"):
         eta = numpy.abs(step).max(-1) + beta * EPS * noise
-        radius = numpy.minimum(1.0 / (beta * gamma), math.pi / 2)
-        ok &= beta * gamma * eta <= 0.25
+        h = beta * gamma * eta
+        ok &= h <= 0.5
+        radius = 2.0 * numpy.sqrt(numpy.maximum(1.0 - 2.0 * h, 0.0)) / (beta * gamma)
+        radius = numpy.minimum(radius, math.pi / 2)
     trig = (c1, s1, numpy.cos(theta2), numpy.sin(theta2))
     pose6, _, _, cos_tilt, link_c, _ = kin.top_fk_terms(*trig)
     pose6 = top_principal_branch(pose6)
@@ -99,5 +103,5 @@ def top_tracked(kin, theta1, previous):
     with numpy.errstate(invalid="ignore"):
         d0 = numpy.sqrt(top_distance(kin, pose6, prev6))
         e = kin.TOP_POSE_PER_RAD * kin.L_2_MAX * eta
-        ok &= 2.0 * (d0 + e) < kin.L_2_MIN * numpy.sin(0.5 * (radius - eta))
+        ok &= 2.0 * (d0 + e) < kin.L_2_MIN * numpy.sin(0.5 * radius)
     return pose6, ok, cos_tilt, link_c
