@@ -29,6 +29,8 @@ from .symbols import (
     a,
     b,
     d,
+    l_1,
+    l_2,
     needle_length,
     p_x,
     p_y,
@@ -39,21 +41,22 @@ from .symbols import (
     q_x,
     q_y,
     q_z,
+    r_b,
+    r_c,
     rho,
     rot2,
     theta1,
     theta2,
 )
 
-# Per-leg parameter symbols (the bottom's a_i, b_i, rho_i are already per leg).
+# Per-leg parameter symbols. The bottom's a_i, b_i, rho_i and the top's r_b,i, r_c,i,
+# l_1,i, l_2,i are the derivation's own (symbols.py). The angles are new symbols here, in
+# radians: symbols.py carries alpha_i, beta_i, o_i in degrees (exact decimals for the
+# generated code), and the rails as (u_x, u_y) pairs where calibration needs one angle.
 gamma = list(sp.symbols("gamma_1 gamma_2 gamma_3", real=True))
 slider_zero = list(sp.symbols("z_1 z_2 z_3", real=True))
-r_b = list(sp.symbols("r_b1 r_b2 r_b3", positive=True))
 alpha = list(sp.symbols("alpha_1 alpha_2 alpha_3", real=True))
-r_c = list(sp.symbols("r_c1 r_c2 r_c3", positive=True))
 beta = list(sp.symbols("beta_1 beta_2 beta_3", real=True))
-l_1 = list(sp.symbols("l_11 l_12 l_13", positive=True))
-l_2 = list(sp.symbols("l_21 l_22 l_23", positive=True))
 theta_zero = list(sp.symbols("o_1 o_2 o_3", real=True))
 
 UNKNOWNS = [p_x, p_y, phi, q_x, q_y, q_z, psi_x, psi_y, psi_z, *theta2]

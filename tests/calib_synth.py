@@ -52,7 +52,14 @@ def perturb(g, rng, mm=0.2, deg=0.2):
     gam[1:] = [x + math.radians(rails.uniform(-deg, deg)) for x in gam[1:]]
     dirs = tuple((math.cos(x), math.sin(x)) for x in gam)
     gp = dataclasses.replace(gp, bottom=dataclasses.replace(gp.bottom, rail_directions=dirs))
-    return gp, zeros, thz
+    # each leg's base and platform angle too, drawn after the rails from the same child
+    ang = rails.uniform(-deg, deg, (2, 3))
+    top = dataclasses.replace(
+        gp.top,
+        base_angle_deg=tuple(np.add(gp.top.base_angle_deg, ang[0]).tolist()),
+        platform_angle_deg=tuple(np.add(gp.top.platform_angle_deg, ang[1]).tolist()),
+    )
+    return dataclasses.replace(gp, top=top), zeros, thz
 
 
 def tool(g, q_true, pose_start, x_top_start):

@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from kinegen.calibration import (
     CalibrationError,
     Model,
+    parameter_table,
     read_measurements,
     run_calibration,
     suggest_poses,
@@ -39,20 +40,27 @@ def model(robot):
     return Model(robot.geometry)
 
 
+# Poses of the round trips: 100 fitted and 25 held out (hold-out fraction 0.2). With the
+# six leg angles fitted too (38 identifiable parameters, 42 in the tracker frame), 56
+# fitted poses left 0.023 mm (0.030 mm in the tracker frame) on the held-out poses against
+# the truth; 100 bring it below the noise (seeds 1-7: 0.014-0.019 mm, docs/calibration.md).
+N_POSES = 125
+
+
 @pytest.fixture(scope="module")
 def synthetic(robot):
-    """A perturbed robot (0.2 mm / 0.2 deg per parameter) and 70 poses it assembles in."""
+    """A perturbed robot (0.2 mm / 0.2 deg per parameter) and N_POSES poses it assembles in."""
     rng = np.random.default_rng(7)
     g_true, zeros, thz = cs.perturb(robot.geometry, rng)
-    q = robot.ik(sample_poses(robot, 75, rng, box=BOX))
+    q = robot.ik(sample_poses(robot, N_POSES + 10, rng, box=BOX))
     tips, axes, ok = cs.measure(robot, g_true, zeros, thz, q)
     return {
         "g": g_true,
         "zeros": zeros,
         "thz": thz,
-        "q": q[ok][:70],
-        "tips": tips[:70],
-        "axes": axes[:70],
+        "q": q[ok][:N_POSES],
+        "tips": tips[:N_POSES],
+        "axes": axes[:N_POSES],
         "rng": rng,
     }
 
@@ -68,8 +76,10 @@ def _true_error(robot, cal_file, data, q, tips_true, to_frame=None):
     return np.linalg.norm(pred - tips_true, axis=1)
 
 
-def test_identification_jacobian_against_independent_finite_differences(robot, model):
-    """d tip / d parameter of the SymPy model vs central differences of reference.py."""
+def test_identification_jacobian_against_independent_finite_differences(robot):
+    """d tip / d parameter of the SymPy model vs central differences of reference.py,
+    for every parameter of the table (the leg angles alpha_1, beta_1 included)."""
+    model = Model(robot.geometry, parameter_table())
     rng = np.random.default_rng(3)
     q = robot.ik(sample_poses(robot, 4, rng, box=BOX))
     x = model.start(robot, q)
@@ -117,6 +127,11 @@ def test_identification_jacobian_against_independent_finite_differences(robot, m
             return g, z, o
         if name == "needle_length":
             return dataclasses.replace(g, needle_length=g.needle_length + s), z, o
+        if name.startswith(("base_angle_", "platform_angle_")):
+            key = name[:-2] + "_deg"
+            legs = list(getattr(t, key))
+            legs[int(name[-1]) - 1] += math.degrees(s)
+            return dataclasses.replace(g, top=dataclasses.replace(t, **{key: tuple(legs)})), z, o
         key = {
             "r_b": "base_radius",
             "r_c": "platform_radius",
@@ -132,6 +147,7 @@ def test_identification_jacobian_against_independent_finite_differences(robot, m
             o,
         )
 
+    assert {"base_angle_1", "platform_angle_3"} <= set(model.names)
     for j, name in enumerate(model.names):
         tp = cs.measure(robot, *shifted(name, h), q)[0]
         tm = cs.measure(robot, *shifted(name, -h), q)[0]
@@ -165,14 +181,36 @@ def test_round_trip_calibrated_file_reaches_noise_level(robot, synthetic, tmp_pa
     err = _true_error(robot, out, data, s["q"][hold], s["tips"][hold])
     rms = float(np.sqrt(np.mean(err**2)))
     assert before / math.sqrt(hold.size) > 1.0  # the perturbation matters: > 1 mm RMS
-    assert rms < NOISE, rms  # 3D tip error against the truth below the per-axis noise
-    assert load_geometry(out).name == "paper_table1_calibrated"
+    # The bound: the 3D tip error against the (noise-free) truth below the per-axis noise
+    # sigma, so below what one tracker reading resolves (its 3D noise is sqrt(3) sigma):
+    # what is left is the estimate's own noise (about sigma sqrt(3 k / M) for k = 38
+    # parameters from M = 300 residuals, 0.012 mm; seeds 1-7 gave 0.013-0.019 mm), no
+    # model error. (With the leg angles held at nominal the other parameters absorb most
+    # of their 0.2 deg: 0.018-0.029 mm, so the angles are checked against the truth below.)
+    assert rms < NOISE, rms
+    g_cal = load_geometry(out)
+    assert g_cal.name == "paper_table1_calibrated"
+    names = cal.problem.names
+
+    def stds(fmt, legs=(1, 2, 3)):
+        return np.array([cal.std[names.index(fmt.format(i))] for i in legs])
+
     # the encoder zeros of the active joints are identified (true values known)
     # (each within 4 of its reported standard uncertainties: with a radius and two links
-    # per leg free, the zeros are known to ~0.02 deg from these 56 poses, not better)
+    # per leg free, the zeros are known to ~0.02 deg from these 100 poses, not better)
     err = np.abs(np.radians(data["theta_zero_offsets_deg"]) - s["thz"])
-    std = np.array([cal.std[cal.problem.names.index(f"theta_zero_{i}")] for i in (1, 2, 3)])
+    std = stds("theta_zero_{}")
     assert (err < 4 * std).all() and (std < math.radians(0.03)).all(), (err, std)
+    # the leg angles: alpha_1, beta_1 held by design, so what is identified is each
+    # angle from leg 1's (the gauge-free part), against the truth's
+    for key, fmt in (
+        ("base_angle_deg", "base_angle_{}"),
+        ("platform_angle_deg", "platform_angle_{}"),
+    ):
+        got, true = np.radians(getattr(g_cal.top, key)), np.radians(getattr(s["g"].top, key))
+        err = np.abs((got[1:] - got[0]) - (true[1:] - true[0]))
+        assert (err < 4 * stds(fmt, (2, 3))).all(), (key, err)
+        assert got[0] == pytest.approx(math.radians(getattr(robot.geometry.top, key)[0]), abs=1e-12)
     # the slider zeros cannot be told from a_i along the rail: reported as held
     assert any("slider_zero_1" in t for t in (h["text"] for h in cal.held))
     for f in ("report.txt", "report.json", "residuals.png"):
@@ -263,9 +301,32 @@ def test_unseen_parameters_are_reported_and_held(robot, synthetic, tmp_path):
     assert np.allclose(written, fitted, rtol=0, atol=1e-9)
 
 
+def test_leg_angle_gauges_are_invisible_and_held_by_design(robot, model):
+    """With every leg angle free, two directions move no tool point: a turn of {b} about
+    z_b (each alpha_i and each b_i turned by the same angle) and a turn of {c} about the
+    needle (each beta_i). Checked on 25 poses against the turns written out here, and
+    the calibration's table (alpha_1, beta_1 fixed) has only the slider zeros left."""
+    full = Model(robot.geometry, parameter_table())
+    q = robot.ik(sample_poses(robot, 25, np.random.default_rng(9), box=BOX))
+    j = pose_jacobians(full, robot, q, with_axis=True)[0].reshape(-1, full.n) / full.scales
+    col = {n: k for k, n in enumerate(full.names)}
+    turn_b, turn_c = np.zeros(full.n), np.zeros(full.n)
+    for i, (bx, by) in enumerate(robot.geometry.bottom.platform_joints, start=1):
+        turn_b[col[f"base_angle_{i}"]] = 1.0  # rad
+        turn_b[col[f"b{i}_x"]], turn_b[col[f"b{i}_y"]] = -by, bx  # d(R(t) b_i)/dt, mm
+        turn_c[col[f"platform_angle_{i}"]] = 1.0
+    for v in (turn_b, turn_c):
+        assert np.abs(j @ v).max() < 1e-9 * np.abs(j).max() * np.abs(v).max()
+    s = np.linalg.svd(j * full.scales, compute_uv=False)
+    assert int(np.sum(s > 1e-6 * s[0])) == full.n - 5  # 3 slider zeros + the 2 turns
+    blocks = pose_jacobians(model, robot, q, with_axis=True)[0].reshape(-1, model.n)
+    s = np.linalg.svd(blocks, compute_uv=False)
+    assert model.n == full.n - 2 and int(np.sum(s > 1e-6 * s[0])) == model.n - 3
+
+
 def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, tmp_path):
     rng = np.random.default_rng(5)
-    poses, q, rep = suggest_poses(model, robot, 12, rng, candidates=400)
+    poses, q, rep = suggest_poses(model, robot, 16, rng, candidates=400)
     r = robot.ik(poses, check=False)
     assert (r.status == 0).all()  # every limit holds (the generated IK checks them all)
     assert np.allclose(r.value, q)
@@ -281,10 +342,11 @@ def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, tmp_pat
         read_measurements(tmp_path / "p.csv")  # a plan has no measured tips yet
 
 
-def test_tolerance_linearised_against_monte_carlo(robot, model, tmp_path):
+def test_tolerance_linearised_against_monte_carlo(robot, tmp_path):
     """The linear figure (Jacobian) against the exact kinematics on the same draws."""
     f = tmp_path / "t.toml"
     f.write_text('distribution = "uniform"\nlength_mm = 0.05\nangle_deg = 0.05\n')
+    model = Model(robot.geometry, parameter_table())  # every leg angle has a tolerance
     tol, dist = read_tolerances(f, model.parameters)
     res = study(robot, tol, dist, n_poses=150, n_linear=400, n_mc=40, seed=2, model=model)
     mc = res["monte_carlo"]
@@ -318,7 +380,7 @@ def test_a_pose_past_a_fold_is_left_out_not_fitted(robot, model):
     """30 whole-workspace poses of which one (row 11) lies near a fold of the FK: the
     perturbed robot's assembly there is not the one the candidate geometries reach from
     the nominal, so every trial step toward the truth failed and the fit stalled at
-    0.24 mm RMS (1.21 mm max; with fit.MAX_REFITS = 0 it still does). Now the row is named
+    0.20 mm RMS (0.74 mm max; with fit.MAX_REFITS = 0 it still does). Now the row is named
     as left out and the rest reach the noise level, checked against the truth."""
     rng = np.random.default_rng(7)
     g_true, zeros, thz = cs.perturb(robot.geometry, rng)
@@ -335,4 +397,6 @@ def test_a_pose_past_a_fold_is_left_out_not_fitted(robot, model):
     p = cal.theta[: model.n]
     x = model.fk(model.start(robot, q[kept]), q[kept], p)
     pred = model.tool(x, q[kept], p)[:, :3]
-    assert np.sqrt(np.mean(np.sum((pred - tips_true[kept]) ** 2, 1))) < NOISE
+    # at the estimate's noise: 38 parameters from 28 x 3 residuals leave about
+    # sigma sqrt(k / N) = 0.023 mm on the fitted poses (0.020 here), not the stall's 0.20
+    assert np.sqrt(np.mean(np.sum((pred - tips_true[kept]) ** 2, 1))) < 1.5 * NOISE

@@ -115,7 +115,7 @@ def study(
     from .reference import sample_poses
 
     rng = np.random.default_rng(seed)
-    model = Model(robot.geometry) if model is None else model
+    model = Model(robot.geometry, parameter_table()) if model is None else model
     poses = sample_poses(robot, n_poses, rng, max_cond=max_cond)
     q = robot.ik(poses)
     x = model.start(robot, q)
@@ -255,7 +255,7 @@ def run(args):
     t0 = time.time()
     progress.say("loading the robot and the calibration model")
     robot = Robot(geometry_or_default(args.geometry))
-    model = Model(robot.geometry)
+    model = Model(robot.geometry, parameter_table())  # every leg angle has a tolerance
     tol, dist = read_tolerances(args.tolerances, model.parameters)
     progress.say(f"tolerance study: {args.poses} poses, {args.mc} Monte Carlo sets")
     res = study(

@@ -158,8 +158,8 @@ def geometry_text(geometry, symbols, name, comments=()):
         f"platform_radius = {_legs([symbols[f'r_c{i}'] for i in (1, 2, 3)], _num)}",
         f"lower_link = {_legs([symbols[f'l_1{i}'] for i in (1, 2, 3)], _num)}",
         f"upper_link = {_legs([symbols[f'l_2{i}'] for i in (1, 2, 3)], _num)}",
-        f"base_angle_deg = {_legs(t.base_angle, _deg, scalar=False)}",
-        f"platform_angle_deg = {_legs(t.platform_angle, _deg, scalar=False)}",
+        f"base_angle_deg = {_legs([symbols[f'alpha_{i}'] for i in (1, 2, 3)], _deg, False)}",
+        f"platform_angle_deg = {_legs([symbols[f'beta_{i}'] for i in (1, 2, 3)], _deg, False)}",
         f"active_angle_zero_deg = {_legs([symbols[f'o_{i}'] for i in (1, 2, 3)], _deg)}",
         f"active_angle_deg = [{_deg(t.active_angle[0])}, {_deg(t.active_angle[1])}]",
     ]

@@ -74,7 +74,7 @@ class Parameter:
 
 
 def parameter_table() -> list[Parameter]:
-    """The geometry parameters the current file format can carry, plus encoder zeros."""
+    """Every geometry parameter of the file, per leg and per slider, plus the slider zeros."""
     rows = [
         Parameter(
             f"rail_angle_{i}",
@@ -122,6 +122,16 @@ def parameter_table() -> list[Parameter]:
             Parameter(f"{name}_{i}", f"top.{key}[{i - 1}]", LENGTH, (sym.format(i),))
             for i in (1, 2, 3)
         ]
+    for name, key, sym, what in (
+        ("base_angle", "base_angle_deg", "alpha", "leg {}'s plane about z_b (alpha_{})"),
+        ("platform_angle", "platform_angle_deg", "beta", "joint {}'s angle in {{c}} (beta_{})"),
+    ):
+        rows += [
+            Parameter(
+                f"{name}_{i}", f"top.{key}[{i - 1}]", ANGLE, (f"{sym}_{i}",), what.format(i, i)
+            )
+            for i in (1, 2, 3)
+        ]
     rows.append(Parameter("needle_length", "needle_length", LENGTH, ("needle_length",)))
     for i in (1, 2, 3):
         rows.append(
@@ -134,6 +144,18 @@ def parameter_table() -> list[Parameter]:
             )
         )
     return rows
+
+
+# Held by design in calibration: a turn of {b} about z_b (every alpha_i and the bottom's
+# b_i together) and a turn of {c} about the needle axis (every beta_i) move no tool
+# point, so the measurements fix the leg angles only up to these two gauges. Leg 1 fixes
+# them, as the nominal design's frames do: x_b in leg 1's plane, x_c toward joint 1.
+GAUGE_FIXED = ("base_angle_1", "platform_angle_1")
+
+
+def calibration_parameters() -> list[Parameter]:
+    """The parameters ``kinegen calibrate`` fits: the table less the two gauges."""
+    return [p for p in parameter_table() if p.name not in GAUGE_FIXED]
 
 
 def nominal_symbols(geometry) -> dict[str, float]:
@@ -191,11 +213,12 @@ def _functions():
 
 class Model:
     """The kinematics of a candidate geometry: p (the parameter vector, mm and rad) is
-    the change from the nominal values of ``parameter_table()``'s parameters."""
+    the change from the nominal values of ``parameters`` (default: the calibration's,
+    ``calibration_parameters()``; the tolerance study takes the whole table)."""
 
     def __init__(self, geometry, parameters: list[Parameter] | None = None):
         self.geometry = geometry
-        self.parameters = parameter_table() if parameters is None else parameters
+        self.parameters = calibration_parameters() if parameters is None else parameters
         self.symbol_names, self._f = _functions()
         nominal = nominal_symbols(geometry)
         self.s0 = np.array([nominal[s] for s in self.symbol_names])
