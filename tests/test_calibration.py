@@ -259,9 +259,13 @@ def test_round_trip_in_a_rotated_shifted_tracker_frame(robot, synthetic, tmp_pat
     assert np.abs(gauge[:2, 2]).max() < 1e-3 and abs(math.atan2(gauge[1, 0], gauge[0, 0])) < 0.05
     # z_s: the poorest-conditioned direction left (lengths along the legs trade with it)
     assert abs((t_id - gauge @ shift)[2]) < 2.0  # mm
-    # the gauge: a rigid motion of {s} within z_s = 0 cannot be told from the tracker's;
-    # its shift along the rails is one of the slider zeros' combinations, so 3 + 2
-    assert cal.start["parameters"] - cal.start["rank"] == 5
+    # the gauge: a rigid motion of {s} within z_s = 0 cannot be told from the tracker's:
+    # 3 slider zeros + the turn about z_s + the shifts along and across the rails, all
+    # held (the turn used to be fitted: at the measured tips its column showed through
+    # the residual, skew(z_s) r, and it came out 5)
+    assert cal.start["parameters"] - cal.start["rank"] == 6
+    held = [h["terms"] for h in cal.held]
+    assert any("tracker_rz" in t and "rail_angle_1" in t for t in held), held
 
 
 def test_unseen_parameters_are_reported_and_held(robot, synthetic, tmp_path):

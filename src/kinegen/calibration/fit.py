@@ -118,7 +118,12 @@ class Problem:
             return np.full(len(self.q) * (3 if self.axis is None else 6), failed)
         return np.concatenate([rt.ravel(), [] if ra is None else ra.ravel()])
 
-    def jacobian(self, theta):
+    def jacobian(self, theta, gauge=False):
+        """d residual / d theta. gauge: the tracker columns at the model's tool instead of
+        the measured one, so that the turn of the whole robot about z_s that the tracker
+        takes back is an exact null direction (at the measured tool it shows through the
+        residual, skew(z_s) r, and the SVD would call it identifiable: it is not, the cost
+        is flat along it, and the fit would pick it by the noise)."""
         p = theta[: self.model.n]
         x = self.model.fk(self.x_nom, self.q, p)
         j = self.model.jacobian(x, self.q, p)  # (N, 6, n)
@@ -126,14 +131,16 @@ class Problem:
         if self.tracker:
             _, r, _, w = self.split(theta)
             jl = _left_jacobian(w)
-            m_tip = self.tip @ r.T
+            m_tip, m_axis = self.tip @ r.T, None if self.axis is None else self.axis @ r.T
+            if gauge:
+                tool = self.model.tool(x, self.q, p)
+                m_tip, m_axis = tool[:, :3], None if self.axis is None else tool[:, 3:]
             tt = np.concatenate(
                 [_skew(m_tip) @ jl, np.broadcast_to(-np.eye(3), (len(m_tip), 3, 3))], -1
             )
             jt = np.concatenate([jt, tt], -1)
-            if self.axis is not None:
-                m_ax = self.axis @ r.T
-                ta = np.concatenate([L_C * _skew(m_ax) @ jl, np.zeros((len(m_ax), 3, 3))], -1)
+            if m_axis is not None:
+                ta = np.concatenate([L_C * _skew(m_axis) @ jl, np.zeros((len(m_axis), 3, 3))], -1)
                 ja = np.concatenate([ja, ta], -1)
         rows = [jt.reshape(-1, self.n)]
         if self.axis is not None:
@@ -184,7 +191,7 @@ def _fit(pr, theta_start, rcond):
     from scipy.optimize import least_squares
 
     scales = pr.scales
-    start = svd_metrics(pr.jacobian(np.zeros(pr.n)) * scales, rcond)
+    start = svd_metrics(pr.jacobian(np.zeros(pr.n), gauge=True) * scales, rcond)
     rank = start["rank"]
     n_res = len(pr.q) * (3 if pr.axis is None else 6)
     if n_res < rank or rank == 0:
@@ -284,7 +291,7 @@ def calibrate(model, robot, q, tip, axis=None, tracker=False, rcond=RCOND, holdo
     if hold_rows.size:  # held-out rows the fitted geometry cannot assemble: reported too
         lost = hold_rows[sorted(_failing(problem(hold_rows, pr.r0, pr.t0), theta))]
         dropped, hold_rows = np.union1d(dropped, lost), np.setdiff1d(hold_rows, lost)
-    final = svd_metrics(pr.jacobian(theta) * scales, rcond)
+    final = svd_metrics(pr.jacobian(theta, gauge=True) * scales, rcond)
     # the held subspace is the start's; the uncertainty is inside the fitted subspace
     js = pr.jacobian(theta) * scales @ basis
     dof = max(n_res - rank, 1)
