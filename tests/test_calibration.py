@@ -41,9 +41,11 @@ def model(robot):
 
 
 # Poses of the round trips: 100 fitted and 25 held out (hold-out fraction 0.2). With the
-# six leg angles fitted too (38 identifiable parameters, 42 in the tracker frame), 56
+# six leg angles fitted too (38 identifiable parameters, 41 in the tracker frame), 56
 # fitted poses left 0.023 mm (0.030 mm in the tracker frame) on the held-out poses against
-# the truth; 100 bring it below the noise (seeds 1-7: 0.014-0.019 mm, docs/calibration.md).
+# the truth; 100 bring it below the noise (0.012 / 0.011 mm here; seeds 1-13:
+# 0.012-0.019 mm but for seed 8's one held-out pose beyond the fitted ones, 0.028 mm:
+# docs/calibration.md, "Measured figures").
 N_POSES = 125
 
 
@@ -184,7 +186,7 @@ def test_round_trip_calibrated_file_reaches_noise_level(robot, synthetic, tmp_pa
     # The bound: the 3D tip error against the (noise-free) truth below the per-axis noise
     # sigma, so below what one tracker reading resolves (its 3D noise is sqrt(3) sigma):
     # what is left is the estimate's own noise (about sigma sqrt(3 k / M) for k = 38
-    # parameters from M = 300 residuals, 0.012 mm; seeds 1-7 gave 0.013-0.019 mm), no
+    # parameters from M = 300 residuals, 0.012 mm; 0.0118 mm measured here), no
     # model error. (With the leg angles held at nominal the other parameters absorb most
     # of their 0.2 deg: 0.018-0.029 mm, so the angles are checked against the truth below.)
     assert rms < NOISE, rms
