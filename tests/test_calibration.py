@@ -330,13 +330,18 @@ def test_leg_angle_gauges_are_invisible_and_held_by_design(robot, model):
     assert model.n == full.n - 2 and int(np.sum(s > 1e-6 * s[0])) == model.n - 3
 
 
-def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, tmp_path):
+def test_suggested_poses_are_inside_limits_and_beat_random(robot, model, synthetic, tmp_path):
     rng = np.random.default_rng(5)
     poses, q, rep = suggest_poses(model, robot, 16, rng, candidates=400)
     r = robot.ik(poses, check=False)
     assert (r.status == 0).all()  # every limit holds (the generated IK checks them all)
     assert np.allclose(r.value, q)
     assert rep["suggested"]["O1"] > rep["random"]["O1"]
+    # the perturbed robot (0.2 mm / 0.2 deg) reaches every suggested pose: candidates
+    # near the FK's folds are left out (without that, 2 of these 16 it cannot reach)
+    s = synthetic
+    assert cs.measure(robot, s["g"], s["zeros"], s["thz"], q)[2].all()
+    assert rep["left_out_near_folds"] > 0
     assert rep["suggested"]["rank"] == rep["structurally_identifiable"] == model.n - 3
     # the design's O1 is that of the returned poses (recomputed independently of it)
     blocks, _ = pose_jacobians(model, robot, q)

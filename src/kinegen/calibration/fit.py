@@ -397,10 +397,37 @@ def exchange_design(blocks, n, rng, passes=20):
     return np.array(chosen)
 
 
+# Candidates whose tip moves more than this many times the candidates' median per unit
+# parameter change (the largest singular value of the pose's scaled identification
+# Jacobian) are left out of the design: they lie near a fold of the FK, where a robot
+# built off by tenths of a millimetre may not assemble at all, and O1 favours them. On
+# the default geometry (1,200 candidates, two perturbed robots, docs/calibration.md) all
+# 48 poses that the 0.2 mm / 0.2 deg robots could not reach were above 2.5 times the
+# median; the cap of 2 leaves out 10 % of the reachable ones too.
+SENSITIVITY_CAP = 2.0
+
+
+def sensitivity(blocks, n_params):
+    """Per pose, the largest singular value of its tip rows in the robot's parameters."""
+    return np.linalg.norm(blocks[:, :3, :n_params], ord=2, axis=(1, 2))
+
+
 def suggest_poses(
-    model, robot, n, rng, candidates=2000, with_axis=False, tracker=False, rcond=RCOND
+    model,
+    robot,
+    n,
+    rng,
+    candidates=2000,
+    with_axis=False,
+    tracker=False,
+    rcond=RCOND,
+    max_sensitivity=SENSITIVITY_CAP,
 ):
-    """n poses inside every limit maximising O1; returns (poses, q, report dict)."""
+    """n poses inside every limit maximising O1; returns (poses, q, report dict).
+
+    max_sensitivity: candidates above this many times the median sensitivity are left
+    out (``SENSITIVITY_CAP``); None keeps all.
+    """
     from kinegen.reference import sample_poses
 
     if n < 1:
@@ -408,6 +435,15 @@ def suggest_poses(
     poses = sample_poses(robot, max(candidates, n), rng)
     q = robot.ik(poses)
     blocks, pr = pose_jacobians(model, robot, q, with_axis, tracker)
+    sens = sensitivity(blocks, model.n)
+    cap = np.inf if max_sensitivity is None else max_sensitivity * float(np.median(sens))
+    keep = sens <= cap
+    if keep.sum() < n:
+        raise CalibrationError(
+            f"asked for {n} poses but only {int(keep.sum())} of the {len(q)} candidates are "
+            f"away from the FK's folds (sensitivity <= {cap:.3g}): draw more candidates"
+        )
+    poses, q, blocks = poses[keep], q[keep], blocks[keep]
     whole = svd_metrics(blocks.reshape(-1, blocks.shape[-1]), rcond)
     basis = whole["identifiable_basis"]
     reduced = blocks @ basis
@@ -419,7 +455,9 @@ def suggest_poses(
         return {k: m[k] for k in ("rows", "parameters", "rank", "condition_number", "O1", "O4")}
 
     report = {
-        "candidates": int(len(q)),
+        "candidates": int(keep.size),
+        "left_out_near_folds": int((~keep).sum()),
+        "sensitivity_cap": float(cap),
         "structurally_identifiable": whole["rank"],
         "parameters": pr.names,
         "unidentifiable": [c["text"] for c in describe_null(whole["null_basis"], pr.names)],
