@@ -6,7 +6,8 @@
     out = c.batch("ik", poses)           # (n, 6) rows in one C loop: out.values, status, leg, limit
 
 Functions a row cannot satisfy leave their outputs NaN (the C writes outputs only on
-success). SPECS lists every public function's ports, for the wrapper and the shim.
+success). SPECS (from kinegen.capi, the C API's table) lists every public function's
+ports, for the wrapper and the shim.
 """
 
 import ctypes
@@ -15,34 +16,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-# Public functions: inputs [(size, nullable)], outputs [(kind, size)], has a fail struct.
-# kind "r": kg_real values, "i": one int; "M" in a size is the number of bottom modes,
-# "T" the number of top modes.
-SPECS = {
-    "bottom_ik": ([(3, False)], [("r", "3")], True),
-    "bottom_fk_all": ([(3, False)], [("r", "M*3"), ("i", "1")], True),
-    "bottom_fk": ([(3, False)], [("r", "3")], True),
-    "bottom_fk_nearest": ([(3, False), (3, False)], [("r", "3")], True),
-    "top_ik": ([(3, False)], [("r", "3")], True),
-    "top_ik_full": ([(3, False)], [("r", "6")], True),
-    "top_fk_joints": ([(3, False), (3, True)], [("r", "3"), ("i", "1")], True),
-    "top_fk_all": (
-        [(3, False)],
-        [("r", "T*3"), ("r", "T*3"), ("r", "T*1"), ("i", "1")],
-        True,
-    ),
-    "top_fk": ([(3, False)], [("r", "3")], True),
-    "top_fk_nearest": ([(3, False), (3, False)], [("r", "3")], True),
-    "top_fk6": ([(3, False), (3, True)], [("r", "6")], True),
-    "parasitic": ([(3, False)], [("r", "3")], False),
-    "ik": ([(6, False)], [("r", "6")], True),
-    "fk": ([(6, False)], [("r", "6")], True),
-    "fk_nearest": ([(6, False), (6, False)], [("r", "6")], True),
-    "transform": ([(6, False)], [("r", "16")], False),
-    "needle_tip": ([(6, False)], [("r", "3")], False),
-    "jacobian": ([(6, False), (6, False)], [("r", "36"), ("r", "36"), ("r", "4")], True),
-    "singularity": ([(6, False), (6, False)], [("r", "4")], False),
-}
+from . import capi
+
+# Public functions (kinegen.capi, the C API's table): inputs [(size, nullable)],
+# outputs [(kind, size)], has a fail struct. kind "r": kg_real values, "i": one int;
+# "M" in a size is the number of bottom modes, "T" the number of top modes.
+SPECS = capi.specs()
 
 
 class Batch(NamedTuple):

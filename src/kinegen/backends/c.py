@@ -13,6 +13,7 @@ import math
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
+from .. import capi
 from ..plain import c_source
 from .common import base_context, used_kernels
 
@@ -145,90 +146,22 @@ PLAIN_ORDER = (
 )
 
 
-# Which kernels each public C function evaluates, for the header's operation counts:
-# (kernel, how often) with "n" meaning once per Newton iteration / candidate root.
-PUBLIC_COSTS = {
-    "bottom_ik": [("bottom_ik_terms", "1"), ("bottom_mode_terms", "1")],
-    "bottom_fk_all": [
-        ("bottom_poly", "1"),
-        ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
-    ],
-    "bottom_fk": [
-        ("bottom_poly", "1"),
-        ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
-        ("bottom_mode_terms_trig", "per root"),
-    ],
-    "top_ik": [("top_ik_solution", "1")],
-    "top_fk_all": [
-        ("top_biquadratic", "1"),
-        ("top_pair_forms", "1"),
-        ("top_resultant_x1", "1"),
-        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
-        ("top_fk_terms", "per mode"),
-    ],
-    "top_fk": [
-        ("top_biquadratic", "1"),
-        ("top_pair_forms", "1"),
-        ("top_resultant_x1", "1"),
-        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
-        ("top_fk_terms", "per mode"),
-    ],
-    "ik": [
-        ("bottom_ik_terms", "1"),
-        ("bottom_mode_terms", "1"),
-        ("top_ik_solution", "1"),
-    ],
-    "fk": [
-        ("bottom_poly", "1"),
-        ("bottom_from_t", "per root"),
-        ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
-        ("bottom_mode_terms_trig", "per root"),
-        ("top_biquadratic", "1"),
-        ("top_pair_forms", "1"),
-        ("top_resultant_x1", "1"),
-        ("top_constraints_trig", "per Newton iteration, + 1 per start"),
-        ("top_fk_terms", "per mode"),
-    ],
-    "transform": [("robot_transform", "1")],
-    "jacobian": [("bottom_jacobian", "1"), ("top_jacobian", "1"), ("robot_twist_map", "1")],
-}
-
-
 # Kernels only the double build calls (the float top FK scans theta_22 instead of
 # finding the resultant's roots): compiled #ifndef KG_USE_FLOAT.
 DOUBLE_ONLY_KERNELS = ("top_biquadratic", "top_resultant_x1")
 
 
-# Math the solvers call around the kernels (libm calls and the 3x3 solves).
-SOLVER_COSTS = {
-    "bottom_ik": "3 sqrt",
-    "bottom_fk_all": "the real-root cascade; per root 1 atan, 4 div, 2 adjugate 3x3 solves, "
-    "2 polynomial sin/cos updates of phi, 1 adjugate inverse norm (the certificate)",
-    "bottom_fk": "as bottom_fk_all, + 1 fmod per root (angle wrap)",
-    "top_ik": "none",
-    "top_fk_all": "3 sin + 3 cos; 9 complex 6x6 determinants (Gaussian elimination) "
-    "and a 17-point inverse DFT; the real-root cascade of degree 16; per root 1 atan, "
-    "4 atan2 + 4 acos + 6 sqrt (back-substitution); per Newton iteration 1 adjugate 3x3 "
-    "solve and polynomial sin/cos updates of theta_i2 (libm beyond 0.05 rad); "
-    "per mode 3 atan2",
-    "top_fk": "as top_fk_all without the atan2 per mode; 1 fmod per mode beyond |psi_z| = pi/2",
-    "ik": "3 sqrt",
-    "fk": "as bottom_fk and top_fk",
-    "transform": "none",
-    "jacobian": "a 6x6 by 6x6 product (216 mul)",
-}
-
-
 def _costs(ops):
+    """{function: [kernel parts..., the solver's part]} of every function with counts."""
     out = {}
-    for func, parts in PUBLIC_COSTS.items():
-        out[func] = [
+    for fn in capi.FUNCTIONS:
+        if fn.kernels is None:
+            continue
+        out[fn.name] = [
             {"kernel": k, "times": times, "ops": ops[k], "text": _ops_text(ops[k])}
-            for k, times in parts
+            for k, times in fn.kernels
         ]
-        out[func].append({"kernel": "solver", "times": "", "ops": {}, "text": SOLVER_COSTS[func]})
+        out[fn.name].append({"kernel": "solver", "times": "", "ops": {}, "text": fn.solver})
     return out
 
 
@@ -271,6 +204,7 @@ def context(desc):
         PREFIX=desc.name.upper(),
         modes=c["poly_degree"] + 1,
         costs=_costs(ops),
+        prototypes=capi.prototypes(desc.name),
         target_counts=_target_counts(desc),
         lit={
             k: ([c_real(x) for x in v] if isinstance(v, list) else c_real(v))
