@@ -1,7 +1,8 @@
 """One set of solver settings (kinegen.plain.settings) in every backend.
 
 The NumPy and CasADi modules are rendered from SolverSettings, and so are the C file's
-double build macros (its float build has its own, looser values) and the shared ones:
+double build macros, its float build's (SolverSettings.for_float(): float_overrides
+applied) and the shared ones:
 here they are read from the generated C and compared with SolverSettings, and the C
 templates must spell them through ``settings`` (no second copy of a number).
 """
@@ -28,6 +29,10 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_TOP_ACCURACY_TOL": "top_accuracy_tol",
     "KG_TOP_DEDUPE_TOL": "top_dedupe_tol",
     "KG_TOP_TOUCH_TOL": "top_root_imag_tol",
+}
+C_FLOAT = {  # float block: the same macros, and the float polish cap
+    **C_DOUBLE,
+    "KG_TOP_POLISH_FLOAT_ITER": "top_polish_max_iter",
 }
 C_BOTH = {  # macros outside the precision branches
     "PREVIOUS_LENGTH_MAX": "previous_length_max",
@@ -59,6 +64,33 @@ def test_c_double_build_uses_the_solver_settings():
         assert got[macro] == getattr(SETTINGS, field), macro
 
 
+def _float_block(text):
+    start = text.rindex("#ifdef KG_USE_FLOAT", 0, text.index("#define KG_NEWTON_STEP_TOL"))
+    block = text[start : text.index("#else", start)]
+    polish = text.index("#define KG_TOP_POLISH_FLOAT_ITER")
+    return block + text[polish : text.index("\n", polish)]
+
+
+def test_c_float_build_uses_the_float_settings():
+    got = _macros(_float_block(C_FILE.with_suffix(".c").read_text()))
+    floats = SETTINGS.for_float()
+    for macro, field in C_FLOAT.items():
+        assert got[macro] == getattr(floats, field), macro
+    # the overrides are what makes the float block differ, and they do
+    assert got["KG_NEWTON_STEP_TOL"] != SETTINGS.newton_step_tol
+    assert got["KG_TOP_POLISH_FLOAT_ITER"] == SETTINGS.float_overrides["top_polish_max_iter"]
+
+
+def test_float_overrides_name_fields_of_the_right_type():
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match="newton_step_tolerance"):
+        replace(SETTINGS, float_overrides={"newton_step_tolerance": 1e-5})
+    with pytest.raises(TypeError, match="polish_steps"):
+        replace(SETTINGS, float_overrides={"polish_steps": 6.0})
+    assert replace(SETTINGS, float_overrides={}).rendered().get("float") is None
+
+
 def test_c_shared_macros_use_the_solver_settings():
     text = C_FILE.with_suffix(".c").read_text() + C_FILE.with_suffix(".h").read_text()
     got = _macros(text)
@@ -76,6 +108,11 @@ def test_c_templates_render_the_settings():
         for macro, field in macros.items():
             line = re.search(rf"^#define (?:\{{\{{ U \}}\}}_)?{macro} (.*)$", where, re.M)
             assert line and f"{{{{ settings.{field} }}}}" in line.group(1), macro
+    floats = _float_block(text)
+    for macro, field in C_FLOAT.items():  # {% set f = settings.float %} in the block
+        line = re.search(rf"^#define {macro} (.*)$", floats, re.M)
+        spelled = (f"{{{{ f.{field} }}}}", f"{{{{ settings.float.{field} }}}}")
+        assert line and any(s in line.group(1) for s in spelled), macro
 
 
 @pytest.mark.parametrize(

@@ -2,12 +2,37 @@
 
 The renderer writes these into every generated module (the NumPy module's constants,
 CasADi's unrolled Newton steps) and hands them to the C context; the C file's double
-build uses the same numbers (tests/test_settings.py compares its macros with these).
+build uses the same numbers, its float build those with ``float_overrides`` applied
+(tests/test_settings.py compares both blocks' macros with these).
 Length tolerances are in units of the geometry's LENGTH_UNIT (its longest rod / 250 mm)
 and the top residuals in units of its TOP_RESIDUAL_SCALE: the generated module scales them.
 """
 
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from types import MappingProxyType
+
+# The C float build's values where float's precision (eps 1.2e-7, a polynomial's
+# coefficients rounded to ~1e-6) needs looser ones; the rest as in double.
+FLOAT_OVERRIDES = MappingProxyType(
+    {
+        "newton_step_tol": 2e-5,  # rad; float noise in the step is ~1e-6
+        "residual_tol": 1.0,  # mm^2 of |c_i|^2 - rho_i^2 (float: ~1e-2 noise)
+        "dedupe_tol": 1e-3,
+        "singular_tol": 1e-6,
+        "polish_steps": 6,  # float roots of the polynomial are rough: Newton finishes
+        "track_steps": 8,  # Newton from a previous state (fk_nearest)
+        "track_tol": 1e-6,  # rad: a top tracking step this small is the last
+        "top_root_imag_tol": 5e-2,  # rad: a D_13 minimum this near a double root
+        "top_residual_tol": 1e-5,  # max|D| / scale after the polish
+        "top_accuracy_tol": 1e-4,  # rad: |J^-1 D| after the polish
+        "top_dedupe_tol": 1e-4,  # cos/sin: two modes closer are one
+        # Newton from a float scan start converges in 1-6 steps; a start that needs
+        # more mostly wanders (1 % of starts, the worst rows' cost: 12 such starts x 24
+        # steps). 16 finds the same modes as 24 on tests/test_c_top_fk_all.py's rows.
+        "top_polish_max_iter": 16,
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -53,10 +78,31 @@ class SolverSettings:
     # mm / degrees 4-5 steps reach machine precision, the rest is margin.
     casadi_bottom_newton_steps: int = 8
     casadi_top_newton_steps: int = 10
+    # The float build's values that differ (field name -> value); only the C has one.
+    float_overrides: Mapping[str, float] = field(
+        default_factory=lambda: FLOAT_OVERRIDES, hash=False, compare=False
+    )
+
+    def __post_init__(self):
+        names = {f.name for f in fields(self)} - {"float_overrides"}
+        for name, value in self.float_overrides.items():
+            if name not in names:
+                raise ValueError(f"float_overrides: {name!r} is not a SolverSettings field")
+            if type(value) is not type(getattr(self, name)):
+                raise TypeError(f"float_overrides: {name} must be {type(getattr(self, name))}")
+
+    def for_float(self):
+        """The settings of a float build: these with float_overrides applied."""
+        return replace(self, **self.float_overrides, float_overrides=MappingProxyType({}))
 
     def rendered(self):
-        """{name: Python literal} for the templates (repr: exact for floats)."""
-        return {k: repr(v) for k, v in asdict(self).items()}
+        """{name: Python literal} for the templates (repr: exact for floats); "float":
+        the same of for_float(), for the C file's float block."""
+        out = {f.name: repr(getattr(self, f.name)) for f in fields(self)}
+        del out["float_overrides"]
+        if self.float_overrides:
+            out["float"] = self.for_float().rendered()
+        return out
 
 
 SETTINGS = SolverSettings()
