@@ -1,10 +1,11 @@
-"""The C API table (kinegen.capi) against the three places that must agree with it.
+"""The C API table (kinegen.capi) against the places that must agree with it.
 
 The header's prototypes are rendered from the table, the plain C definitions
 (src/kinegen/plain/*.c, and the helpers in templates/c/kinematics.c.j2) are written by
-hand, and kinegen.cwrap's ctypes specs (the batch shim, the target harness) come from the
-table. Each is read here from the text itself: a public function added, dropped, renamed
-or with a port reordered, renamed or resized in one place and not the others fails.
+hand, kinegen.cwrap's ctypes specs (the batch shim, the target harness) come from the
+table, and docs/c_backend.md lists the API. Each is read here from the text itself: a
+public function added, dropped, renamed or with a port reordered, renamed or resized in
+one place and not the others fails.
 """
 
 import re
@@ -15,6 +16,7 @@ from kinegen.plain import HERE
 NAME = "paper_table1"
 HEADER = paths.GENERATED / NAME / "c" / f"{NAME}_kinematics.h"
 C_TEMPLATE = paths.TEMPLATES / "c" / "kinematics.c.j2"
+DOCS = paths.REPO / "docs" / "c_backend.md"
 TABLE = {f.name for f in capi.FUNCTIONS}
 # A non-static definition at the start of a line: KG_P(name)(params) {   (the template's
 # helpers spell the prefix {{ P }}_name).
@@ -29,7 +31,7 @@ def _params(text):
     """The parameter list as one normalized string, the prefix macros spelled out."""
     text = re.sub(r"KG_P\((\w+)\)", rf"{NAME}_\1", text)
     text = re.sub(r"KG_U\((\w+)\)", rf"{NAME.upper()}_\1", text)
-    return re.sub(r"\s+", " ", text).strip()
+    return re.sub(r"\s+", " ", text).replace(" ,", ",").strip()
 
 
 def _table():
@@ -61,6 +63,14 @@ def test_header_declares_exactly_the_table():
 
 def test_plain_c_defines_exactly_the_table():
     assert c_definitions(_plain_texts(), C_TEMPLATE.read_text()) == _table()
+
+
+def test_docs_listing_is_the_table():
+    """docs/c_backend.md's API listing (its /* or NULL */ remarks aside)."""
+    text = DOCS.read_text()
+    block = text[text.index("## API (paper_table1)") :]
+    block = block[block.index("```c") : block.index("```\n", block.index("```c") + 4)]
+    assert header_prototypes(re.sub(r"/\*.*?\*/", "", block, flags=re.S)) == _table()
 
 
 def test_cwrap_specs_are_the_table():
