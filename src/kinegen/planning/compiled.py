@@ -23,7 +23,7 @@ import casadi
 
 from . import limits
 
-N_OUT = 35  # q 6, limits 23, tip 3, axis 3
+N_OUT = 6 + limits.N_LIMITS + 3 + 3  # q, limits, tip, axis: 35
 FLAGS = ("-O1", "-fPIC", "-shared")
 NAMES = ("knot", "knot_jac", "knot_hess")
 
@@ -52,7 +52,7 @@ def _compiler():
 @lru_cache(maxsize=4)
 def kernels(module):
     """({name: Function}, reason): the compiled kernels, or the SX ones and why."""
-    from .model import _cache_root
+    from ..cache import cache_root
 
     sx = sx_kernels(module)
     cc = _compiler()
@@ -71,7 +71,7 @@ def kernels(module):
     )
     source = gen.dump()
     digest = hashlib.sha256("\0".join([source, casadi.__version__, cc, *FLAGS]).encode())
-    folder = _cache_root() / "planning"
+    folder = cache_root() / "planning"
     lib = folder / f"knot-{digest.hexdigest()[:24]}.so"
     if not lib.is_file():
         try:

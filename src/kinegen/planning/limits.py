@@ -67,6 +67,8 @@ def knot_function(module):
         lt["k1"],
         lt["k2"],
     )
+    if lim.numel() != N_LIMITS:
+        raise AssertionError(f"knot limits: {lim.numel()} rows, expected {N_LIMITS}")
     return casadi.Function(
         "knot",
         [pose],

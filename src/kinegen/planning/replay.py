@@ -85,12 +85,11 @@ def c_fk(geometry=None):
         return None, "kinegen.cbuild is not available (the C backend is not built)"
     from .. import render
     from ..robot import default_geometry
-    from .model import _cache_root
 
     geometry = geometry if geometry is not None else default_geometry()
     digest = render.inputs_hash(geometry)
     if digest not in _C_LIBS:
-        folder = _c_folder(geometry, digest, render, _cache_root())
+        folder = _c_folder(geometry, digest)
         if isinstance(folder, str):
             return None, folder
         try:
@@ -107,14 +106,16 @@ def c_fk(geometry=None):
     return fk, ""
 
 
-def _c_folder(geometry, digest, render, cache):
-    from .. import paths
+def _c_folder(geometry, digest):
+    """The C folder of ``geometry``: the committed one when current (by the one
+    staleness rule, ``kinegen.cache``), else rendered into the cache."""
+    from .. import cache, paths, render
 
     committed = paths.GENERATED / geometry.name
-    manifest = committed / render.MANIFEST
-    if manifest.is_file() and digest in manifest.read_text() and (committed / "c").is_dir():
+    current = cache.manifest_digest(committed / render.MANIFEST) == digest
+    if current and (committed / "c").is_dir():
         return committed / "c"
-    out_root = cache / f"{digest[:16]}-c"
+    out_root = cache.cache_root() / f"{digest[:16]}-c"
     try:
         render.generate(geometry, out_root, backends=["c"])
     except Exception as err:
