@@ -30,7 +30,7 @@ solved again for every task and option set.
 import casadi
 import numpy as np
 
-from . import compiled
+from . import compiled, limits
 
 POSE_SCALE = np.array([10.0, 10.0, 0.1, 10.0, 0.1, 0.1])
 ACTUATOR_SCALE = np.array([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
@@ -48,6 +48,17 @@ WARM_IPOPT = {
     "warm_start_slack_bound_frac": 1e-9,
     "warm_start_mult_bound_push": 1e-9,
 }
+# Minimum time from the minimum-jerk start point (no multipliers): the adaptive barrier
+# kept below 1e-3. The barrier of the 36 rate rows per knot pulls the durations up by
+# about mu 72 n / T against the objective's unit gradient; with mu free the adaptive
+# rule raised it to 0.6 on one task, T_a + T_i wandered to 50-200 s and IPOPT hit its
+# 500-iteration cap (on the six bench tasks at 50 and 100 knots: 22-30 iterations
+# with the cap; monotone from 1e-3: 24-43).
+TIME_IPOPT = {"mu_max": 1e-3}
+# The minimum-jerk step that only starts minimum time: a start point, so to 1e-6 (its
+# constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
+# the iteration cap after the acceptable-level restart).
+ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6}
 # Parameters p, in this order: the task, the fixed durations and the option values.
 PARAMS = (
     ("start_pose", 6),
@@ -58,6 +69,7 @@ PARAMS = (
     ("e2", 3),
     ("depth", 1),
     ("durations", 2),
+    ("phase_weights", 2),
     ("vmax", 6),
     ("amax", 6),
     ("speed", 1),
@@ -152,9 +164,10 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
             r.add(casadi.vertcat(Ta, Ti), 0.1, options.max_duration)
             cost += Ta + Ti
     else:
+        end = 6 + limits.N_LIMITS  # k: q, limits, tip, axis (limits.knot_function)
         r.eq(q * qs - k[0:6])
-        _limit_rows(r, module, k[6:29], home_dets, options.singularity_margin)
-        tip, axis = k[29:32], k[32:35]
+        _limit_rows(r, module, k[6:end], home_dets, options.singularity_margin)
+        tip, axis = k[end : end + 3], k[end + 3 : end + 6]
         rel = tip - P["entry"]
         if kind == "entry":
             r.eq(rel)
@@ -184,7 +197,10 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         else:
             r.eq(ds)
         smooth = casadi.sumsqr(qs / P["amax"] * j) / n
-        cost += smooth / T**5 if fixed_time else P["jerk_weight"] * smooth
+        if fixed_time:
+            cost += P["phase_weights"][1 if insertion else 0] * smooth / T**5
+        else:
+            cost += P["jerk_weight"] * smooth
     if not fixed_time and options.solver == "fatrop":
         # The barrier of the 36 rate rows per knot pulls T up by about mu 72 n / T
         # (their slacks grow with T), against the objective's 1: from 50 knots on it
@@ -420,10 +436,22 @@ class Staged:
             "ng": self.ng,
         }
 
-    def configure(self, solver, tolerance, max_iter, verbose, extra, expand=False, warm=False):
+    def configure(
+        self, solver, tolerance, max_iter, verbose, extra, expand=False, warm=False, rough=False
+    ):
         """Create the solver (once per problem and option set; kept, so that cold plans
-        and re-plans, ``warm``, do not rebuild each other's)."""
-        key = (solver, tolerance, max_iter, verbose, tuple(sorted(extra.items())), expand, warm)
+        and re-plans, ``warm``, do not rebuild each other's). ``rough``: IPOPT solves
+        to ROUGH_IPOPT (a start point for minimum time, not a plan)."""
+        key = (
+            solver,
+            tolerance,
+            max_iter,
+            verbose,
+            tuple(sorted(extra.items())),
+            expand,
+            warm,
+            rough,
+        )
         if self.solver_key == key:
             return
         if key in self.solvers:
@@ -461,7 +489,12 @@ class Staged:
                 "tol": tolerance,
                 "constr_viol_tol": 1e-10,
                 "max_iter": max_iter,
-                "mu_strategy": "adaptive",
+                # Fixed durations (minimum jerk): the monotone barrier from IPOPT's default
+                # mu_init 0.1. The adaptive one dropped mu to 1e-11 within 20 iterations
+                # while the dual infeasibility was still O(1), then crept with delta_w
+                # 0.1-4 and second-order corrections (239 iterations at 100 knots on the
+                # demo, 21 monotone, to the same optimum 3.41843).
+                "mu_strategy": "monotone" if self.fixed_time else "adaptive",
                 # MUMPS's own row/column scalings (its defaults) of this KKT matrix (barrier
                 # terms up to 1e10 beside O(1) kinematics) spoil its inertia count: IPOPT
                 # then regularizes with delta_w up to 1e8 and crawls (minimum jerk at 50
@@ -474,6 +507,10 @@ class Staged:
             }
             if warm:  # a re-plan: from the previous solution and its multipliers
                 inner.update(WARM_IPOPT)
+            elif not self.fixed_time:
+                inner.update(TIME_IPOPT)
+            if rough:
+                inner.update(ROUGH_IPOPT)
             inner.update(extra)
             plugin["ipopt"] = inner
             plugin.update(self.derivatives["ipopt"])
@@ -481,8 +518,18 @@ class Staged:
         self.solver_key = key
         self.solvers[key] = self.solver
 
-    def set_task(self, task, start_pose, start_q, durations, options):
+    def set_task(self, task, start_pose, start_q, durations, options, normalized=False):
+        """The parameters of a task. ``normalized``: minimum jerk weighs each phase's
+        jerk in its own normalized time (weights T^5: the integral of |d3q/dtau3|^2),
+        not in seconds. Only the start point of minimum time is solved so: in seconds
+        the insertion's jerk (T_i 6-9 s) weighs (T_i / T_a)^5, about 1e4, times less
+        than the approach's, IPOPT's reduced Hessian there is nearly singular and it
+        crept with a large regularization (87 and 355 iterations at 50 knots on two
+        tasks; 15 and 15 normalized)."""
         e1, e2 = task.normals()
+        weights = (1.0, 1.0)
+        if normalized and durations is not None:
+            weights = tuple(float(t) ** 5 for t in durations)
         values = {
             "start_pose": start_pose,
             "start_q": start_q,
@@ -492,6 +539,7 @@ class Staged:
             "e2": e2,
             "depth": task.depth,
             "durations": durations if durations is not None else (1.0, 1.0),
+            "phase_weights": weights,
             "vmax": options.velocity_limits(),
             "amax": options.acceleration_limits(),
             "speed": options.insertion_speed,

@@ -165,33 +165,48 @@ def staged_problem(robot, module, f, options, fixed_time):
     return problem
 
 
-def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, durations, warm=None):
+def _trajectory(
+    robot, module, f, options, task, start_pose, start_q, guess, durations, warm=None, **kw
+):
     """Solve the staged problem with the chosen solver; if FATROP fails, with IPOPT from
     the same start (recorded as ``fallback``). ``guess`` = (x_entry, x_target,
     durations guess) for a cold start, or ``warm`` a previous (X, P) (a start point)
-    or (X, P, lam_g) (a previous solution of this problem: a re-plan)."""
+    or (X, P, lam_g) (a previous solution of this problem: a re-plan). ``start_point``
+    (keyword): the minimum-jerk step that only starts minimum time (each phase's jerk in
+    its own normalized time, looser tolerances: ``ocp.Staged.configure``, ``set_task``)."""
     from dataclasses import replace
 
     phases, stats = _trajectory_with(
-        robot, module, f, options, task, start_pose, start_q, guess, durations, warm
+        robot, module, f, options, task, start_pose, start_q, guess, durations, warm, **kw
     )
     if phases is None and options.solver == "fatrop" and options.fallback:
         first = stats
         ipopt = replace(options, solver="ipopt", solver_options={})
         phases, stats = _trajectory_with(
-            robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm
+            robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm, **kw
         )
         stats["fallback_from"] = {k: first[k] for k in ("solver", "return_status", "iterations")}
         stats["seconds"]["solve"] += first["seconds"]["solve"]
         stats["seconds"]["build"] += first["seconds"]["build"]
         stats["seconds"]["eval"] += first["seconds"]["eval"]
-    if phases is not None and stats["return_status"] == "Solved_To_Acceptable_Level":
+    acceptable = stats["return_status"] == "Solved_To_Acceptable_Level"
+    if phases is not None and acceptable and not kw.get("start_point"):
         # IPOPT stopped on its acceptable tolerances: a stall (mu collapsed early, heavy
         # regularization), not an optimum. Restart once from that point with its
         # multipliers, as a re-plan does (measured: a minimum-time plan stalled at
         # 11.13 s restarts to the 7.50 s optimum in 16 iterations).
         again, more = _trajectory_with(
-            robot, module, f, options, task, start_pose, start_q, None, durations, stats["state"]
+            robot,
+            module,
+            f,
+            options,
+            task,
+            start_pose,
+            start_q,
+            None,
+            durations,
+            stats["state"],
+            **kw,
         )
         if again is not None:
             more["restarted_from"] = {k: stats[k] for k in ("return_status", "iterations")}
@@ -201,7 +216,9 @@ def _trajectory(robot, module, f, options, task, start_pose, start_q, guess, dur
     return phases, stats
 
 
-def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess, durations, warm):
+def _trajectory_with(
+    robot, module, f, options, task, start_pose, start_q, guess, durations, warm, start_point=False
+):
     t0 = time.perf_counter()
     problem = staged_problem(robot, module, f, options, durations is not None)
     replan = warm is not None and len(warm) == 3
@@ -213,8 +230,9 @@ def _trajectory_with(robot, module, f, options, task, start_pose, start_q, guess
         options.solver_options,
         options.expand,
         replan,
+        start_point,
     )
-    problem.set_task(task, start_pose, start_q, durations, options)
+    problem.set_task(task, start_pose, start_q, durations, options, start_point)
     if warm is not None:
         problem.initial(warm[0], warm[1], lam_g=warm[2] if replan else None)
     else:
@@ -468,7 +486,9 @@ def _cold(robot, module, f, options, task, start_pose, start_q, x_entry, x_targe
     diag = (module, f, robot.kin, options, task, start_pose, x_entry, x_target)
     if durations is None:
         slow = _slow_durations(robot.kin, options, task, start_pose, x_entry, x_target)
-        feasible, stats = _trajectory(*args, (x_entry, x_target, slow), slow)
+        # minimum jerk in normalized time: only a start point for minimum time, so each
+        # phase's jerk may be weighed in its own time (ocp.Staged.set_task)
+        feasible, stats = _trajectory(*args, (x_entry, x_target, slow), slow, start_point=True)
         runs.append(stats)
         if feasible is None:
             _diagnose(*diag, slow, _failed(stats))
