@@ -33,8 +33,9 @@ def test_plan_respects_limits_by_numpy_status(demo, robot):
     for phase in p.phases:
         r = robot.kin.ik(phase.pose)  # NumPy: strokes, angles, cones, tilt, reach
         assert np.all(r.status == 0), phase.name
-        # q = IK(pose) is a constraint the solvers hold to 1e-8 (mm, rad)
-        assert np.allclose(r.value, phase.q, rtol=0, atol=5e-8)
+        # q = IK(pose) is a constraint IPOPT holds to 1e-7 in its scaled units (1e-6 mm,
+        # 1e-8 rad)
+        assert np.allclose(r.value, phase.q, rtol=0, atol=[2e-6] * 3 + [2e-8] * 3)
         assert np.all(np.abs(phase.qd) <= opts.velocity_limits() * (1 + 1e-6))
         assert np.all(np.abs(phase.qdd) <= opts.acceleration_limits() * (1 + 1e-6))
         # at rest at both ends (velocity and acceleration: the trajectory is C2)

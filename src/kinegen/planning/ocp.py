@@ -487,7 +487,12 @@ class Staged:
                 "print_level": 5 if verbose else 0,
                 "sb": "yes",
                 "tol": tolerance,
-                "constr_viol_tol": 1e-10,
+                # 1e-7 in the scaled units (1e-6 mm, 1e-8 rad). At 1e-10 the solves ended
+                # in a creep: full steps of 1e-2 along a nearly flat direction, each
+                # leaving a curvature violation of 1e-8 that the next one cut by a few
+                # percent (minimum jerk at 50 knots on the demo: 134 iterations to the
+                # acceptable level, 17 with 1e-7; at 100 knots 21 -> 19)
+                "constr_viol_tol": 1e-7,
                 "max_iter": max_iter,
                 # Fixed durations (minimum jerk): the monotone barrier from IPOPT's default
                 # mu_init 0.1. The adaptive one dropped mu to 1e-11 within 20 iterations
