@@ -126,6 +126,8 @@ def test_cli_plan_writes_outputs(tmp_path, capsys):
             "8",
             "--durations",
             "1.5 9",
+            "--refine",  # the between-knot check runs in the replay the CLI reports
+            "0",
             "--out",
             str(out),
             "--no-c",
@@ -264,7 +266,7 @@ def test_compiled_derivatives_match_casadi_ad(robot):
             c = staged.col[k] + ocp.NX
             w0[c : c + 6] = home + 0.01 * rng.normal(size=6)
         p0 = rng.normal(size=ocp.NP)
-        p0[-13:] = np.abs(p0[-13:]) + 0.5  # limits and weights positive
+        p0[-14:] = np.abs(p0[-14:]) + 0.5  # limits and weights positive
         l0 = rng.normal(size=staged.lbg.size)
         grad, jac, hess = (np.asarray(casadi.densify(v)) for v in ref(w0, p0, 0.7, l0))
         d = staged.derivatives
@@ -295,7 +297,8 @@ def test_vertical_insertion_replays_without_ambiguous_samples(robot):
     from kinegen.planning.replay import between_knots, interpolate
 
     entry = robot.needle_tip(robot.home) + np.array([-12.0, 8.0, 0.0])
-    p = plan(Task(entry, entry + [0.0, 0.0, 25.0]), options=PlanOptions(**FAST), robot=robot)
+    task = Task(entry, entry + [0.0, 0.0, 25.0])
+    p = plan(task, options=PlanOptions(**FAST, refine=0), robot=robot)  # checked below
     q = np.vstack([interpolate(ph)[1] for ph in p.phases])
     assert np.sum(np.ptp(q[:, 3:], axis=1) <= 1e-12) > 1000  # the symmetric top
     check = between_knots(p, robot)

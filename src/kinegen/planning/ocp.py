@@ -187,9 +187,15 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         dt = 1.0 / n
         vmax = P["vmax"] / qs * T
         amax = P["amax"] / qs * T**2
+        # One two-sided row per rate, over its limit: -1 <= v / (vmax T) <= 1. As two
+        # rows v -+ vmax T the inactive ones' slacks grew with T and their barrier
+        # pulled the durations up by about mu 72 n / T; here an inactive row (v near
+        # 0) hardly depends on T, and the rows and slacks are half as many. Minimum
+        # time on the demo: 12+26 -> 12+12 iterations at 50 knots, 14+27 -> 14+14 at
+        # 100. T >= 0.1 s at a solution; a trial step through T = 0 evaluates to inf and
+        # the solver backtracks.
         for expr, bound in ((v, vmax), (v + dt / 2 * a, vmax), (a, amax)):
-            r.add(expr - bound, -np.inf, 0.0)
-            r.add(expr + bound, 0.0, np.inf)
+            r.add(expr / bound, -1.0, 1.0)
         j, ds = u[6:12], u[12]
         if insertion:
             speed = ds * n - P["speed"] / S_SCALE * Ti
