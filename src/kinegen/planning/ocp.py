@@ -49,11 +49,12 @@ WARM_IPOPT = {
     "warm_start_mult_bound_push": 1e-9,
 }
 # Minimum time from the minimum-jerk start point (no multipliers): the adaptive barrier
-# kept below 1e-3. The barrier of the 36 rate rows per knot pulls the durations up by
-# about mu 72 n / T against the objective's unit gradient; with mu free the adaptive
-# rule raised it to 0.6 on one task, T_a + T_i wandered to 50-200 s and IPOPT hit its
-# 500-iteration cap (on the six bench tasks at 50 and 100 knots: 22-30 iterations
-# with the cap; monotone from 1e-3: 24-43).
+# kept below 1e-3. Measured with the rate limits as two rows each (v -+ vmax T), whose
+# barrier pulled the durations up by about mu 72 n / T against the objective's unit
+# gradient: with mu free the adaptive rule raised it to 0.6 on one task, T_a + T_i
+# wandered to 50-200 s and IPOPT hit its 500-iteration cap (on the six bench tasks at
+# 50 and 100 knots: 22-30 iterations with the cap; monotone from 1e-3: 24-43). The
+# ratio rows of ``_rows`` remove most of that pull; the cap is kept as a guard.
 TIME_IPOPT = {"mu_max": 1e-3}
 # The minimum-jerk step that only starts minimum time: a start point, so to 1e-6 (its
 # constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
@@ -208,8 +209,9 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         else:
             cost += P["jerk_weight"] * smooth
     if not fixed_time and options.solver == "fatrop":
-        # The barrier of the 36 rate rows per knot pulls T up by about mu 72 n / T
-        # (their slacks grow with T), against the objective's 1: from 50 knots on it
+        # Measured with the rate limits as two rows each (v -+ vmax T), before the
+        # ratio rows above: their barrier pulled T up by about mu 72 n / T
+        # (their slacks grew with T), against the objective's 1: from 50 knots on it
         # won (FATROP's T_a + T_i wandered from 10 s to 20 s at 200 knots and it failed
         # to come back; scaled, it converges there). Minimum time scaled by n keeps the
         # ratio the same at every knot count. (IPOPT scales its NLP itself: scaled
@@ -448,6 +450,10 @@ class Staged:
         """Create the solver (once per problem and option set; kept, so that cold plans
         and re-plans, ``warm``, do not rebuild each other's). ``rough``: IPOPT solves
         to ROUGH_IPOPT (a start point for minimum time, not a plan)."""
+        if solver == "fatrop":
+            # both are IPOPT options only: one FATROP solver (and one expanded set-up,
+            # 10-20 s at 50-100 knots) serves cold plans and re-plans alike
+            warm = rough = False
         key = (
             solver,
             tolerance,
