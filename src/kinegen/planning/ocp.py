@@ -56,6 +56,15 @@ WARM_IPOPT = {
 # 50 and 100 knots: 22-30 iterations with the cap; monotone from 1e-3: 24-43). The
 # ratio rows of ``_rows`` remove most of that pull; the cap is kept as a guard.
 TIME_IPOPT = {"mu_max": 1e-3}
+# When IPOPT fails with its barrier strategy, the retry's, by fixed durations: the
+# monotone barrier (the default there) stalled at 8 knots on the per-leg geometry
+# (500 iterations of tiny steps, the dual infeasibility at 1e3) where the adaptive one
+# converges in 49; for minimum time the monotone one from 1e-3 converged on the six
+# bench tasks at 50 and 100 knots (24-43 iterations).
+OTHER_BARRIER = {
+    True: {"mu_strategy": "adaptive"},
+    False: {"mu_strategy": "monotone", "mu_init": 1e-3},
+}
 # The minimum-jerk step that only starts minimum time: a start point, so to 1e-6 (its
 # constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
 # the iteration cap after the acceptable-level restart).

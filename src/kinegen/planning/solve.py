@@ -189,6 +189,26 @@ def _trajectory(
         stats["seconds"]["solve"] += first["seconds"]["solve"]
         stats["seconds"]["build"] += first["seconds"]["build"]
         stats["seconds"]["eval"] += first["seconds"]["eval"]
+    if (
+        phases is None
+        and stats["solver"] == "ipopt"
+        and (options.fallback or options.solver == "ipopt")
+    ):
+        # IPOPT failed with one barrier strategy: once more from the same start with the
+        # other (ocp.OTHER_BARRIER), unless the caller chose one
+        mine = options.solver_options if options.solver == "ipopt" else {}
+        if "mu_strategy" not in mine:
+            first = stats
+            other = {**mine, **ocp.OTHER_BARRIER[durations is not None]}
+            ipopt = replace(options, solver="ipopt", solver_options=other)
+            phases, stats = _trajectory_with(
+                robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm, **kw
+            )
+            stats["retried_from"] = {k: first[k] for k in ("return_status", "iterations")}
+            for k in ("solve", "build", "eval"):
+                stats["seconds"][k] += first["seconds"][k]
+            if "fallback_from" in first:
+                stats["fallback_from"] = first["fallback_from"]
     acceptable = stats["return_status"] == "Solved_To_Acceptable_Level"
     if phases is not None and acceptable and not kw.get("start_point"):
         # IPOPT stopped on its acceptable tolerances: a stall (mu collapsed early, heavy
