@@ -29,6 +29,9 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_TOP_ACCURACY_TOL": "top_accuracy_tol",
     "KG_TOP_DEDUPE_TOL": "top_dedupe_tol",
     "KG_TOP_TOUCH_TOL": "top_root_imag_tol",
+    "KG_DET_REUSE_TOL": "c_det_reuse_tol",
+    "KG_SMALL_STEP": "c_small_step",
+    "KG_LEAD_TOL": "c_lead_tol",
 }
 C_FLOAT = {  # float block: the same macros, and the float polish cap
     **C_DOUBLE,
@@ -38,6 +41,7 @@ C_BOTH = {  # macros outside the precision branches
     "PREVIOUS_LENGTH_MAX": "previous_length_max",
     "PREVIOUS_ANGLE_MAX": "previous_angle_max",
     "SEED_ANGLE_MAX": "seed_angle_max",
+    "POSE_ANGLE_MAX": "pose_angle_max",
     "CONTINUATION_STEPS": "continuation_steps",
     "KG_TOP_POLISH_MAX_ITER": "top_polish_max_iter",
     "NEWTON_MAX_ITER": "newton_max_iter",
@@ -121,6 +125,7 @@ def test_c_templates_render_the_settings():
         ("NEWTON_MAX_ITER", SETTINGS.newton_max_iter),
         ("TOP_POLISH_MAX_ITER", SETTINGS.top_polish_max_iter),
         ("TOP_TRACK_TOL", SETTINGS.track_tol),
+        ("POSE_ANGLE_MAX", SETTINGS.pose_angle_max),
         ("RESIDUAL_TOL", None),
     ],
 )

@@ -31,6 +31,8 @@ FLOAT_OVERRIDES = MappingProxyType(
         # more mostly wanders (1 % of starts, the worst rows' cost: 12 such starts x 24
         # steps). 16 finds the same modes as 24 on tests/test_c_top_fk_all.py's rows.
         "top_polish_max_iter": 16,
+        "c_det_reuse_tol": 1e-2,
+        "c_lead_tol": 1e-6,  # float coefficients carry ~1e-6 relative noise
     }
 )
 
@@ -57,6 +59,9 @@ class SolverSettings:
     previous_length_max: float = 1e4
     previous_angle_max: float = 1e4
     seed_angle_max: float = 64.0  # rad; a Newton seed beyond it is BAD_INPUT
+    # rad; a pose angle beyond it is BAD_INPUT in the IK: no reachable pose needs it, and
+    # libm's exact argument reduction of larger ones is slow on a Cortex-M4F (issue 14).
+    pose_angle_max: float = 64.0
     dedupe_tol: float = 1e-8  # x LENGTH_UNIT mm (rad for phi): polished roots as one
     root_imag_tol: float = 1e-6  # relative; near-double roots polished then deduplicated
     residual_tol: float = 1e-6  # x LENGTH_UNIT^2 mm^2 of |c_i|^2 - rho_i^2
@@ -78,6 +83,13 @@ class SolverSettings:
     # mm / degrees 4-5 steps reach machine precision, the rest is margin.
     casadi_bottom_newton_steps: int = 8
     casadi_top_newton_steps: int = 10
+    # C only. The top Newton keeps its last LU's determinant sign while |det| / max|J|^3
+    # is above this (a 1e-6 step cannot flip it); sin/cos of a Newton step below
+    # c_small_step rad are Taylor polynomials; a leading coefficient below c_lead_tol of
+    # the largest is dropped (the polynomial's degree falls).
+    c_det_reuse_tol: float = 1e-4
+    c_small_step: float = 0.05
+    c_lead_tol: float = 1e-12
     # The float build's values that differ (field name -> value); only the C has one.
     float_overrides: Mapping[str, float] = field(
         default_factory=lambda: FLOAT_OVERRIDES, hash=False, compare=False
