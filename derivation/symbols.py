@@ -53,9 +53,6 @@ sin1 = list(sp.symbols("sin_theta_11 sin_theta_21 sin_theta_31", real=True))
 cos2 = list(sp.symbols("cos_theta_12 cos_theta_22 cos_theta_32", real=True))
 sin2 = list(sp.symbols("sin_theta_12 sin_theta_22 sin_theta_32", real=True))
 
-# The paper's design (after Eq. 12): equal legs at alpha_i = beta_i = 0, 120, 240 deg.
-SYMMETRIC_ANGLES_DEG = (0, 120, 240)
-
 
 def u_vec(i):
     """Slider i's rail direction u_i as a 2-vector (unit length is the geometry's job)."""

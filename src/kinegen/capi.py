@@ -148,7 +148,6 @@ FUNCTIONS = (
     ),
     Function("singularity", (_r("q", "6"), _r("pose", "6")), (_r("dets", "4"),), False),
 )
-BY_NAME = {f.name: f for f in FUNCTIONS}
 
 # Helpers outside the batch table (no rows, no status): name -> (return type, parameters).
 HELPERS = {

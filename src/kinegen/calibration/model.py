@@ -68,10 +68,6 @@ class Parameter:
     def unit(self) -> str:
         return "mm" if self.kind == LENGTH else "deg"
 
-    def display(self, value_si: float) -> float:
-        """A value (mm or rad) in report units (mm or deg)."""
-        return value_si if self.kind == LENGTH else math.degrees(value_si)
-
 
 def parameter_table() -> list[Parameter]:
     """Every geometry parameter of the file, per leg and per slider, plus the slider zeros."""

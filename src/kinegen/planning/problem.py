@@ -182,16 +182,6 @@ class Phase:
         jerk = casadi.diag(casadi.DM(ACTUATOR_SCALE / b.options.acceleration_limits())) @ self.jt
         return casadi.sumsqr(jerk) / self.n / self.T**5
 
-    def path_cost(self):
-        """Squared pose steps: pins the free roll and null motions (a regularizer)."""
-        steps = casadi.diag(casadi.DM(1.0 / POSE_SCALE)) @ (self.X[:, 1:] - self.X[:, :-1])
-        return casadi.sumsqr(steps) * self.n
-
-    def smoothing_cost(self, b):
-        """The same in normalized time: a T-independent regularizer for minimum time."""
-        jerk = casadi.diag(casadi.DM(ACTUATOR_SCALE / b.options.acceleration_limits())) @ self.jt
-        return casadi.sumsqr(jerk) / self.n
-
     def guess(self, opti, x_start, x_end, kin, options, lower=0.0):
         """Minimum-jerk blend of the poses; actuator rates from its IK."""
         n = self.n
