@@ -176,19 +176,16 @@ def _trajectory(
     its own normalized time, looser tolerances: ``ocp.Staged.configure``, ``set_task``)."""
     from dataclasses import replace
 
-    phases, stats = _trajectory_with(
-        robot, module, f, options, task, start_pose, start_q, guess, durations, warm, **kw
-    )
+    def attempt(opts, start_guess=guess, start=warm):
+        return _trajectory_with(
+            robot, module, f, opts, task, start_pose, start_q, start_guess, durations, start, **kw
+        )
+
+    phases, stats = attempt(options)
     if phases is None and options.solver == "fatrop" and options.fallback:
         first = stats
-        ipopt = replace(options, solver="ipopt", solver_options={})
-        phases, stats = _trajectory_with(
-            robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm, **kw
-        )
-        stats["fallback_from"] = {k: first[k] for k in ("solver", "return_status", "iterations")}
-        stats["seconds"]["solve"] += first["seconds"]["solve"]
-        stats["seconds"]["build"] += first["seconds"]["build"]
-        stats["seconds"]["eval"] += first["seconds"]["eval"]
+        phases, stats = attempt(replace(options, solver="ipopt", solver_options={}))
+        _carry(stats, first, "fallback_from", ("solver", "return_status", "iterations"))
     if (
         phases is None
         and stats["solver"] == "ipopt"
@@ -200,13 +197,8 @@ def _trajectory(
         if "mu_strategy" not in mine:
             first = stats
             other = {**mine, **ocp.OTHER_BARRIER[durations is not None]}
-            ipopt = replace(options, solver="ipopt", solver_options=other)
-            phases, stats = _trajectory_with(
-                robot, module, f, ipopt, task, start_pose, start_q, guess, durations, warm, **kw
-            )
-            stats["retried_from"] = {k: first[k] for k in ("return_status", "iterations")}
-            for k in ("solve", "build", "eval"):
-                stats["seconds"][k] += first["seconds"][k]
+            phases, stats = attempt(replace(options, solver="ipopt", solver_options=other))
+            _carry(stats, first, "retried_from", ("return_status", "iterations"))
             if "fallback_from" in first:
                 stats["fallback_from"] = first["fallback_from"]
     acceptable = stats["return_status"] == "Solved_To_Acceptable_Level"
@@ -215,25 +207,19 @@ def _trajectory(
         # regularization), not an optimum. Restart once from that point with its
         # multipliers, as a re-plan does (measured: a minimum-time plan stalled at
         # 11.13 s restarts to the 7.50 s optimum in 16 iterations).
-        again, more = _trajectory_with(
-            robot,
-            module,
-            f,
-            options,
-            task,
-            start_pose,
-            start_q,
-            None,
-            durations,
-            stats["state"],
-            **kw,
-        )
+        again, more = attempt(options, None, stats["state"])
         if again is not None:
-            more["restarted_from"] = {k: stats[k] for k in ("return_status", "iterations")}
-            for k in ("solve", "build", "eval"):
-                more["seconds"][k] += stats["seconds"][k]
+            _carry(more, stats, "restarted_from", ("return_status", "iterations"))
             phases, stats = again, more
     return phases, stats
+
+
+def _carry(stats, earlier, key, fields):
+    """Record in ``stats`` (a later attempt's) the earlier attempt's ``fields`` under
+    ``key`` and add its solve, build and evaluation time."""
+    stats[key] = {k: earlier[k] for k in fields}
+    for k in ("solve", "build", "eval"):
+        stats["seconds"][k] += earlier["seconds"][k]
 
 
 def _trajectory_with(
