@@ -6,8 +6,6 @@ its own radii, links, angles and encoder zero). Compared against: the NumPy modu
 geometry, and for actuator sets only C solves, NumPy's IK of C's answer.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -53,13 +51,6 @@ pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C com
 DEFAULT_C = paths.GENERATED / "paper_table1" / "c"
 
 
-def _asym_c_folder(tmp: Path, desc, label):
-    for rel, text in render.render_backend(desc, "c", label).items():
-        (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-        (tmp / rel).write_text(text)
-    return tmp / "c"
-
-
 @pytest.fixture(scope="module")
 def default_setup(tmp_path_factory):
     kin = Robot.default().kin
@@ -67,21 +58,27 @@ def default_setup(tmp_path_factory):
     return kin, DEFAULT_C, ref, tmp_path_factory.mktemp("c_default")
 
 
+def _example_setup(tmp_path_factory, robot, descriptions, stem, seed, n_rows):
+    """An example geometry's C rendered from the session's Description, and its NumPy
+    reference rows."""
+    tmp = tmp_path_factory.mktemp(f"{stem}_c")
+    for rel, text in render.render_backend(descriptions(stem)[1], "c", f"{stem}.toml").items():
+        (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp / rel).write_text(text)
+    ref = cbuild.reference(robot.kin, np.random.default_rng(seed), n_rows)
+    return robot.kin, tmp / "c", ref, tmp_path_factory.mktemp(f"c_{stem}")
+
+
 @pytest.fixture(scope="module")
 def asym_setup(tmp_path_factory, asym_robot, descriptions):
-    kin = asym_robot.kin
-    desc = descriptions("asymmetric")[1]
-    folder = _asym_c_folder(tmp_path_factory.mktemp("asym_c"), desc, "asymmetric.toml")
-    ref = cbuild.reference(kin, np.random.default_rng(7), N_ROWS_ASYM)
-    return kin, folder, ref, tmp_path_factory.mktemp("c_asym")
+    return _example_setup(tmp_path_factory, asym_robot, descriptions, "asymmetric", 7, N_ROWS_ASYM)
 
 
 @pytest.fixture(scope="module")
 def per_leg_setup(tmp_path_factory, per_leg_robot, descriptions):
-    kin, desc = per_leg_robot.kin, descriptions("per_leg")[1]
-    folder = _asym_c_folder(tmp_path_factory.mktemp("per_leg_c"), desc, "per_leg.toml")
-    ref = cbuild.reference(kin, np.random.default_rng(11), N_ROWS_PER_LEG)
-    return kin, folder, ref, tmp_path_factory.mktemp("c_per_leg")
+    return _example_setup(
+        tmp_path_factory, per_leg_robot, descriptions, "per_leg", 11, N_ROWS_PER_LEG
+    )
 
 
 @pytest.fixture(scope="module", params=["default", "asymmetric", "per_leg"])
