@@ -14,6 +14,7 @@ import numpy
 
 from kinegen.arrays import rows
 
+from .bernstein import unit_real_roots
 from .ik import top_ik_full
 from .results import (
     AMBIGUOUS,
@@ -31,7 +32,6 @@ from .results import (
     new_status,
     wrap,
 )
-from .roots import real_roots
 from .top_global import (
     top_back_substitute,
     top_dedupe_rows,
@@ -90,13 +90,16 @@ def top_fk_modes(kin, theta1):
 def top_candidates(kin, theta1, extra=None):
     """TopModes of theta1 (..., 3), and leg, limit, cos_tilt, link_c per mode slot.
 
-    Flat over the real roots: the polynomial's roots for every row, then only real
-    roots, their kept back-substituted pairs and the polished modes go on, as flat
-    (K, ...) arrays with the row of each; they fill the (..., M) slots at the end.
-    Newton also starts from estimate_seed and from ``extra`` (..., k, 3) passive angles
-    (the previous state's): where two or three modes share nearly one theta_22 the
-    roots of P are only good to ~1e-4 and a mode can be missed; a start near the mode
-    sought finds it (a start only ever adds a mode that passes the same tests).
+    Flat over the real roots: the polynomial's real roots and cluster starts
+    (top_root_starts), their kept back-substituted pairs and the polished modes go on,
+    as flat (K, ...) arrays with the row of each; they fill the (..., M) slots at the
+    end. A certified simple root of P is one mode (one branch's D_13 vanishes), so only
+    its pair of least |D_13| is kept; a cluster start keeps every pair below
+    TOP_PAIR_TOL (two or three modes share nearly one theta_22 there, on different
+    branches). Newton also starts from estimate_seed and from ``extra`` (..., k, 3)
+    passive angles (the previous state's): where modes crowd, P's roots are only good
+    to ~1e-4 and a mode could be missed; a start near the mode sought finds it (a start
+    only ever adds a mode that passes the same tests).
     """
     batch = theta1.shape[:-1]
     theta1 = theta1.reshape(-1, 3)
@@ -111,13 +114,13 @@ def top_candidates(kin, theta1, extra=None):
     coeffs = top_resultant_coefficients(R, e23)
     degenerate = ~numpy.isfinite(coeffs).all(-1) | (numpy.abs(coeffs).max(-1) < kin.SINGULAR_TOL)
     flag(status, leg, limit, degenerate, SINGULAR)
-    x2 = real_roots(numpy.where(degenerate[..., None], 1.0, coeffs), kin.TOP_ROOT_IMAG_TOL, True)
-    real = (numpy.isfinite(x2) | numpy.isinf(x2)) & (status == OK)[..., None]  # (n, M)
-    row = numpy.nonzero(real)[0]  # row-major: rows ascending, roots in order
-    theta22 = kin.TOP_OFFSET + 2.0 * numpy.arctan(x2[real])  # atan(inf) = pi/2
+    coeffs = numpy.where(degenerate[..., None], 1.0, coeffs)
+    row, theta22, cluster = top_root_starts(kin, coeffs, status == OK)
     m12, m13, m23 = kin.top_pair_forms(c1, s1)
     cand, d13 = top_back_substitute(theta22, m12[row], m13[row], m23[row])  # (K, 4, 3), (K, 4)
-    keep = (d13 <= d13.min(-1, keepdims=True)) | (d13 <= kin.TOP_PAIR_TOL * kin.TOP_RESIDUAL_SCALE)
+    keep = (d13 <= d13.min(-1, keepdims=True)) | (
+        cluster[:, None] & (d13 <= kin.TOP_PAIR_TOL * kin.TOP_RESIDUAL_SCALE)
+    )
     row, start = numpy.repeat(row, 4)[keep.ravel()], cand[keep]
     seeds = estimate_seed(kin, safe)[:, None, :]
     if extra is not None:
@@ -161,6 +164,27 @@ def top_candidates(kin, theta1, extra=None):
         slots(res), slots(acc),
     )  # fmt: skip
     return modes, leg.reshape(batch), limit.reshape(batch), slots(tilt), slots(link)
+
+
+def top_root_starts(kin, coeffs, live):
+    """(row, theta_22) of P's real roots (coeffs (n, 17), highest power first), rows live.
+
+    P(x) on |x| <= 1 and its reverse y^16 P(1 / y) on |y| <= 1 (x = 1 / y: the root
+    x = inf, theta_22 = TOP_OFFSET + pi, is y = 0) by Bernstein subdivision
+    (plain.bernstein), with the midpoint and ends of every run of pieces it cannot
+    resolve (close or rounding-level roots) as starts too; rows ascending.
+    """
+    rows = numpy.flatnonzero(live)
+    low_first = coeffs[rows, ::-1]
+    r1, x, c1 = unit_real_roots(low_first)
+    r2, y, c2 = unit_real_roots(numpy.ascontiguousarray(coeffs[rows]))
+    row = rows[numpy.concatenate([r1, r2])]
+    cluster = numpy.concatenate([c1, c2])
+    theta22 = numpy.concatenate(
+        [kin.TOP_OFFSET + 2.0 * numpy.arctan(x), kin.TOP_OFFSET + numpy.pi - 2.0 * numpy.arctan(y)]
+    )
+    order = numpy.argsort(row, kind="stable")
+    return row[order], theta22[order], cluster[order]
 
 
 def top_fk6(kin, theta1, previous=None, limits=True):
