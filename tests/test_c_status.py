@@ -190,6 +190,7 @@ def _hostile_rows(rng, n, base, specials):
     return rows
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a diverging start warns nowhere
 def test_fk_nearest_hostile_previous_c_equals_numpy(c, kin):
     """C and NumPy give the same (status, leg, limit) on the same hostile rows: a
     previous state that is non-finite (top part too) or beyond PREVIOUS_*_MAX is
@@ -215,3 +216,39 @@ def test_fk_nearest_hostile_previous_c_equals_numpy(c, kin):
     # Far but within the bound (1e4 mm): still the mode nearest to it, the working one.
     far, status, _, _ = c.call("fk_nearest", q, np.array([0.0, 9e3, 0.0, 250.0, 0.0, 0.0]))
     assert status == CODE["OK"] and np.max(np.abs(far - pose)) < 1e-9
+
+
+# Finite but extreme values (and denormals, exact zeros, angles either side of the
+# 64 rad rule): no row may raise a NumPy floating-point warning (an overflow inside a
+# kernel is the solver's business: it must end as a status), and C says the same.
+EXTREME = [1e308, -1e308, 1e200, -1e30, 1e15, 63.9, -64.1, 1e-310, -1e-310, 0.0, 3.2]
+
+
+def test_extreme_finite_rows_warn_nowhere_and_c_equals_numpy(c, kin):
+    pose, q = _home(kin)
+    rng = np.random.default_rng(7)
+    poses = _hostile_rows(rng, 600, pose, EXTREME)
+    qs = _hostile_rows(rng, 600, q, EXTREME)
+    cases = [
+        ("ik", (poses,), lambda: kin.ik(poses)),
+        ("fk", (qs,), lambda: kin.fk(qs)),
+        ("fk_nearest", (qs, np.tile(pose, (600, 1))), lambda: kin.fk(qs, np.tile(pose, (600, 1)))),
+        ("fk_nearest", (np.tile(q, (600, 1)), poses), lambda: kin.fk(np.tile(q, (600, 1)), poses)),
+    ]
+    for name, inputs, numpy_call in cases:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):  # warnings raise
+            ref = numpy_call()
+        got = c.batch(name, *inputs)
+        np.testing.assert_array_equal(got.status, ref.status, err_msg=name)
+        np.testing.assert_array_equal(got.leg, ref.leg, err_msg=name)
+        ok = got.status == CODE["OK"]
+        assert 0 < ok.sum() < len(ok), name  # the sample mixes answers and refusals
+        np.testing.assert_allclose(got.values[0][ok], ref.value[ok], atol=1e-9, err_msg=name)
+    # The pose maps have no status: an overflow is their ArithmeticError, never a warning.
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
+        for row_q, row_x in zip(qs[:200], poses[:200], strict=True):
+            try:
+                kin.jacobian(row_q, row_x)
+                kin.needle_tip(row_x)
+            except ArithmeticError as e:
+                assert not isinstance(e, FloatingPointError), e

@@ -58,7 +58,10 @@ def polish_bottom(kin, d, pose, steps=None):
     steps = kin.POLISH_STEPS if steps is None else steps
     solvable = numpy.ones(pose.shape[:-1], dtype=bool)
     for _ in range(steps):
-        F, J = kin.bottom_residual(d, pose)
+        # A start far out (a previous state 9e3 mm away) may diverge until F overflows:
+        # its step is then not finite and the candidate not solvable.
+        with numpy.errstate(over="ignore", invalid="ignore"):
+            F, J = kin.bottom_residual(d, pose)
         step = solve3(J, F)
         solvable &= numpy.isfinite(step).all(-1)
         pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
@@ -179,7 +182,7 @@ def bottom_fk(kin, d, previous=None):
     tracked, verdict, eta, radius = bottom_tracked(kin, d, ref, status)
     # Fast path, provably the global answer: no other solution lies within radius of
     # the iterate, so one within (radius - 3 eta) / 2 of previous is the nearest of all.
-    with numpy.errstate(invalid="ignore"):
+    with numpy.errstate(invalid="ignore", over="ignore"):  # a diverged iterate: not near
         near = 2.0 * numpy.sqrt(bottom_distance(kin, tracked, ref)) + 3.0 * eta < radius
     fast = (verdict == CERTIFIED) & near & (status == OK)
     if fast.all():
@@ -194,7 +197,8 @@ def bottom_fk(kin, d, previous=None):
 
 def bottom_tracked(kin, d, ref, status):
     """Newton from previous on the loop closures: (pose, verdict, eta, radius)."""
-    safe_d = numpy.where(numpy.isfinite(d), d, 0.0)
+    failed = (status != OK)[..., None]  # NaN, or beyond a stroke (1e308 would overflow)
+    safe_d = numpy.where(failed | ~numpy.isfinite(d), 0.0, d)
     start = numpy.where(numpy.isfinite(ref), ref, 0.0)
     shape = numpy.broadcast_shapes(safe_d.shape, start.shape)
     pose, verdict, eta, radius = polish_bottom(
@@ -216,7 +220,10 @@ def bottom_global(kin, d, ref, tracked):
         cands = numpy.concatenate([cands, tracked[0][..., None, :]], -2)
         verdict = numpy.concatenate([verdict, tracked[1][..., None]], -1)
         dedupe(kin, cands, verdict)
-    dm = numpy.broadcast_to(numpy.where(numpy.isfinite(d), d, 0.0)[..., None, :], cands.shape)
+    # Rows already failed (NaN, or beyond a stroke) carry zeros: 1e308 would overflow the
+    # mode test's terms, as in bottom_candidates.
+    failed = (status != OK)[..., None] | ~numpy.isfinite(d)
+    dm = numpy.broadcast_to(numpy.where(failed, 0.0, d)[..., None, :], cands.shape)
     safe = numpy.where((verdict > 0)[..., None], cands, 0.0)
     usable = verdict > 0
     if tracked is None:

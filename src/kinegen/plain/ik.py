@@ -18,6 +18,7 @@ from .results import (
     LIMIT_LEG_REACH,
     LIMIT_RAIL_REACH,
     LIMIT_STROKE,
+    OK,
     UNREACHABLE,
     WRONG_MODE,
     Result,
@@ -36,14 +37,19 @@ def bottom_ik(kin, pose):
     bad = ~numpy.isfinite(pose).all(-1) | ~(numpy.abs(pose[..., 2]) <= kin.POSE_ANGLE_MAX)
     flag(status, leg, limit, bad, BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, 0.0)
-    proj, disc = kin.bottom_ik_terms(safe)
+    # A finite pose far out (1e308 mm) overflows the terms to inf: disc < 0 then says
+    # UNREACHABLE, as IEEE arithmetic does in the C backend.
+    with numpy.errstate(over="ignore", invalid="ignore"):
+        proj, disc = kin.bottom_ik_terms(safe)
     flag_legs(status, leg, limit, disc < 0.0, UNREACHABLE, LIMIT_RAIL_REACH)
     d = proj - kin.ROD_SIDES * numpy.sqrt(numpy.maximum(disc, 0.0))
     out = (d < kin.STROKE_MIN) | (d > kin.STROKE_MAX)
     flag_legs(status, leg, limit, out, JOINT_LIMIT, LIMIT_STROKE)
     # Rule 1 holds by the choice of root; rules 2 and 3 decide whether the pose lies in
     # the working mode's region at all (beyond det A = 0 it belongs to another mode).
-    flag(status, leg, limit, ~bottom_working_mode(kin, d, safe), WRONG_MODE)
+    usable = (status == OK)[..., None]  # failed rows: zeros, no overflow in the mode test
+    mode = bottom_working_mode(kin, numpy.where(usable, d, 0.0), numpy.where(usable, safe, 0.0))
+    flag(status, leg, limit, ~mode, WRONG_MODE)
     return finish(d, status, leg, limit)
 
 
@@ -56,8 +62,9 @@ def top_ik_full(kin, pose):
     flag(status, leg, limit, bad, BAD_INPUT)
     safe = numpy.where(numpy.isfinite(pose), pose, kin.HOME_POSE[3:])
     # One kernel for the closed form and every limit and mode term of its solution (as
-    # the C backend); rows with |k| > 1 get NaN there and are flagged first.
-    with numpy.errstate(invalid="ignore"):
+    # the C backend); rows with |k| > 1 get NaN there and are flagged first, a finite
+    # pose far out (q_z = 1e308 mm) overflows and is BAD_INPUT below, as in C.
+    with numpy.errstate(invalid="ignore", over="ignore"):
         k1, k2, theta, _, s_above, cos_tilt, link_c, det = kin.top_ik_solution(safe)
     reach = (numpy.abs(k1) > 1.0) | (numpy.abs(k2) > 1.0)
     flag_legs(status, leg, limit, reach, UNREACHABLE, LIMIT_LEG_REACH)

@@ -107,7 +107,8 @@ def top_candidates(kin, theta1, extra=None):
     flag(status, leg, limit, ~numpy.isfinite(theta1).all(-1), BAD_INPUT)
     out = (theta1 < kin.THETA_MIN) | (theta1 > kin.THETA_MAX)
     flag_legs(status, leg, limit, out, JOINT_LIMIT, LIMIT_ACTIVE_ANGLE)
-    safe = numpy.where(numpy.isfinite(theta1), theta1, kin.HOME_ACTUATORS[3:])
+    # Failed rows (NaN, or beyond a limit: 1e308 overflows the seed) take home's angles.
+    safe = numpy.where((status == OK)[:, None], theta1, kin.HOME_ACTUATORS[3:])
     c1, s1 = numpy.cos(safe), numpy.sin(safe)
     e12, e13, e23 = kin.top_biquadratic(c1, s1)
     R = kin.top_resultant_x1(e12.reshape(-1, 9), e13.reshape(-1, 9)).R

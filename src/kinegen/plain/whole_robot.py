@@ -82,12 +82,14 @@ def jacobian(kin, q, pose, nan_rows=False):
     """
     q = rows(q, "q", 6, "jacobian", finite=not nan_rows)
     pose = rows(pose, "pose", 6, "jacobian", finite=not nan_rows)
-    jb, db_x, db_d = kin.bottom_jacobian(q[..., :3], pose[..., :3])
-    jt, dt_x, dt_t = kin.top_jacobian(q[..., 3:], pose[..., 3:])
-    batch = jb.shape[:-2]
-    j_pose = numpy.zeros(batch + (6, 6))
-    j_pose[..., :3, :3], j_pose[..., 3:, 3:] = jb, jt
-    j_twist = kin.robot_twist_map(pose).M @ j_pose
+    # Finite but huge inputs (1e308) overflow: the determinants' test below says so.
+    with numpy.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        jb, db_x, db_d = kin.bottom_jacobian(q[..., :3], pose[..., :3])
+        jt, dt_x, dt_t = kin.top_jacobian(q[..., 3:], pose[..., 3:])
+        batch = jb.shape[:-2]
+        j_pose = numpy.zeros(batch + (6, 6))
+        j_pose[..., :3, :3], j_pose[..., 3:, 3:] = jb, jt
+        j_twist = kin.robot_twist_map(pose).M @ j_pose
     dets = numpy.concatenate([db_x, db_d, dt_x, dt_t], -1)
     if not nan_rows and not numpy.isfinite(dets).all():  # as C's BAD_INPUT
         raise ArithmeticError("jacobian: the determinants overflow (inputs too large)")
