@@ -42,9 +42,11 @@ FLOAT_TOL = {
 FLOAT_MODE_LOSS = 1e-2
 
 # Float's top FK scans theta_22 (not the resultant's roots, see plain/top_global.c) and
-# misses or merges a mode where two lie closer than it resolves: its choice then
-# differs from NumPy's (2 of these 10,000 rows measured). Tolerated on this fraction.
-FLOAT_TOP_MODE_LOSS = 1e-3
+# misses or merges a mode where two lie closer than it resolves; it then refuses
+# (SINGULAR, AMBIGUOUS: plain/top_fk.c) where NumPy answers, on 14-16 of these 10,000
+# rows (top_fk, top_fk_nearest; before the refusals, 1 row chose another mode).
+# Tolerated on this fraction; an OK that NumPy refuses is not (c_only == 0).
+FLOAT_TOP_REFUSAL = 3e-3
 
 pytestmark = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
 
@@ -167,7 +169,8 @@ def test_float_within_measured_bounds(setup):
         assert r["max_normwise"] <= tol, (name, r)
         limit = FLOAT_MODE_LOSS * n if name.startswith(("bottom_fk", "fk")) else 0
         if name in ("top_fk", "top_fk_nearest", "top_fk6"):
-            limit = FLOAT_TOP_MODE_LOSS * n
+            limit = FLOAT_TOP_REFUSAL * n
+            assert r["c_only"] == 0, (name, r)
         if name in cbuild.SEARCHES:
             assert r["mismatch_from_ik"] <= max(limit, 1e-3 * n), (name, r)
         else:

@@ -32,6 +32,7 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_DET_REUSE_TOL": "c_det_reuse_tol",
     "KG_SMALL_STEP": "c_small_step",
     "KG_LEAD_TOL": "c_lead_tol",
+    "KG_TOP_ISOLATION": "c_top_isolation",
 }
 C_FLOAT = {  # float block: the same macros, and the float polish cap
     **C_DOUBLE,

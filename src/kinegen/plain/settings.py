@@ -32,6 +32,7 @@ FLOAT_OVERRIDES = MappingProxyType(
         # steps). 16 finds the same modes as 24 on tests/test_c_top_fk_all.py's rows.
         "top_polish_max_iter": 16,
         "c_det_reuse_tol": 1e-2,
+        "c_top_isolation": 3e-4,  # rad; tried 1e-4: one twin of 15,000 rows chosen
         "c_lead_tol": 1e-6,  # float coefficients carry ~1e-6 relative noise
     }
 )
@@ -78,6 +79,11 @@ class SolverSettings:
     top_step_max: float = 0.1  # rad: a longer Newton step is shortened to this
     top_accuracy_tol: float = 1e-9  # rad: |J^-1 D| after the polish
     top_pair_tol: float = 1e-2  # back-substituted pairs kept with |D_13| below this x scale
+    # C only: the top FK's chosen mode must be a Kantorovich-certified root with no other
+    # root within this many rad (the certificate's exclusion radius), else SINGULAR.
+    # 0 in double, which resolves modes 1e-9 rad apart; the float build polishes to
+    # ~1e-4 rad and merges or misses modes closer than ~1e-3 rad (docs/top_fk.md).
+    c_top_isolation: float = 0.0
     track_tol: float = 1e-13  # rad: a top tracking step this small is the last
     # CasADi's FK is Newton unrolled from a seed (the previous state): from within a few
     # mm / degrees 4-5 steps reach machine precision, the rest is margin.

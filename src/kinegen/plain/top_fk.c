@@ -38,6 +38,51 @@ static int KG_P(top_seed_of)(const kg_real pose[3], const kg_real theta1[3], kg_
 }
 #endif
 
+/* Whether mode j of the set has no other root within KG_TOP_ISOLATION rad (float only:
+ * the macro is 0 in double, which resolves modes 1e-9 rad apart). The float scan and
+ * polish resolve modes to about 1e-4 rad: two closer than ~1e-3 rad (near a type-II
+ * singularity or an S-joint cone edge, where two assembly modes meet) are merged or one
+ * is missed, and choosing between them guesses. Measured before this test, against the
+ * double build: 34 of 15,000 whole-workspace fk_nearest answers (previous one 500 mm/s
+ * tick away) were the twin, up to 0.35 mm and 0.13 rad off; after it, none.
+ * The bound: for roots x* and y of D, 0 = D(y) - D(x*) = J(x*) (y - x*) + r with
+ * |r| <= gamma |y - x*|^2 / 2 (gamma: top_gamma), so |y - x*| >= 2 / (beta* gamma),
+ * beta* = |J(x*)^-1|. At the mode's iterate x, |x - x*| ~ delta (the next Newton step)
+ * and beta* <= beta / (1 - beta gamma delta) (Banach), so any other root lies
+ * >= 2 (1 - beta gamma delta) / (beta gamma) away. delta is the computed step, not a
+ * rounding bound: with D's bound (top_tracked's eta) the test refused 7 % of uniform
+ * rows in float, with the step 0.3-0.9 % (docs/top_fk.md). */
+static int KG_P(top_isolated)(const KG_P(top_set) *set, int j)
+{
+    kg_real D[3], J[9], det[1], step[3], m12[9], m13[9], m23[9];
+    kg_real bg, delta = KG_C(0.0);
+    int i;
+    KG_P(k_top_constraints_trig)(set->cos1, set->sin1, set->cos2[j], set->sin2[j], D, J, det);
+    if (!KG_P(solve3)(J, D, step)) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        delta = KG_FABS(step[i]) > delta ? KG_FABS(step[i]) : delta;
+    }
+    KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
+    bg = KG_P(inv_norm3)(J) * KG_P(top_gamma)(m12, m13, m23);
+    return bg * delta < KG_C(1.0) &&
+           KG_C(2.0) * (KG_C(1.0) - bg * delta) >= KG_TOP_ISOLATION * bg;
+}
+
+#ifdef KG_USE_FLOAT
+/* Whether an unaccepted polish ended near a root (max |D| within KG_TOP_PAIR_TOL of the
+ * scale, as the starts the scan keeps): it stalled there rather than wandered off. */
+static int KG_P(top_stalled)(const KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3])
+{
+    kg_real D[3], J[9], det[1];
+    KG_P(k_top_constraints_trig)(set->cos1, set->sin1, cos2, sin2, D, J, det);
+    return KG_FABS(D[0]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
+           KG_FABS(D[1]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
+           KG_FABS(D[2]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE;
+}
+#endif
+
 /* The global choice (NumPy: _top_fk6_global): every mode (top_candidates), then
  * previous NULL, the one working mode (WRONG_MODE if none, AMBIGUOUS if two); else the
  * mode nearest prev6 (previous in pose6 form) by the metric. Then its tilt and cone
@@ -49,7 +94,8 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
     KG_P(top_set) set;
     KG_P(top_terms) limits;
     kg_real out[6], best_score = (kg_real)INFINITY;
-    int j, status, count = 0, chosen = -1;
+    kg_real second_score = (kg_real)INFINITY;
+    int j, status, count = 0, chosen = -1, second = -1, doubt = 0;
     status = KG_P(top_candidates)(theta1, &set, fail);
     if (status != KG_U(OK)) {
         return status;
@@ -70,6 +116,13 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
             }
             if (KG_P(top_polish)(&set, th2, c2, s2, &det, &acc)) {
                 KG_P(top_keep)(&set, c2, s2, det, acc);
+            } else {
+                /* Newton from previous's own joints came near a root and stalled: two
+                 * modes meet there (a near-double root), where the scan misses both
+                 * as often (one such row: the chosen mode 0.13 rad from the nearest).
+                 * Refused (after the chosen mode's limits, as NumPy orders the
+                 * causes) rather than answered from the modes farther away. */
+                doubt = KG_P(top_stalled)(&set, c2, s2);
             }
         }
     }
@@ -82,7 +135,14 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
         } else {
             const kg_real score = KG_P(top_distance)(out, prev6);
             take = score < best_score;
-            best_score = take ? score : best_score;
+            if (take) {
+                second_score = best_score;
+                second = chosen;
+                best_score = score;
+            } else if (score < second_score) {
+                second_score = score;
+                second = j;
+            }
         }
         if (take) {
             chosen = j;
@@ -105,6 +165,24 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
     if (status != KG_U(OK)) {
         return status;
     }
+    if (doubt || (KG_TOP_ISOLATION > KG_C(0.0) && !KG_P(top_isolated)(&set, chosen))) {
+        return KG_P(fail_with)(fail, KG_U(SINGULAR), 0, KG_U(LIMIT_NONE));
+    }
+#ifdef KG_USE_FLOAT
+    /* Two modes as near previous as float can tell (their distances within the sum of
+     * their pose errors, TOP_POSE_PER_RAD l_2,max x each mode's accuracy (at least eps,
+     * a polish may report 0): one such row
+     * took the mode 0.2 mm from NumPy's, the squared distances 0.1826 and 0.1815):
+     * AMBIGUOUS. Double's errors (~1e-11 mm) leave no such ties in practice. */
+    if (previous != 0 && second >= 0 &&
+        KG_SQRT(second_score) - KG_SQRT(best_score) <=
+            TOP_POSE_PER_RAD * L_2_MAX *
+                (set.accuracy[chosen] + set.accuracy[second] + KG_C(2.0) * KG_EPS)) {
+        return KG_P(fail_with)(fail, KG_U(AMBIGUOUS), 0, KG_U(LIMIT_NONE));
+    }
+#else
+    (void)second;
+#endif
     KG_P(copy)(pose6, out, 6);
     return KG_P(fail_with)(fail, KG_U(OK), 0, KG_U(LIMIT_NONE));
 }
