@@ -43,8 +43,8 @@ FLOAT_MODE_LOSS = 1e-2
 
 # Float's top FK scans theta_22 (not the resultant's roots, see plain/top_global.c) and
 # misses or merges a mode where two lie closer than it resolves; it then refuses
-# (SINGULAR, AMBIGUOUS: plain/top_fk.c) where NumPy answers, on 14-16 of these 10,000
-# rows (top_fk, top_fk_nearest; before the refusals, 1 row chose another mode).
+# (SINGULAR, AMBIGUOUS: plain/top_fk.c) where NumPy answers, on 16 of these 10,000 rows
+# (top_fk_nearest; top_fk 1; before these refusals, 1 row chose another mode).
 # Tolerated on this fraction; an OK that NumPy refuses is not (c_only == 0).
 FLOAT_TOP_REFUSAL = 3e-3
 

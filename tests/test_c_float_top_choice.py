@@ -40,10 +40,15 @@ def setup(tmp_path_factory):
     return robot, cbuild.load(so, "paper_table1")
 
 
-def _wrong(got, want):
+# Without previous, rule 4 takes the working mode and a twin merged into it lies within
+# the twins' separation: the bound of tests/test_c_top_fk_all.py (measured 0.023 mm).
+NO_PREVIOUS_TOL = 0.05
+
+
+def _wrong(got, want, q_tol=Q_TOL, psi_tol=PSI_TOL):
     dq = np.abs(got[:, 0] - want[:, 0])
     dpsi = np.abs(np.angle(np.exp(1j * (got[:, 1:] - want[:, 1:])))).max(-1)
-    return (dq > Q_TOL) | (dpsi > PSI_TOL)
+    return (dq > q_tol) | (dpsi > psi_tol)
 
 
 @pytest.mark.parametrize("region", REGIONS)
@@ -55,14 +60,14 @@ def test_float_top_fk_nearest_on_the_whole_workspace(setup, region):
     theta1 = kin.top_ik(x).value
     previous = x + rng.uniform(-1.0, 1.0, x.shape) * TICK
     want = kin.top_fk(theta1, previous)
-    for name, args, ref in (
-        ("top_fk_nearest", (theta1, previous), want),
-        ("top_fk", (theta1,), kin.top_fk(theta1)),
+    for name, args, ref, tol in (
+        ("top_fk_nearest", (theta1, previous), want, (Q_TOL, PSI_TOL)),
+        ("top_fk", (theta1,), kin.top_fk(theta1), (NO_PREVIOUS_TOL, NO_PREVIOUS_TOL)),
     ):
         got = c.batch(name, *args)
         ok = got.status == 0
         assert (ref.status[ok] == 0).all(), (name, "float OK where NumPy refuses")
-        wrong = _wrong(got.values[0][ok], ref.value[ok])
+        wrong = _wrong(got.values[0][ok], ref.value[ok], *tol)
         assert not wrong.any(), (name, got.values[0][ok][wrong][:3], ref.value[ok][wrong][:3])
         refused = ((got.status != 0) & (ref.status == 0)).mean()
         assert refused <= MAX_REFUSED[region], (name, refused)

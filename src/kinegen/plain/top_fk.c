@@ -165,7 +165,11 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
     if (status != KG_U(OK)) {
         return status;
     }
-    if (doubt || (KG_TOP_ISOLATION > KG_C(0.0) && !KG_P(top_isolated)(&set, chosen))) {
+    /* With previous only: without one, rule 4 takes the working mode, and a twin merged
+     * into it lies within the twins' separation (0.023 mm, 1.6e-3 rad at most measured;
+     * the twin test refused 3 % of fk(ik(x)) rows there). */
+    if (doubt || (previous != 0 && KG_TOP_ISOLATION > KG_C(0.0) &&
+                  !KG_P(top_isolated)(&set, chosen))) {
         return KG_P(fail_with)(fail, KG_U(SINGULAR), 0, KG_U(LIMIT_NONE));
     }
 #ifdef KG_USE_FLOAT
