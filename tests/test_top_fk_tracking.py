@@ -111,7 +111,16 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
         got = c.batch("top_fk6", a, b)
         want = top_fk6_global(kin, a, b, True)
         same = got.status == want.status
-        # float: statuses equal but where float misses a mode (test_c_backend's bound)
+        if real == "float":
+            # float refuses where the nearest mode may have a twin it does not resolve
+            # (plain/top_fk.c: 78 of the 10,422 tracking rows, on a few sequences that
+            # pass near a type-II singularity; 0 near the modes); elsewhere equal but
+            # where float misses a mode (test_c_backend's bound)
+            refused = ~same & np.isin(got.status, [kin.SINGULAR, kin.AMBIGUOUS])
+            refused &= want.status == 0
+            print(real, "refused", int(refused.sum()), "of", len(same))
+            assert refused.mean() <= 0.01, refused.mean()
+            same |= refused
         assert same.mean() >= (1.0 if real == "double" else 0.999), np.flatnonzero(~same)[:5]
         ok = (got.status == 0) & (want.status == 0)
         err = np.abs(got.values[0][ok] - want.value[ok]) / np.maximum(1.0, np.abs(want.value[ok]))
