@@ -2,8 +2,12 @@
 
 Prints numbers; asserts nothing (speed targets are reported, not tested):
 regenerate for a changed geometry < 20 s, IK >= 1e6 poses/s, FK >= 1e5 poses/s over the
-whole workspace (issue 8), not only near home.
-Run: python benchmarks/bench_numpy.py [--n 100000] [--n-whole 20000] [--profile]
+whole workspace (issue 8), not only near home. The whole-workspace rows print wall and
+CPU time (process_time: less sensitive to other jobs on a shared machine).
+On a machine whose cores are busy with other jobs, multithreaded OpenBLAS waits for
+them in the top FK's matrix products (plain/bernstein.py): run with
+OPENBLAS_NUM_THREADS=1 there (measured 5-10x faster for those products under load).
+Run: python benchmarks/bench_numpy.py [--n 100000] [--n-whole 5000 50000] [--profile]
 """
 
 import argparse
@@ -24,12 +28,12 @@ from kinegen.robot import Robot, load_numpy_module
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "asymmetric.toml"
 
 
-def best_of(f, repeat=3):
+def best_of(f, repeat=3, clock=time.perf_counter):
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         f()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times)
 
 
@@ -79,28 +83,38 @@ def whole_workspace(robot, n, rng):
     return q.value[ok], robot.kin.top_ik(top).value
 
 
-def bench_whole_workspace(n, profile=False):
-    """top_fk_all, top_fk and the whole-robot fk over the whole top workspace."""
+def bench_whole_workspace(sizes, profile=False):
+    """top_fk_all, top_fk and the whole-robot fk over the whole top workspace, per size:
+    poses/s by wall clock and by CPU time."""
     robot = Robot(default_geometry(), load_numpy_module(default_geometry()))
     kin = robot.kin
-    q, th1 = whole_workspace(robot, n, np.random.default_rng(2))
-    m = len(q)
-    rows = [
-        (f"top_fk_all, whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk_all(th1))),
-        (f"top_fk (global), whole workspace, {n} [poses/s]", n / best_of(lambda: kin.top_fk(th1))),
-        (f"fk (robot), whole workspace, {m} [poses/s]", m / best_of(lambda: kin.fk(q))),
-    ]
-    if profile:  # where a whole-workspace top_fk_all spends its time
+    rows = []
+    for n in sizes:
+        q, th1 = whole_workspace(robot, n, np.random.default_rng(2))
+        m = len(q)
+        for name, f, args in (
+            (f"top_fk_all, whole workspace, {n}", kin.top_fk_all, th1),
+            (f"top_fk (global), whole workspace, {n}", kin.top_fk, th1),
+            (f"fk (robot), whole workspace, {m}", kin.fk, q),
+        ):
+            count = len(args)
+            rows.append((f"{name} [poses/s]", count / best_of(lambda f=f, a=args: f(a))))
+            cpu = best_of(lambda f=f, a=args: f(a), clock=time.process_time)
+            rows.append((f"{name} [poses/s, CPU]", count / cpu))
+    if profile:  # where a whole-workspace top_fk_all spends its time, by stage
         prof = cProfile.Profile(time.process_time)
         prof.runcall(kin.top_fk_all, th1)
-        pstats.Stats(prof).sort_stats("tottime").print_stats(12)
+        stats = pstats.Stats(prof).sort_stats("cumulative")
+        stats.print_stats("top_fk|top_global|bernstein|top_terms|top_newton|kinematics", 20)
     return rows
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100000)
-    ap.add_argument("--n-whole", type=int, default=20000, help="whole-workspace sample size")
+    ap.add_argument(
+        "--n-whole", type=int, nargs="+", default=[5000, 50000], help="whole-workspace sizes"
+    )
     ap.add_argument("--skip-generation", action="store_true")
     ap.add_argument("--profile", action="store_true", help="cProfile of top_fk_all too")
     args = ap.parse_args()

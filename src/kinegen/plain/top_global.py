@@ -185,7 +185,10 @@ def top_dedupe_rows(row, theta2, tol):
     first of a row is always kept. K log K for the sort; a mode's copies may be
     interleaved with another mode's of nearly equal theta_12.
     """
-    order = numpy.lexsort((theta2[:, 0], row))
+    # One key (rows apart by 8 > 2 pi): a tenth of lexsort's time. Rounding of the key
+    # can swap candidates within ulp(8 row) (1e-11 for 1e5 rows) of each other, far
+    # below tol, which the tests below do not need in order.
+    order = numpy.argsort(row * 8.0 + (theta2[:, 0] + math.pi), kind="stable")
     r, th = row[order], theta2[order]
     k = r.size
     pos = numpy.arange(k)
