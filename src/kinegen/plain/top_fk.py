@@ -8,6 +8,7 @@ certified tracking fast path (plain.top_tracking) where it applies.
 Solvers take the generated module first (``kin``; see kinegen.plain).
 """
 
+import math
 from typing import NamedTuple
 
 import numpy
@@ -87,6 +88,11 @@ def top_fk_modes(kin, theta1):
     return top_candidates(kin, rows(theta1, "theta1", 3, "top_fk_modes"))[0]
 
 
+# Rows per global solve: its temporaries (~25 Newton starts a row) then stay in the CPU
+# caches: top_fk_all took 69 against 98 us a row on 20,000 whole-workspace rows.
+TOP_BLOCK_ROWS = 2048
+
+
 def top_candidates(kin, theta1, extra=None):
     """TopModes of theta1 (..., 3), and leg, limit, cos_tilt, link_c per mode slot.
 
@@ -101,6 +107,31 @@ def top_candidates(kin, theta1, extra=None):
     to ~1e-4 and a mode could be missed; a start near the mode sought finds it (a start
     only ever adds a mode that passes the same tests).
     """
+    batch = theta1.shape[:-1]
+    n = math.prod(batch)
+    if n <= TOP_BLOCK_ROWS:
+        return _top_candidates_block(kin, theta1, extra)
+    flat = theta1.reshape(n, 3)
+    if extra is not None:
+        extra = numpy.broadcast_to(extra, batch + extra.shape[-2:]).reshape(n, -1, 3)
+    parts = [
+        _top_candidates_block(
+            kin,
+            flat[i : i + TOP_BLOCK_ROWS],
+            None if extra is None else extra[i : i + TOP_BLOCK_ROWS],
+        )
+        for i in range(0, n, TOP_BLOCK_ROWS)
+    ]
+
+    def cat(arrays):
+        return numpy.concatenate(arrays).reshape(batch + arrays[0].shape[1:])
+
+    modes = TopModes(*(cat([p[0][f] for p in parts]) for f in range(len(TopModes._fields))))
+    return (modes, *(cat([p[k] for p in parts]) for k in range(1, 5)))
+
+
+def _top_candidates_block(kin, theta1, extra):
+    """top_candidates of one block of rows."""
     batch = theta1.shape[:-1]
     theta1 = theta1.reshape(-1, 3)
     status, leg, limit = new_status(theta1.shape[:-1])
