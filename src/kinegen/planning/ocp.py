@@ -37,16 +37,24 @@ ACTUATOR_SCALE = np.array([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
 S_SCALE = 10.0
 NX, NU, NU_LAST = 21, 13, 6
 SOLVERS = ("fatrop", "ipopt")
-# IPOPT from a previous solution: its multipliers, a small barrier, the point kept
-# where it is (the previous solution sits on its active bounds)
+# IPOPT from a previous solution (a re-plan): its multipliers, a small barrier, the
+# point kept where it is (the previous solution sits on its active bounds). Measured
+# after a 2 mm target move on the demo and the five bench tasks at 100 knots
+# (iterations): fixed durations, mu_init 1e-7: 3, 3, 4, 57, 4, 44 (1e-5: 7, 8, 10, 41,
+# 32, 21; 1e-6: 5, 6, 6, 52, 5, 28; the two slow ones are tasks whose approach at 1.5 s
+# is near its minimum time, where the move changes which rate limits bind); minimum
+# time, the pushes 1e-5 instead of 1e-9: 15, 11, 8, 12, 11, 16 (21, 13, 11, 20, 14, 44:
+# with 1e-9 the first dozen steps were cut to 3-15 % by the fraction to the boundary).
+_PUSHES = (
+    "warm_start_bound_push",
+    "warm_start_bound_frac",
+    "warm_start_slack_bound_push",
+    "warm_start_slack_bound_frac",
+    "warm_start_mult_bound_push",
+)
 WARM_IPOPT = {
-    "warm_start_init_point": "yes",
-    "mu_init": 1e-5,
-    "warm_start_bound_push": 1e-9,
-    "warm_start_bound_frac": 1e-9,
-    "warm_start_slack_bound_push": 1e-9,
-    "warm_start_slack_bound_frac": 1e-9,
-    "warm_start_mult_bound_push": 1e-9,
+    True: {"warm_start_init_point": "yes", "mu_init": 1e-7, **dict.fromkeys(_PUSHES, 1e-9)},
+    False: {"warm_start_init_point": "yes", "mu_init": 1e-5, **dict.fromkeys(_PUSHES, 1e-5)},
 }
 # Minimum time from the minimum-jerk start point (no multipliers): the adaptive barrier
 # kept below 1e-3. Measured with the rate limits as two rows each (v -+ vmax T), whose
@@ -69,6 +77,13 @@ OTHER_BARRIER = {
 # constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
 # the iteration cap after the acceptable-level restart).
 ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6}
+# Simple bounds instead of rows (``_simple``) from this many knots per phase: below,
+# the intervals are long and the minimum-jerk solve over fixed durations is erratic
+# either way (demo, (1.5 s, 9 s), iterations rows / bounds: 10 knots 36 / 48, 12 119 /
+# 79, 16 191 / 139, 20 74 / 94, 30 147 / 18), and at 8 knots (the tests' plans) the
+# rows converge in 46 where the bounds fail (Restoration_Failed); the problem is small
+# there and its cost does not matter.
+SIMPLE_MIN_KNOTS = 30
 # Parameters p, in this order: the task, the fixed durations and the option values.
 PARAMS = (
     ("start_pose", 6),
@@ -164,6 +179,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
     T = Ti if insertion else Ta
     r = _Rows()
     cost = casadi.SX(0)
+    simple = _simple(options, n)
     if kind == "start":
         r.eq(pose - P["start_pose"])
         r.eq(q * qs - P["start_q"])
@@ -176,7 +192,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
     else:
         end = 6 + limits.N_LIMITS  # k: q, limits, tip, axis (limits.knot_function)
         r.eq(q * qs - k[0:6])
-        _limit_rows(r, module, k[6:end], home_dets, options.singularity_margin)
+        _limit_rows(r, module, k[6:end], home_dets, options.singularity_margin, simple)
         tip, axis = k[end : end + 3], k[end + 3 : end + 6]
         rel = tip - P["entry"]
         if kind == "entry":
@@ -191,6 +207,10 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         if kind == "target":
             r.eq(s * S_SCALE - P["depth"])
             r.eq(casadi.vertcat(v, a))
+    if fixed_time and simple:
+        # the durations as the parameters they equal at every feasible point: the rate
+        # rows and the cost are then linear / quadratic in the variables alone
+        T = P["durations"][1 if insertion else 0]
     if kind != "target":
         # Rates in normalized time: |v| <= vmax T and |a| <= amax T^2 at the knot, and
         # the velocity's middle Bernstein coefficient on the interval.
@@ -204,12 +224,18 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         # time on the demo: 12+26 -> 12+12 iterations at 50 knots, 14+27 -> 14+14 at
         # 100. T >= 0.1 s at a solution; a trial step through T = 0 evaluates to inf and
         # the solver backtracks.
-        for expr, bound in ((v, vmax), (v + dt / 2 * a, vmax), (a, amax)):
+        rates = [(v, vmax), (v + dt / 2 * a, vmax), (a, amax)]
+        if fixed_time and simple:
+            rates = rates[1:2]  # the knot values: bounds
+        for expr, bound in rates:
             r.add(expr / bound, -1.0, 1.0)
         j, ds = u[6:12], u[12]
         if insertion:
-            speed = ds * n - P["speed"] / S_SCALE * Ti
-            r.add(casadi.vertcat(ds, speed), [0.0, -np.inf], [np.inf, 0.0])
+            speed = ds * n - P["speed"] / S_SCALE * T
+            if simple:
+                r.add(speed, -np.inf, 0.0)
+            else:
+                r.add(casadi.vertcat(ds, speed), [0.0, -np.inf], [np.inf, 0.0])
         else:
             r.eq(ds)
         smooth = casadi.sumsqr(qs / P["amax"] * j) / n
@@ -230,10 +256,23 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
     return g, cost, lb, ub
 
 
-def _limit_rows(r, m, lim, home_dets, margin):
-    """Strokes, active angles, tilt, S-joint cones and singularity margins."""
-    r.add(lim[0:3], m.STROKE_MIN, m.STROKE_MAX)
-    r.add(lim[3:6], m.THETA_MIN, m.THETA_MAX)
+def _simple(options, n):
+    """IPOPT from SIMPLE_MIN_KNOTS on: the strokes and active angles (the actuator
+    states' own limits), the knot rates of fixed durations and the needle's
+    no-retraction as bounds on the variables (``Staged.simple_bounds``), not rows. IPOPT
+    keeps bounds in its barrier without a slack and a row each: at 100 knots 2,400 of
+    the 6,601 inequality rows are rates, 1,200 strokes and angles, 100 the advance; an
+    iteration of minimum jerk 31 -> 24 ms, the same iterations within 1-2 (18 -> 19 on
+    the demo)."""
+    return options.solver == "ipopt" and n >= SIMPLE_MIN_KNOTS
+
+
+def _limit_rows(r, m, lim, home_dets, margin, simple=False):
+    """Strokes, active angles (unless ``simple``: then bounds on q), tilt, S-joint cones
+    and singularity margins."""
+    if not simple:
+        r.add(lim[0:3], m.STROKE_MIN, m.STROKE_MAX)
+        r.add(lim[3:6], m.THETA_MIN, m.THETA_MAX)
     r.add(lim[6], m.COS_TILT_LIMIT, np.inf)
     r.add(lim[7:10], m.COS_CONE_LIMIT, np.inf)
     r.add(lim[10:14] * casadi.DM(np.sign(home_dets) / np.abs(home_dets)), margin, np.inf)
@@ -290,8 +329,9 @@ class Staged:
         self.solver = self.solver_key = None
         self.solvers = {}
         self.x0 = np.zeros(self.nw)
-        self.lam_g0 = None
+        self.lam_g0 = self.lam_x0 = None
         self.p = np.zeros(NP)
+        self.lbx, self.ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
 
     def _bounds(self):
         lb, ub = [], []
@@ -532,7 +572,7 @@ class Staged:
                 "mumps_pivot_order": 2,
             }
             if warm:  # a re-plan: from the previous solution and its multipliers
-                inner.update(WARM_IPOPT)
+                inner.update(WARM_IPOPT[self.fixed_time])
             elif not self.fixed_time:
                 inner.update(TIME_IPOPT)
             if rough:
@@ -572,6 +612,32 @@ class Staged:
             "jerk_weight": options.jerk_weight,
         }
         self.p = np.concatenate([np.ravel(values[name]) for name, _ in PARAMS]).astype(float)
+        self.lbx, self.ubx = self.simple_bounds(durations, options)
+
+    def simple_bounds(self, durations, options):
+        """lbx, ubx: for IPOPT (``_rows``) the strokes and active angles at every knot but
+        the start (q = IK(pose) there), the needle's advance steps >= 0 and, for fixed
+        durations, |v| <= vmax T and |a| <= amax T^2 at every knot but the target."""
+        lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
+        if not _simple(self.options, self.n):
+            return lbx, ubx
+        n, N, m = self.n, 2 * self.n, self.module
+        vmax = options.velocity_limits() / ACTUATOR_SCALE
+        amax = options.acceleration_limits() / ACTUATOR_SCALE
+        q_lb = np.concatenate([np.broadcast_to(m.STROKE_MIN, 3), np.broadcast_to(m.THETA_MIN, 3)])
+        q_ub = np.concatenate([np.broadcast_to(m.STROKE_MAX, 3), np.broadcast_to(m.THETA_MAX, 3)])
+        for k in range(1, N + 1):
+            c = int(self.col[k])
+            lbx[c : c + 6], ubx[c : c + 6] = q_lb / ACTUATOR_SCALE, q_ub / ACTUATOR_SCALE
+        for k in range(N):
+            c = int(self.col[k])
+            if k >= n:
+                lbx[c + NX + 12] = 0.0
+            if self.fixed_time:
+                T = float(durations[0 if k < n else 1])
+                lbx[c + 6 : c + 12], ubx[c + 6 : c + 12] = -vmax * T, vmax * T
+                lbx[c + 12 : c + 18], ubx[c + 12 : c + 18] = -amax * T**2, amax * T**2
+        return lbx, ubx
 
     def guess(self, robot, task, start_pose, x_entry, x_target, durations):
         """Minimum-jerk blends of the poses; actuator rates from their IK."""
@@ -605,7 +671,7 @@ class Staged:
         X[20, n:] = task.progress(robot.needle_tip((P[:, n:] * POSE_SCALE[:, None]).T)) / S_SCALE
         self.initial(X, P, J)
 
-    def initial(self, X, P, J=None, lam_g=None):
+    def initial(self, X, P, J=None, lam_g=None, lam_x=None):
         """Set the states X (NX, 2n+1), the scaled poses P (6, 2n+1) and the jerks J
         (6, 2n; default: those that reach each next acceleration)."""
         N = 2 * self.n
@@ -615,13 +681,16 @@ class Staged:
         U = np.vstack([P[:, :N], J, ds[None]])
         XU = np.vstack([X[:, :N], U])
         self.x0 = np.concatenate([XU.ravel(order="F"), X[:, N], P[:, N]])
-        self.lam_g0 = lam_g
+        self.lam_g0, self.lam_x0 = lam_g, lam_x
 
     def solve(self):
         """Solve from the current initial point; (ok, solution dict)."""
         args = {"x0": self.x0, "p": self.p, "lbg": self.lbg, "ubg": self.ubg}
+        args.update(lbx=self.lbx, ubx=self.ubx)
         if self.lam_g0 is not None:
             args["lam_g0"] = self.lam_g0
+        if self.lam_x0 is not None:
+            args["lam_x0"] = self.lam_x0
         sol = self.solver(**args)
         return self.solver.stats(), sol
 

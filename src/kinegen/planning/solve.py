@@ -171,7 +171,7 @@ def _trajectory(
     """Solve the staged problem with the chosen solver; if FATROP fails, with IPOPT from
     the same start (recorded as ``fallback``). ``guess`` = (x_entry, x_target,
     durations guess) for a cold start, or ``warm`` a previous (X, P) (a start point)
-    or (X, P, lam_g) (a previous solution of this problem: a re-plan). ``start_point``
+    or (X, P, lam_g, lam_x) (a previous solution of this problem: a re-plan). ``start_point``
     (keyword): the minimum-jerk step that only starts minimum time (each phase's jerk in
     its own normalized time, looser tolerances: ``ocp.Staged.configure``, ``set_task``)."""
     from dataclasses import replace
@@ -227,7 +227,7 @@ def _trajectory_with(
 ):
     t0 = time.perf_counter()
     problem = staged_problem(robot, module, f, options, durations is not None)
-    replan = warm is not None and len(warm) == 3
+    replan = warm is not None and len(warm) == 4
     problem.configure(
         options.solver,
         options.tolerance,
@@ -244,7 +244,8 @@ def _trajectory_with(
     normalized = start_point and options.solver == "ipopt"
     problem.set_task(task, start_pose, start_q, durations, options, normalized)
     if warm is not None:
-        problem.initial(warm[0], warm[1], lam_g=warm[2] if replan else None)
+        multipliers = {"lam_g": warm[2], "lam_x": warm[3]} if replan else {}
+        problem.initial(warm[0], warm[1], **multipliers)
     else:
         x_entry, x_target, t_guess = guess
         problem.guess(robot, task, start_pose, x_entry, x_target, t_guess)
@@ -278,7 +279,8 @@ def _trajectory_with(
         return None, stats
     X, U, P = problem.read(sol)
     lam_g = np.asarray(sol["lam_g"], dtype=float).ravel()
-    return _phases(problem, X, U, P), {**stats, "state": (X, P, lam_g)}
+    lam_x = np.asarray(sol["lam_x"], dtype=float).ravel()
+    return _phases(problem, X, U, P), {**stats, "state": (X, P, lam_g, lam_x)}
 
 
 def _status_text(solver, status):
