@@ -181,10 +181,16 @@ def _trajectory(
             robot, module, f, opts, task, start_pose, start_q, start_guess, durations, start, **kw
         )
 
-    phases, stats = attempt(options)
+    # IPOPT's first attempt, which a retry with the other barrier follows, is capped
+    # (ocp.FIRST_MAX_ITER): a stalled barrier used to spend all of max_iter first
+    cap = min(int(options.max_iter), ocp.FIRST_MAX_ITER)
+    if options.solver == "ipopt" and "mu_strategy" not in options.solver_options:
+        phases, stats = attempt(replace(options, max_iter=cap))
+    else:
+        phases, stats = attempt(options)
     if phases is None and options.solver == "fatrop" and options.fallback:
         first = stats
-        phases, stats = attempt(replace(options, solver="ipopt", solver_options={}))
+        phases, stats = attempt(replace(options, solver="ipopt", solver_options={}, max_iter=cap))
         _carry(stats, first, "fallback_from", ("solver", "return_status", "iterations"))
     if (
         phases is None
