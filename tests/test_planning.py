@@ -51,6 +51,30 @@ def min_time(robot):
     return task, plan(task, options=PlanOptions(objective="time", knots=50), robot=robot)
 
 
+def test_fixed_duration_rate_bounds_hold_and_bind(robot):
+    """From 30 knots IPOPT has the knot rates of fixed durations, the strokes and the
+    active angles as variable bounds, not rows (``ocp._simple``). Minimum jerk over
+    durations 5 % above the demo's minimum times: an acceleration runs at its limit,
+    none exceeds it at the knots, no velocity on the 1 kHz replay (between knots only
+    the Bernstein row bounds it), and the NumPy IK status is OK at every knot."""
+    from kinegen.planning import ocp
+
+    opts = PlanOptions(objective="jerk", knots=30, durations=(0.78, 7.2), refine=0)
+    assert ocp._simple(opts, opts.knots)
+    p = plan(default_task(robot), options=opts, robot=robot)
+    report = replay(p, robot, use_c=False)
+    assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6
+    assert report["limit_violations_1kHz"] == 0
+    usage = 0.0
+    for phase in p.phases:
+        assert np.all(robot.kin.ik(phase.pose).status == 0), phase.name
+        v = np.max(np.abs(phase.qd) / opts.velocity_limits())
+        a = np.max(np.abs(phase.qdd) / opts.acceleration_limits())
+        assert max(v, a, report[f"{phase.name}_max_velocity_ratio_1kHz"]) <= 1 + 1e-6
+        usage = max(usage, v, a)
+    assert usage >= 0.999
+
+
 def test_insertion_speed_bounds_the_minimum_time(min_time, robot):
     """Minimum time can't beat depth / insertion speed (30 mm at 5 mm/s: 6 s)."""
     task, p = min_time
@@ -232,16 +256,19 @@ def test_replay_uses_the_plans_own_geometry(asym_robot, robot):
     assert np.any(status != 0) or not np.allclose(other, ref.value, rtol=0, atol=1e-3)
 
 
-def test_compiled_derivatives_match_casadi_ad(robot):
+@pytest.mark.parametrize("simple", [False, True])
+def test_compiled_derivatives_match_casadi_ad(robot, simple, monkeypatch):
     """The hand-assembled Jacobian, gradient and Lagrangian Hessian (compiled knot
     kernels, chain rule through the knot outputs, one permutation into the global
     sparsity) against CasADi's own AD of the same NLP over the SX knot Function, at a
-    random point near home, for both objectives."""
+    random point near home, for both objectives, with the limits as rows and (IPOPT
+    from 30 knots, here forced at 4) as simple bounds."""
     import casadi
 
     from kinegen.planning import compiled, ocp
     from kinegen.planning.model import casadi_functions
 
+    monkeypatch.setattr(ocp, "SIMPLE_MIN_KNOTS", 0 if simple else 10**6)
     module, functions = casadi_functions(robot.geometry)
     rng = np.random.default_rng(7)
     n = 4

@@ -80,8 +80,12 @@ OTHER_BARRIER = {
 FIRST_MAX_ITER = 100
 # The minimum-jerk step that only starts minimum time: a start point, so to 1e-6 (its
 # constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
-# the iteration cap after the acceptable-level restart).
-ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6}
+# the iteration cap after the acceptable-level restart). It stops on the central path
+# at mu_target 1e-3 (the second step's mu_max): an interior point, away from the bounds
+# the second step then moves; on the demo and the five bench tasks the two steps took
+# 125 / 144 / 187 iterations in all at 50 / 100 / 200 knots instead of 147 / 164 / 207
+# (the first step 8-15 instead of 10-18, the second the same within 1-4).
+ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6, "mu_target": 1e-3}
 # Simple bounds instead of rows (``_simple``) from this many knots per phase: below,
 # the intervals are long and the minimum-jerk solve over fixed durations is erratic
 # either way (demo, (1.5 s, 9 s), iterations rows / bounds: 10 knots 36 / 48, 12 119 /
@@ -248,15 +252,11 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
             cost += P["phase_weights"][1 if insertion else 0] * smooth / T**5
         else:
             cost += P["jerk_weight"] * smooth
-    if not fixed_time and options.solver == "fatrop":
-        # Measured with the rate limits as two rows each (v -+ vmax T), before the
-        # ratio rows above: their barrier pulled T up by about mu 72 n / T
-        # (their slacks grew with T), against the objective's 1: from 50 knots on it
-        # won (FATROP's T_a + T_i wandered from 10 s to 20 s at 200 knots and it failed
-        # to come back; scaled, it converges there). Minimum time scaled by n keeps the
-        # ratio the same at every knot count. (IPOPT scales its NLP itself: scaled
-        # here, it needed 16+164 iterations at 100 knots instead of 16+41.)
-        cost = cost * n
+    # Minimum time is not scaled by n for FATROP any more: that guarded against the
+    # barrier pull of the two-row rate limits (mu 72 n / T; FATROP's durations wandered
+    # at 200 knots); with the ratio rows, unscaled, its second step took 12-31
+    # iterations on the six bench tasks at 50 knots (scaled 24-133), 13-23 at 100 and
+    # 13-26 at 200, converging everywhere.
     g, lb, ub = r.done()
     return g, cost, lb, ub
 
