@@ -25,6 +25,13 @@ def _load(path_text):
     return module, module.functions()
 
 
+_PATHS = {}  # geometry file sha256 -> module path
+
+
 def casadi_functions(geometry):
-    """(module, {name: casadi.Function}) of ``geometry``; built once per process."""
-    return _load(str(cache.module_path(geometry, "casadi")))
+    """(module, {name: casadi.Function}) of ``geometry``; built once per process (its
+    path too: finding it hashes the generator's sources, about 20 ms, which depend on
+    the geometry only through its file's sha256)."""
+    if geometry.sha256 not in _PATHS:
+        _PATHS[geometry.sha256] = str(cache.module_path(geometry, "casadi"))
+    return _load(_PATHS[geometry.sha256])

@@ -8,7 +8,7 @@ import casadi
 import numpy as np
 
 from ..robot import Robot
-from . import limits, ocp
+from . import heap, limits, ocp
 from .model import casadi_functions
 from .options import PlanOptions
 from .problem import (
@@ -146,11 +146,9 @@ _PROBLEMS = {}  # (solver, geometry hash, knots, fixed time, bounds) -> ocp.Stag
 
 def staged_problem(robot, module, f, options, fixed_time):
     """The cached staged problem of this geometry, knot count and limit set."""
-    from .. import render
-
     key = (
         options.solver,
-        render.inputs_hash(robot.geometry),
+        _hash(robot),
         int(options.knots),
         bool(fixed_time),
         # the rate limits, the insertion speed and the jerk weight are parameters
@@ -256,7 +254,7 @@ def _trajectory_with(
         x_entry, x_target, t_guess = guess
         problem.guess(robot, task, start_pose, x_entry, x_target, t_guess)
     t_set = time.perf_counter()
-    with _quiet(not options.verbose):
+    with _quiet(not options.verbose), heap.kept():
         stats, sol = problem.solve()
     ok = bool(stats.get("success", False))
     if options.verbose:
@@ -487,10 +485,19 @@ def _plan_once(task, start, options, robot, previous):
     )
 
 
+_HASHES = {}  # geometry file sha256 -> inputs hash
+
+
 def _hash(robot):
+    """The geometry's inputs hash, once per process: it hashes the generator's sources
+    (about 20 ms, 3 times per plan before) and depends on the geometry only through its
+    file's sha256."""
     from .. import render
 
-    return render.inputs_hash(robot.geometry)
+    key = robot.geometry.sha256
+    if key not in _HASHES:
+        _HASHES[key] = render.inputs_hash(robot.geometry)
+    return _HASHES[key]
 
 
 def _cold(robot, module, f, options, task, start_pose, start_q, x_entry, x_target, state):
