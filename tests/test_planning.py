@@ -60,7 +60,7 @@ def test_fixed_duration_rate_bounds_hold_and_bind(robot):
     from kinegen.planning import ocp
 
     opts = PlanOptions(objective="jerk", knots=30, durations=(0.78, 7.2), refine=0)
-    assert ocp._simple(opts, opts.knots)
+    assert ocp._simple(opts, opts.knots, True)
     p = plan(default_task(robot), options=opts, robot=robot)
     report = replay(p, robot, use_c=False)
     assert report["numpy_max_line_deviation_knots_mm"] <= 1e-6

@@ -188,7 +188,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
     T = Ti if insertion else Ta
     r = _Rows()
     cost = casadi.SX(0)
-    simple = _simple(options, n)
+    simple = _simple(options, n, fixed_time)
     if kind == "start":
         r.eq(pose - P["start_pose"])
         r.eq(q * qs - P["start_q"])
@@ -216,7 +216,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         if kind == "target":
             r.eq(s * S_SCALE - P["depth"])
             r.eq(casadi.vertcat(v, a))
-    if fixed_time and simple:
+    if simple:
         # the durations as the parameters they equal at every feasible point: the rate
         # rows and the cost are then linear / quadratic in the variables alone
         T = P["durations"][1 if insertion else 0]
@@ -234,7 +234,7 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
         # 100. T >= 0.1 s at a solution; a trial step through T = 0 evaluates to inf and
         # the solver backtracks.
         rates = [(v, vmax), (v + dt / 2 * a, vmax), (a, amax)]
-        if fixed_time and simple:
+        if simple:
             rates = rates[1:2]  # the knot values: bounds
         for expr, bound in rates:
             r.add(expr / bound, -1.0, 1.0)
@@ -261,15 +261,17 @@ def _rows(module, home_dets, options, n, fixed_time, kind, x, u, p, k):
     return g, cost, lb, ub
 
 
-def _simple(options, n):
-    """IPOPT from SIMPLE_MIN_KNOTS on: the strokes and active angles (the actuator
-    states' own limits), the knot rates of fixed durations and the needle's
-    no-retraction as bounds on the variables (``Staged.simple_bounds``), not rows. IPOPT
-    keeps bounds in its barrier without a slack and a row each: at 100 knots 2,400 of
-    the 6,601 inequality rows are rates, 1,200 strokes and angles, 100 the advance; an
-    iteration of minimum jerk 31 -> 24 ms, the same iterations within 1-2 (18 -> 19 on
-    the demo)."""
-    return options.solver == "ipopt" and n >= SIMPLE_MIN_KNOTS
+def _simple(options, n, fixed_time):
+    """IPOPT from SIMPLE_MIN_KNOTS on, fixed durations: the strokes and active angles
+    (the actuator states' own limits), the knot rates and the needle's no-retraction as
+    bounds on the variables (``Staged.simple_bounds``), not rows. IPOPT keeps bounds in
+    its barrier without a slack and a row each: at 100 knots 2,400 of the 6,601
+    inequality rows are rates, 1,200 strokes and angles, 100 the advance; an iteration
+    of minimum jerk 31 -> 24 ms, the same iterations within 1-2 (18 -> 19 on the demo).
+    Not for minimum time: there the strokes, angles and advance as bounds (its rates are
+    ratio rows anyway) took its second step at 500 knots from 20 to 35-52 iterations on
+    four bench tasks (13.5 s CPU on the demo instead of 7.8), the same at 100 and 200."""
+    return options.solver == "ipopt" and fixed_time and n >= SIMPLE_MIN_KNOTS
 
 
 def _limit_rows(r, m, lim, home_dets, margin, simple=False):
@@ -620,11 +622,11 @@ class Staged:
         self.lbx, self.ubx = self.simple_bounds(durations, options)
 
     def simple_bounds(self, durations, options):
-        """lbx, ubx: for IPOPT (``_rows``) the strokes and active angles at every knot but
-        the start (q = IK(pose) there), the needle's advance steps >= 0 and, for fixed
-        durations, |v| <= vmax T and |a| <= amax T^2 at every knot but the target."""
+        """lbx, ubx: where ``_simple``, the strokes and active angles at every knot but
+        the start (q = IK(pose) there), the needle's advance steps >= 0 and |v| <= vmax T,
+        |a| <= amax T^2 at every knot but the target; else infinite."""
         lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
-        if not _simple(self.options, self.n):
+        if not _simple(self.options, self.n, self.fixed_time):
             return lbx, ubx
         n, N, m = self.n, 2 * self.n, self.module
         vmax = options.velocity_limits() / ACTUATOR_SCALE
@@ -638,10 +640,9 @@ class Staged:
             c = int(self.col[k])
             if k >= n:
                 lbx[c + NX + 12] = 0.0
-            if self.fixed_time:
-                T = float(durations[0 if k < n else 1])
-                lbx[c + 6 : c + 12], ubx[c + 6 : c + 12] = -vmax * T, vmax * T
-                lbx[c + 12 : c + 18], ubx[c + 12 : c + 18] = -amax * T**2, amax * T**2
+            T = float(durations[0 if k < n else 1])
+            lbx[c + 6 : c + 12], ubx[c + 6 : c + 12] = -vmax * T, vmax * T
+            lbx[c + 12 : c + 18], ubx[c + 12 : c + 18] = -amax * T**2, amax * T**2
         return lbx, ubx
 
     def guess(self, robot, task, start_pose, x_entry, x_target, durations):
