@@ -76,7 +76,7 @@ OTHER_BARRIER = {
 # The iterations of IPOPT's first attempt when a retry with the other barrier follows
 # (solve._trajectory): the monotone barrier stalled at 8 knots on the per-leg geometry
 # and used all 500 iterations before the adaptive retry converged in 49 (the plan 5-14 s);
-# converging solves took 3-50 iterations on the bench tasks at 50-500 knots.
+# the converging solves of the benchmark and its six tasks at 50-500 knots took 3-64.
 FIRST_MAX_ITER = 100
 # The minimum-jerk step that only starts minimum time: a start point, so to 1e-6 (its
 # constraint violation crept 1e-8 -> 6e-9 over 20 full steps on one task, and on to
