@@ -107,6 +107,9 @@ def solver_constants(geometry, desc):
         "l_2_min": float(min(t.upper_link)),
         "l_2_max": float(max(t.upper_link)),
         "top_pose_per_rad": top_pose_per_rad(t),
+        # The float certificate's float-float residual (plain/top_ff.c): per leg r_b,
+        # l_1, l_2, cos/sin o_i, per pair 12, 13, 23 cos(alpha_i - alpha_j), |c_i - c_j|^2.
+        **top_leg_constants(t),
         "needle_length": g.needle_length,
         # rad: the encoders' zeros o_i, theta_i1 (reading) = physical angle - o_i
         "active_zero": [float(x) for x in t.active_angle_zero],
@@ -114,6 +117,24 @@ def solver_constants(geometry, desc):
         # The geometry's scale over the default's (its longest rod, 250 mm): length
         # tolerances are written for the default and scaled by this (x1 in mm, x1000 in um).
         "length_unit": geometry_scale(g) / 250.0,
+    }
+
+
+def top_leg_constants(t):
+    """The top legs' numbers D_ij = rho_i^2 + rho_j^2 - 2 k_ij rho_i rho_j + (z_i - z_j)^2
+    - s_ij is evaluated from (docs/top_fk.md), in double."""
+    alpha, beta = np.radians(t.base_angle_deg), np.radians(t.platform_angle_deg)
+    radii = zip(t.platform_radius, beta, strict=True)
+    c = [r * np.array([math.cos(b), math.sin(b)]) for r, b in radii]
+    pairs = ((0, 1), (0, 2), (1, 2))
+    return {
+        "top_ff_r_b": [float(x) for x in t.base_radius],
+        "top_ff_l_1": [float(x) for x in t.lower_link],
+        "top_ff_l_2": [float(x) for x in t.upper_link],
+        "top_ff_zero_cos": [math.cos(o) for o in t.active_angle_zero],
+        "top_ff_zero_sin": [math.sin(o) for o in t.active_angle_zero],
+        "top_ff_k": [math.cos(alpha[i] - alpha[j]) for i, j in pairs],
+        "top_ff_s": [float(np.dot(c[i] - c[j], c[i] - c[j])) for i, j in pairs],
     }
 
 

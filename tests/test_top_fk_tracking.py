@@ -145,3 +145,99 @@ def test_c_fast_path_is_the_global_answer(setup, real, tmp_path):
             # Float polishes each mode to |J^-1 D| <= 1e-4 rad: where the FK is ill-
             # conditioned (low q_z, near type II) that is 0.03 mm / 1e-3 rad (9 rows).
             assert (err > tol).mean() <= 2e-3 and err.max() < 0.05, np.sort(err)[-10:]
+
+
+# A program around the float build's float-float residual (plain/top_ff.c, static: the
+# generated file included whole): rows of theta1, cos2, sin2 (float) in, D from
+# top_residual_ff and from the float kernel out.
+RESIDUAL_MAIN = r"""
+#include <stdio.h>
+#include "paper_table1_kinematics.c"
+int main(int argc, char **argv)
+{
+    FILE *in = fopen(argv[1], "rb"), *out = fopen(argv[2], "wb");
+    float row[9];
+    (void)argc;
+    while (fread(row, sizeof(float), 9, in) == 9) {
+        paper_table1_ff c1[3], s1[3];
+        float cos1[3], sin1[3], D[3], Dk[3], J[9], det[1], res[16];
+        int i, ok = 1;
+        for (i = 0; i < 3; ++i) {
+            ok = ok && paper_table1_ff_cos_sin(row[i], &c1[i], &s1[i]);
+            cos1[i] = c1[i].hi + c1[i].lo;
+            sin1[i] = s1[i].hi + s1[i].lo;
+        }
+        if (ok) {
+            paper_table1_ff c2[3], s2[3];
+            float cn[3], sn[3];
+            for (i = 0; i < 3; ++i) {
+                paper_table1_ff_unit(row[3 + i], row[6 + i], &c2[i], &s2[i]);
+                cn[i] = c2[i].hi + c2[i].lo;
+                sn[i] = s2[i].hi + s2[i].lo;
+            }
+            paper_table1_top_residual_ff(c1, s1, c2, s2, D);
+            paper_table1_k_top_constraints_trig(cos1, sin1, cn, sn, Dk, J, det);
+        }
+        res[0] = (float)ok;
+        for (i = 0; i < 3; ++i) {
+            res[1 + i] = ok ? D[i] : 0.0f;
+            res[4 + i] = ok ? Dk[i] : 0.0f;
+        }
+        for (i = 0; i < 9; ++i) {
+            res[7 + i] = ok ? J[i] : 0.0f;
+        }
+        fwrite(res, sizeof(float), 16, out);
+    }
+    fclose(in);
+    fclose(out);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
+def test_c_float_residual_is_within_its_bound(setup, tmp_path):
+    """The float certificate's D (float-float, plain/top_ff.c) against NumPy's double
+    kernel (another formula: the S joints' coordinates) at the same point: theta1 the
+    float inputs, theta2 = atan2 of the float cos/sin (not on the unit circle: the
+    residual normalizes them). Within TOP_FF_NOISE / 10, where the float kernel is
+    1e4 times further off; |theta1| >= 3.1875 rad is declined. And the float kernel's J
+    at the normalized point within a third of the certificate's bound of its error."""
+    import subprocess
+
+    robot, path, _ = setup
+    kin = robot.kin
+    rng = np.random.default_rng(8)
+    full = kin.top_ik_full(path).value  # theta1, theta2 of the tracking poses
+    t1 = np.concatenate([full[:, :3], rng.uniform(-3.1, 3.1, (2000, 3))]).astype(np.float32)
+    t2 = np.concatenate([full[:, 3:], rng.uniform(-np.pi, np.pi, (2000, 3))])
+    t2 = t2 + rng.normal(0.0, 1e-3, t2.shape)
+    drift = 1.0 + rng.normal(0.0, 1e-6, t2.shape)  # step_trig's cos/sin drift off the circle
+    c2 = (np.cos(t2) * drift).astype(np.float32)
+    s2 = (np.sin(t2) * drift).astype(np.float32)
+    t1[:4] = [[3.2, 0.0, 0.0], [-3.1875, 0.0, 0.0], [np.nan, 0.0, 0.0], [-3.18, 0.0, 0.0]]
+    src = tmp_path / "residual.c"
+    src.write_text(RESIDUAL_MAIN)
+    exe = tmp_path / "residual"
+    cc = cbuild.find_compiler()
+    cmd = [cc, "-std=c99", "-O2", "-DKG_USE_FLOAT", f"-I{FOLDER}", str(src), "-o", str(exe), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True)
+    np.concatenate([t1, c2, s2], axis=1).astype(np.float32).tofile(tmp_path / "in.bin")
+    subprocess.run([str(exe), str(tmp_path / "in.bin"), str(tmp_path / "out.bin")], check=True)
+    out = np.fromfile(tmp_path / "out.bin", dtype=np.float32).reshape(-1, 16).astype(float)
+    assert out[:4, 0].tolist() == [0.0, 0.0, 0.0, 1.0]  # beyond the table's range: declined
+    ok = out[:, 0] == 1.0
+    theta2 = np.arctan2(s2[ok].astype(float), c2[ok].astype(float))
+    exact, jac, _ = kin.top_constraints(t1[ok].astype(float), theta2)
+    noise = 1e-8 * kin.TOP_RESIDUAL_SCALE  # TOP_FF_NOISE
+    # D is returned in float: its last rounding (2^-24 |D|, counted apart) taken off
+    err_ff = (np.abs(out[ok, 1:4] - exact) - 2.0**-24 * np.abs(out[ok, 1:4])).max()
+    err_float = np.abs(out[ok, 4:7] - exact).max()
+    print(f"D error: float-float {err_ff:.2e}, float kernel {err_float:.2e} mm^2")
+    assert err_ff <= 0.1 * noise, err_ff
+    assert err_float > 1e4 * err_ff  # the float kernel alone would not do
+    # The certificate's bound of the float J's error (inf-norm): 3 eps TOP_NOISE.
+    err_j = np.abs(out[ok, 7:].reshape(-1, 3, 3) - jac).sum(-1).max()
+    bound_j = 3.0 * 2.0**-23 * 16.0 * kin.TOP_RESIDUAL_SCALE
+    print(f"J error {err_j:.3g} (bound {bound_j:.3g})")
+    assert err_j <= bound_j / 3.0, err_j

@@ -10,6 +10,7 @@ into templates/c/kinematics.c.j2, and follow the NumPy backend's plain modules.
 
 import math
 
+import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
@@ -140,6 +141,7 @@ PLAIN_ORDER = (
     "top_newton",
     "top_global",
     "top_modes",
+    "top_ff",
     "top_tracking",
     "top_fk",
     "whole_robot",
@@ -212,10 +214,22 @@ def context(desc):
             if isinstance(v, (int, float, list))
         },
     )
+    # The float certificate's constants as {hi, lo}: float(x) and float(x - hi).
+    ctx["ff"] = {
+        k: ["{" + ", ".join(c_real(h) for h in _float_float(x)) + "}" for x in v]
+        for k, v in c.items()
+        if k.startswith("top_ff_")
+    }
     # The C top FK (double) solves in u = tan(theta_22 / 2), x = (u + t) / (1 - t u).
     ctx["lit"]["top_rotate_t"] = c_real(math.tan(-c["top_offset"] / 2))
     ctx["double_only_kernels"] = DOUBLE_ONLY_KERNELS
     return ctx
+
+
+def _float_float(x):
+    """(hi, lo): the float nearest x and the float nearest the rest (2^-48 relative)."""
+    hi = float(np.float32(x))
+    return hi, float(np.float32(x - hi))
 
 
 def _target_counts(desc):

@@ -64,12 +64,69 @@ static kg_real KG_P(top_gamma)(const kg_real m12[9], const kg_real m13[9], const
         const kg_real sigma = KG_SQRT(KG_C(0.5) * (f2 + KG_SQRT(disc > KG_C(0.0) ? disc : KG_C(0.0))));
         const kg_real col = KG_SQRT(M[3] * M[3] + M[6] * M[6]);
         const kg_real row = KG_SQRT(M[1] * M[1] + M[2] * M[2]);
-        /* 1e-6 relative: sigma's own rounding, on the safe side */
-        const kg_real g = (col + row + KG_C(4.0) * sigma) * (KG_C(1.0) + KG_C(1e-6));
+        /* 1e-6 + 32 eps relative: sigma's and (float) the pair forms' own rounding, on the
+         * safe side (about 1.2e-6 in float) */
+        const kg_real g = (col + row + KG_C(4.0) * sigma) * (KG_C(1.0) + KG_C(1e-6) + KG_C(32.0) * KG_EPS);
         worst = g > worst ? g : worst;
     }
     return worst;
 }
+
+#if KG_FF_EXACT
+/* The float certificate's beta and eta at x0 = (cos2, sin2) normalized (top_ff.c), both
+ * upper bounds of the exact ||J^-1|| and ||J^-1 D|| there, whatever the float
+ * rounding: J is the float kernel's at x0's cos/sin rounded to float (its error eps_J
+ * <= 3 eps TOP_NOISE in the inf-norm, the bound measured for D; measured for J in
+ * tests/test_top_fk_tracking.py), so ||J_exact^-1|| <= beta / (1 - beta
+ * eps_J) with beta the computed ||J^-1|| (inflated by 32 eps cond for the adjugate's
+ * rounding); D from top_residual_ff to TOP_FF_NOISE + eps |D|; with s = J^-1 D solved in
+ * float and r = D - J s (fmaf, rounding <= 4 eps (|D| + |J| |s|)), J_exact^-1 D_exact =
+ * s + J_exact^-1 (r + (J - J_exact) s + (D_exact - D)), so eta = |s| + beta (|r| +
+ * rounding + eps_J |s| + D's bound). Returns 0 where a bound fails (singular). */
+static int KG_P(top_ff_eta)(const KG_P(ff) cos1f[3], const KG_P(ff) sin1f[3],
+                            const kg_real cos1[3], const kg_real sin1[3], const kg_real cos2[3],
+                            const kg_real sin2[3], kg_real *beta_out, kg_real *eta_out)
+{
+    const kg_real eps_j = KG_C(3.0) * KG_EPS * TOP_NOISE;
+    kg_real D[3], Dk[3], J[9], det[1], s[3], beta, jnorm = KG_C(0.0), smax = KG_C(0.0);
+    kg_real dmax = KG_C(0.0), rmax = KG_C(0.0), scale, cn[3], sn[3];
+    KG_P(ff) c2f[3], s2f[3];
+    int i;
+    for (i = 0; i < 3; ++i) { /* x0: on the unit circle (Newton's cos/sin drift off it) */
+        KG_P(ff_unit)(cos2[i], sin2[i], &c2f[i], &s2f[i]);
+        cn[i] = c2f[i].hi + c2f[i].lo;
+        sn[i] = s2f[i].hi + s2f[i].lo;
+    }
+    KG_P(k_top_constraints_trig)(cos1, sin1, cn, sn, Dk, J, det);
+    KG_P(top_residual_ff)(cos1f, sin1f, c2f, s2f, D);
+    if (!KG_P(solve3)(J, D, s)) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        const kg_real row = KG_FABS(J[3 * i]) + KG_FABS(J[3 * i + 1]) + KG_FABS(J[3 * i + 2]);
+        const kg_real r = fmaf(-J[3 * i], s[0], fmaf(-J[3 * i + 1], s[1], fmaf(-J[3 * i + 2], s[2], D[i])));
+        const kg_real js = KG_FABS(J[3 * i]) * KG_FABS(s[0]) + KG_FABS(J[3 * i + 1]) * KG_FABS(s[1]) +
+                           KG_FABS(J[3 * i + 2]) * KG_FABS(s[2]);
+        const kg_real rb = KG_FABS(r) + KG_C(4.0) * KG_EPS * (KG_FABS(D[i]) + js);
+        jnorm = row > jnorm ? row : jnorm;
+        smax = KG_FABS(s[i]) > smax ? KG_FABS(s[i]) : smax;
+        dmax = KG_FABS(D[i]) > dmax ? KG_FABS(D[i]) : dmax;
+        rmax = rb > rmax ? rb : rmax;
+    }
+    beta = KG_P(inv_norm3)(J);
+    beta *= KG_C(1.0) + KG_C(32.0) * KG_EPS * beta * jnorm;
+    scale = KG_C(1.0) - beta * eps_j;
+    if (!(scale >= KG_C(0.5)) || !isfinite(beta)) {
+        return 0;
+    }
+    beta /= scale;
+    /* (1 + 1e-5): this sum's own rounding */
+    *eta_out = (smax + beta * (rmax + eps_j * smax + TOP_FF_NOISE + KG_EPS * dmax)) *
+               (KG_C(1.0) + KG_C(1e-5));
+    *beta_out = beta;
+    return 1;
+}
+#endif
 
 /* The tracking fast path (NumPy: _top_tracked): Newton from the passive angles of the
  * previous pose, certified a posteriori, answering only where it provably gives the
@@ -94,14 +151,27 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
 {
     kg_real theta[6], cos1[3], sin1[3], cos2[3], sin2[3], D[3], J[9], det[1], step[3];
     kg_real m12[9], m13[9], m23[9], knee[3], s_above[3], cos_sum[1];
-    kg_real beta, gamma, eta, h, radius, smax = KG_C(0.0), d0, e;
+    kg_real beta, gamma, eta, h, radius, smax = KG_C(0.0), d0, e, e_joint;
     int it, i;
+#if KG_FF_EXACT
+    KG_P(ff) cos1f[3], sin1f[3];
+#endif
     if (KG_P(top_ik_full)(previous, theta, 0) != KG_U(OK)) {
         return 0;
     }
     for (i = 0; i < 3; ++i) {
+#if KG_FF_EXACT
+        /* cos/sin of theta1 in float-float for the certificate; their float rounding
+         * for Newton (cheaper than libm's cosf, sinf) */
+        if (!KG_P(ff_cos_sin)(theta1[i], &cos1f[i], &sin1f[i])) {
+            return 0;
+        }
+        cos1[i] = cos1f[i].hi + cos1f[i].lo;
+        sin1[i] = sin1f[i].hi + sin1f[i].lo;
+#else
         cos1[i] = KG_COS(theta1[i]);
         sin1[i] = KG_SIN(theta1[i]);
+#endif
         cos2[i] = KG_COS(theta[3 + i]);
         sin2[i] = KG_SIN(theta[3 + i]);
     }
@@ -121,12 +191,28 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
     }
     KG_P(k_top_pair_forms)(cos1, sin1, m12, m13, m23);
     gamma = KG_P(top_gamma)(m12, m13, m23);
+#if KG_FF_EXACT
+    /* Float: the certificate at x0 = the last iterate itself, D there in float-float
+     * (top_ff.c, known to TOP_FF_NOISE) instead of float's eps TOP_NOISE. */
+    if (!KG_P(finite)(cos2, 3) || !KG_P(finite)(sin2, 3) ||
+        !KG_P(top_ff_eta)(cos1f, sin1f, cos1, sin1, cos2, sin2, &beta, &eta)) {
+        return 0;
+    }
+    h = beta * gamma * eta;
+    if (!(h <= KG_C(0.5))) {
+        return 0;
+    }
+    /* the answer is x0, within t* = 2 eta / (1 + sqrt(1 - 2h)) <= 2 eta of x* */
+    e_joint = KG_C(2.0) * eta / (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h));
+#else
     beta = KG_P(inv_norm3)(J);
     eta = smax + beta * KG_EPS * TOP_NOISE;
     h = beta * gamma * eta;
     if (!(h <= KG_C(0.5)) || !KG_P(finite)(cos2, 3) || !KG_P(finite)(sin2, 3)) {
         return 0;
     }
+    e_joint = eta; /* the answer x0 - step is within t* - eta <= eta of x* */
+#endif
     radius = KG_C(2.0) * KG_SQRT(KG_C(1.0) - KG_C(2.0) * h) / (beta * gamma);
     radius = radius < KG_C(0.5) * KG_PI ? radius : KG_C(0.5) * KG_PI;
     KG_P(k_top_fk_terms)(cos1, sin1, cos2, sin2, pose6, knee, s_above, limits->cos_tilt,
@@ -141,6 +227,6 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
         return 0;
     }
     d0 = KG_SQRT(KG_P(top_distance)(pose6, prev6));
-    e = TOP_POSE_PER_RAD * L_2_MAX * eta;
+    e = TOP_POSE_PER_RAD * L_2_MAX * e_joint + TOP_POSE_ROUNDING;
     return KG_C(2.0) * (d0 + e) < L_2_MIN * KG_SIN(KG_C(0.5) * radius);
 }
