@@ -11,14 +11,16 @@
  * refused by the including file): KG_FF_EXACT is 0 otherwise, and the caller keeps the
  * float bound.
  *
- * Error bound (u = 2^-24): each float-float sum and product below has a relative error
- * <= 8 u^2 (Joldes, Muller and Popescu 2017: AccurateDWPlusDW 3 u^2 + 13 u^3, DWTimesDW
- * with an FMA 5 u^2), the constants are their double values to 2^-48 relative, cos/sin
- * of theta_i1 (ff_cos_sin) are within 1e-11 and the normalized cos/sin of theta_i2
- * within 4 u^2. D_ij takes 30 operations on values below 4 x TOP_RESIDUAL_SCALE (rho^2,
- * 2 k rho rho) and depends on a cos/sin by at most 4 x the scale per unit: |error| <=
- * (30 x 8 u^2 x 4 + 6 x 4 x 1e-11 + ...) x scale < 3e-10 x scale. TOP_FF_NOISE = 1e-9 x the
- * scale keeps a factor 3. tests/test_top_fk_tracking.py compares with mpmath.
+ * Error bound (u = 2^-24), in absolute terms: the highs are added by 2Sum and multiplied
+ * by fmaf exactly, so what each operation loses is the float rounding of its low-order
+ * terms (and a lo x lo product), at most 4 u^2 x the magnitudes it combines; the
+ * constants are their double values to 2^-48 relative, cos/sin of theta_i1
+ * (ff_cos_sin) are within 1e-11 and the normalized cos/sin of theta_i2 within 4 u^2.
+ * D_ij takes under 40 operations on values below 4 x TOP_RESIDUAL_SCALE (rho^2, 2 k rho
+ * rho) and depends on a cos/sin by at most 4 x the scale per unit: |error| <= (40 x 4 u^2
+ * x 4 + 6 x 4 x 1e-11) x scale < 3e-10 x scale; TOP_FF_NOISE = 1e-8 x the scale keeps a
+ * factor 30 (tests/test_top_fk_tracking.py measures 5e-13 x the scale against NumPy's
+ * double kernel).
  *
  * C99, no heap, no static mutable state. Inlined by the renderer into the generated
  * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
@@ -61,12 +63,14 @@ static KG_FF_INLINE KG_P(ff) KG_P(ff_two_sum)(kg_real a, kg_real b)
     return r;
 }
 
-/* x + y (AccurateDWPlusDW). */
+/* x + y: the highs by 2Sum (exact), the lows added in float. The result is not
+ * renormalized (|lo| may exceed half an ulp of hi): every use below takes both parts,
+ * and what is lost is the float rounding of low-order terms only (see the bound). */
 static KG_FF_INLINE KG_P(ff) KG_P(ff_add)(KG_P(ff) x, KG_P(ff) y)
 {
-    const KG_P(ff) s = KG_P(ff_two_sum)(x.hi, y.hi), t = KG_P(ff_two_sum)(x.lo, y.lo);
-    const KG_P(ff) v = KG_P(ff_fast)(s.hi, s.lo + t.hi);
-    return KG_P(ff_fast)(v.hi, v.lo + t.lo);
+    KG_P(ff) r = KG_P(ff_two_sum)(x.hi, y.hi);
+    r.lo += x.lo + y.lo;
+    return r;
 }
 
 static KG_FF_INLINE KG_P(ff) KG_P(ff_neg)(KG_P(ff) x)
@@ -76,12 +80,14 @@ static KG_FF_INLINE KG_P(ff) KG_P(ff_neg)(KG_P(ff) x)
     return x;
 }
 
-/* x y (DWTimesDW with an FMA: the product of the highs exactly, plus the cross terms). */
+/* x y: the product of the highs exactly (fmaf), plus the cross terms in float (lo lo,
+ * below u^2 |x y|, dropped); not renormalized either. */
 static KG_FF_INLINE KG_P(ff) KG_P(ff_mul)(KG_P(ff) x, KG_P(ff) y)
 {
-    const kg_real p = x.hi * y.hi;
-    const kg_real e = fmaf(x.hi, y.hi, -p) + (x.hi * y.lo + x.lo * y.hi);
-    return KG_P(ff_fast)(p, e);
+    KG_P(ff) r;
+    r.hi = x.hi * y.hi;
+    r.lo = fmaf(x.hi, y.hi, -r.hi) + (x.hi * y.lo + x.lo * y.hi);
+    return r;
 }
 
 /* cos(j / 8), sin(j / 8), j = 0..25, as {hi, lo} each (|x| < 3.1875 in one step). */

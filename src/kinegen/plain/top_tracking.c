@@ -75,7 +75,7 @@ static kg_real KG_P(top_gamma)(const kg_real m12[9], const kg_real m13[9], const
 #if KG_FF_EXACT
 /* The float certificate's beta and eta at x0 = (cos2, sin2) normalized (top_ff.c), both
  * upper bounds of the exact ||J^-1|| and ||J^-1 D|| there, whatever the float
- * rounding: J is the float kernel's at x0's cos/sin rounded to float (its error eps_J
+ * rounding: J is the float kernel's at (cos2, sin2), within ~3 u of x0's (its error eps_J
  * <= 3 eps TOP_NOISE in the inf-norm, the bound measured for D; measured for J in
  * tests/test_top_fk_tracking.py), so ||J_exact^-1|| <= beta / (1 - beta
  * eps_J) with beta the computed ||J^-1|| (inflated by 32 eps cond for the adjugate's
@@ -83,21 +83,18 @@ static kg_real KG_P(top_gamma)(const kg_real m12[9], const kg_real m13[9], const
  * float and r = D - J s (fmaf, rounding <= 4 eps (|D| + |J| |s|)), J_exact^-1 D_exact =
  * s + J_exact^-1 (r + (J - J_exact) s + (D_exact - D)), so eta = |s| + beta (|r| +
  * rounding + eps_J |s| + D's bound). Returns 0 where a bound fails (singular). */
-static int KG_P(top_ff_eta)(const KG_P(ff) cos1f[3], const KG_P(ff) sin1f[3],
-                            const kg_real cos1[3], const kg_real sin1[3], const kg_real cos2[3],
-                            const kg_real sin2[3], kg_real *beta_out, kg_real *eta_out)
+static int KG_P(top_ff_eta)(const KG_P(ff) cos1f[3], const KG_P(ff) sin1f[3], const kg_real J[9],
+                            const kg_real cos2[3], const kg_real sin2[3], kg_real *beta_out,
+                            kg_real *eta_out)
 {
     const kg_real eps_j = KG_C(3.0) * KG_EPS * TOP_NOISE;
-    kg_real D[3], Dk[3], J[9], det[1], s[3], beta, jnorm = KG_C(0.0), smax = KG_C(0.0);
-    kg_real dmax = KG_C(0.0), rmax = KG_C(0.0), scale, cn[3], sn[3];
+    kg_real D[3], s[3], beta, jnorm = KG_C(0.0), smax = KG_C(0.0);
+    kg_real dmax = KG_C(0.0), rmax = KG_C(0.0), scale;
     KG_P(ff) c2f[3], s2f[3];
     int i;
-    for (i = 0; i < 3; ++i) { /* x0: on the unit circle (Newton's cos/sin drift off it) */
+    for (i = 0; i < 3; ++i) { /* x0: exactly on the unit circle */
         KG_P(ff_unit)(cos2[i], sin2[i], &c2f[i], &s2f[i]);
-        cn[i] = c2f[i].hi + c2f[i].lo;
-        sn[i] = s2f[i].hi + s2f[i].lo;
     }
-    KG_P(k_top_constraints_trig)(cos1, sin1, cn, sn, Dk, J, det);
     KG_P(top_residual_ff)(cos1f, sin1f, c2f, s2f, D);
     if (!KG_P(solve3)(J, D, s)) {
         return 0;
@@ -151,6 +148,9 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
 {
     kg_real theta[6], cos1[3], sin1[3], cos2[3], sin2[3], D[3], J[9], det[1], step[3];
     kg_real m12[9], m13[9], m23[9], knee[3], s_above[3], cos_sum[1];
+#if KG_FF_EXACT
+    kg_real cos0[3], sin0[3]; /* x0, the iterate before the last step */
+#endif
     kg_real beta, gamma, eta, h, radius, smax = KG_C(0.0), d0, e, e_joint;
     int it, i;
 #if KG_FF_EXACT
@@ -176,10 +176,21 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
         sin2[i] = KG_SIN(theta[3 + i]);
     }
     for (it = 0; it < KG_TRACK_STEPS; ++it) {
+#if KG_FF_EXACT
+        for (i = 0; i < 3; ++i) { /* back onto the unit circle (to ~3 u): J is then x0's */
+            const kg_real g = cos2[i] * cos2[i] + sin2[i] * sin2[i] - KG_C(1.0);
+            cos2[i] -= KG_C(0.5) * g * cos2[i];
+            sin2[i] -= KG_C(0.5) * g * sin2[i];
+        }
+#endif
         KG_P(k_top_constraints_trig)(cos1, sin1, cos2, sin2, D, J, det);
         if (!KG_P(solve3)(J, D, step)) {
             return 0;
         }
+#if KG_FF_EXACT
+        KG_P(copy)(cos0, cos2, 3);
+        KG_P(copy)(sin0, sin2, 3);
+#endif
         smax = KG_C(0.0);
         for (i = 0; i < 3; ++i) {
             KG_P(step_trig)(&theta[3 + i], step[i], &cos2[i], &sin2[i]);
@@ -192,18 +203,21 @@ static KG_NOINLINE int KG_P(top_tracked)(const kg_real theta1[3], const kg_real 
     KG_P(k_top_pair_forms)(cos1, sin1, m12, m13, m23);
     gamma = KG_P(top_gamma)(m12, m13, m23);
 #if KG_FF_EXACT
-    /* Float: the certificate at x0 = the last iterate itself, D there in float-float
-     * (top_ff.c, known to TOP_FF_NOISE) instead of float's eps TOP_NOISE. */
+    /* Float: the certificate at x0 = the iterate before the last step (J there from the
+     * loop), D there in float-float (top_ff.c, known to TOP_FF_NOISE) instead of float's
+     * eps TOP_NOISE. */
     if (!KG_P(finite)(cos2, 3) || !KG_P(finite)(sin2, 3) ||
-        !KG_P(top_ff_eta)(cos1f, sin1f, cos1, sin1, cos2, sin2, &beta, &eta)) {
+        !KG_P(top_ff_eta)(cos1f, sin1f, J, cos0, sin0, &beta, &eta)) {
         return 0;
     }
     h = beta * gamma * eta;
     if (!(h <= KG_C(0.5))) {
         return 0;
     }
-    /* the answer is x0, within t* = 2 eta / (1 + sqrt(1 - 2h)) <= 2 eta of x* */
-    e_joint = KG_C(2.0) * eta / (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h));
+    /* x0 is within t* = 2 eta / (1 + sqrt(1 - 2h)) <= 2 eta of x*, the answer (x0 moved
+     * by the last float step, its trig rounded: 4 eps) within t* + smax + 4 eps */
+    e_joint = KG_C(2.0) * eta / (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h)) + smax +
+              KG_C(4.0) * KG_EPS;
 #else
     beta = KG_P(inv_norm3)(J);
     eta = smax + beta * KG_EPS * TOP_NOISE;
