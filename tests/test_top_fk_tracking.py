@@ -241,3 +241,88 @@ def test_c_float_residual_is_within_its_bound(setup, tmp_path):
     bound_j = 3.0 * 2.0**-23 * 16.0 * kin.TOP_RESIDUAL_SCALE
     print(f"J error {err_j:.3g} (bound {bound_j:.3g})")
     assert err_j <= bound_j / 3.0, err_j
+
+
+# A program around the float fallback's window (plain/top_window.c): rows of theta1,
+# previous (float) in; whether the window path answered, its mode count and the modes'
+# passive angles (mode 0: the one Newton found from previous) out.
+WINDOW_MAIN = r"""
+#include <stdio.h>
+#include <math.h>
+#include "paper_table1_kinematics.c"
+int main(int argc, char **argv)
+{
+    FILE *in = fopen(argv[1], "rb"), *out = fopen(argv[2], "wb");
+    float row[6];
+    (void)argc;
+    while (fread(row, sizeof(float), 6, in) == 6) {
+        paper_table1_top_set set;
+        float prev6[6], res[2 + 3 * PAPER_TABLE1_TOP_MODES];
+        int i, j, ok;
+        for (i = 0; i < 2 + 3 * PAPER_TABLE1_TOP_MODES; ++i) {
+            res[i] = NAN;
+        }
+        paper_table1_top_pose6_principal(row + 3, prev6);
+        ok = paper_table1_top_window_candidates(row, row + 3, prev6, &set);
+        res[0] = (float)ok;
+        res[1] = ok ? (float)set.n : 0.0f;
+        for (j = 0; ok && j < set.n; ++j) {
+            for (i = 0; i < 3; ++i) {
+                res[2 + 3 * j + i] = atan2f(set.sin2[j][i], set.cos2[j][i]);
+            }
+        }
+        fwrite(res, sizeof(float), 2 + 3 * PAPER_TABLE1_TOP_MODES, out);
+    }
+    fclose(in);
+    fclose(out);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler found")
+def test_c_float_window_holds_every_nearer_mode(setup, tmp_path):
+    """The float fallback's theta_22 window (plain/top_window.c) against NumPy's global
+    mode set: previous one to twenty 1 kHz ticks (0.5 mm, 0.005 rad each) from the
+    tracking poses; wherever the window path answers, every NumPy mode nearer previous
+    than the window's own first mode is among the window's modes (within 2e-3 rad), but
+    where two modes lie within ~0.05 rad in theta_22 (the float scan's limit, as the whole
+    circle's: docs/top_fk.md), at most 1e-3 of the rows."""
+    import subprocess
+
+    robot, path, th1 = setup
+    kin = robot.kin
+    rng = np.random.default_rng(12)
+    ticks = rng.choice([1.0, 5.0, 20.0], len(path))[:, None]
+    prev = path + rng.normal(0.0, 1.0, path.shape) * np.array([0.5, 0.005, 0.005]) * ticks
+    a, b = th1.astype(np.float32), prev.astype(np.float32)
+    src = tmp_path / "window.c"
+    src.write_text(WINDOW_MAIN)
+    exe = tmp_path / "window"
+    cc = cbuild.find_compiler()
+    cmd = [cc, "-std=c99", "-O2", "-DKG_USE_FLOAT", f"-I{FOLDER}", str(src), "-o", str(exe), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True)
+    np.concatenate([a, b], axis=1).tofile(tmp_path / "in.bin")
+    subprocess.run([str(exe), str(tmp_path / "in.bin"), str(tmp_path / "out.bin")], check=True)
+    slots = kin.TOP_POLY_DEGREE + 1
+    out = np.fromfile(tmp_path / "out.bin", dtype=np.float32).reshape(-1, 2 + 3 * slots)
+    used = out[:, 0] == 1.0
+    print(f"window path on {used.mean():.1%} of {len(used)} rows")
+    assert used.mean() > 0.9  # one to twenty ticks: the window is narrow
+    m = kin.top_fk_modes(a[used].astype(float))
+    p6 = top_pose6_principal(kin, b[used].astype(float))
+    c_modes = out[used, 2:].reshape(-1, slots, 3).astype(float)
+    missed = 0
+    for r in range(len(p6)):
+        valid = m.valid[r]
+        dist = kin.top_distance(m.pose6[r][valid], p6[r])
+        th2 = m.theta2[r][valid]
+        mine = c_modes[r][: int(out[used][r, 1])]
+        # x: the NumPy mode the window's first one is
+        gap0 = np.abs(np.angle(np.exp(1j * (th2 - mine[0])))).max(-1)
+        assert gap0.min() < 2e-3, r  # the first mode is a true mode
+        for t in th2[dist < dist[np.argmin(gap0)] - 1e-9]:
+            gap = np.abs(np.angle(np.exp(1j * (mine - t)))).max(-1)
+            missed += int(gap.min() > 2e-3)
+    print(f"nearer modes missed on {missed} of {len(p6)} rows")
+    assert missed <= 1e-3 * len(p6), missed

@@ -143,6 +143,7 @@ PLAIN_ORDER = (
     "top_modes",
     "top_ff",
     "top_tracking",
+    "top_window",
     "top_fk",
     "whole_robot",
 )
@@ -222,6 +223,7 @@ def context(desc):
     }
     # The C top FK (double) solves in u = tan(theta_22 / 2), x = (u + t) / (1 - t u).
     ctx["lit"]["top_rotate_t"] = c_real(math.tan(-c["top_offset"] / 2))
+    ctx["lit"]["top_span"] = c_real(math.sqrt(c["top_residual_scale"]))  # mm: a leg's span
     ctx["double_only_kernels"] = DOUBLE_ONLY_KERNELS
     return ctx
 

@@ -1,42 +1,13 @@
 /* The top FK's choice: tracking first (top_tracking.c), else every mode (top_modes.c)
  * and the working one or the one nearest the previous state, then its limits; the
  * public top_fk6, top_fk_nearest, top_fk (the C twin of plain/top_fk.py's top_fk6).
- * The including file defines the derived kernel KG_P(k_top_ik_terms) and, in float,
- * the geometry constant active_zero; KG_NOINLINE; the scalar math; results.c,
- * bottom_fk.c (previous_ok), top_newton.c, top_modes.c, top_tracking.c.
+ * The including file defines KG_NOINLINE; the scalar math; results.c, bottom_fk.c
+ * (previous_ok), top_newton.c, top_modes.c, top_tracking.c and (float) top_window.c.
  *
  * C99, no heap, no static mutable state. Inlined by the renderer into the generated
  * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
  * (the library's prefix) and every status or limit code through KG_U(NAME).
  */
-
-#ifdef KG_USE_FLOAT
-/* Passive angles of a top pose in whichever mode it lies (not only the working one, as
- * top_ik_full): per leg the knee branch theta_i1 + o_i = +-acos(k1) - elev nearest the
- * given theta1 (k1, elev are of the physical angle, theta1 the encoder reading), and its
- * theta_i2 = -+acos(k2) - elev (Eq. 20). Returns 0 where out of reach. */
-static int KG_P(top_seed_of)(const kg_real pose[3], const kg_real theta1[3], kg_real th2[3])
-{
-    kg_real k1[3], k2[3], elev[3], ce[3], se[3];
-    int i;
-    KG_P(k_top_ik_terms)(pose, k1, k2, elev, ce, se);
-    for (i = 0; i < 3; ++i) {
-        kg_real a1, a2;
-        if (!(KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0)) || !isfinite(elev[i])) {
-            return 0;
-        }
-        a1 = KG_ACOS(k1[i]);
-        a2 = KG_ACOS(k2[i]);
-        const kg_real physical = theta1[i] + active_zero[i];
-        if (KG_FABS(KG_P(wrap)(a1 - elev[i] - physical)) <= KG_FABS(KG_P(wrap)(-a1 - elev[i] - physical))) {
-            th2[i] = -a2 - elev[i];
-        } else {
-            th2[i] = a2 - elev[i];
-        }
-    }
-    return 1;
-}
-#endif
 
 /* Whether mode j of the set has no other root within KG_TOP_ISOLATION rad (float only:
  * the macro is 0 in double, which resolves modes 1e-9 rad apart). The float scan and
@@ -70,19 +41,6 @@ static int KG_P(top_isolated)(const KG_P(top_set) *set, int j)
            KG_C(2.0) * (KG_C(1.0) - bg * delta) >= KG_TOP_ISOLATION * bg;
 }
 
-#ifdef KG_USE_FLOAT
-/* Whether an unaccepted polish ended near a root (max |D| within KG_TOP_PAIR_TOL of the
- * scale, as the starts the scan keeps): it stalled there rather than wandered off. */
-static int KG_P(top_stalled)(const KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3])
-{
-    kg_real D[3], J[9], det[1];
-    KG_P(k_top_constraints_trig)(set->cos1, set->sin1, cos2, sin2, D, J, det);
-    return KG_FABS(D[0]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
-           KG_FABS(D[1]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
-           KG_FABS(D[2]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE;
-}
-#endif
-
 /* The global choice (NumPy: _top_fk6_global): every mode (top_candidates), then
  * previous NULL, the one working mode (WRONG_MODE if none, AMBIGUOUS if two); else the
  * mode nearest prev6 (previous in pose6 form) by the metric. Then its tilt and cone
@@ -96,7 +54,15 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
     kg_real out[6], best_score = (kg_real)INFINITY;
     kg_real second_score = (kg_real)INFINITY;
     int j, status, count = 0, chosen = -1, second = -1, doubt = 0;
-    status = KG_P(top_candidates)(theta1, &set, fail);
+#ifdef KG_USE_FLOAT
+    /* With previous: the modes of a theta_22 window that holds every one nearer previous
+     * than the tracked mode (top_window.c), where it can be bounded; doubt as below. */
+    const int windowed = previous != 0 && prev6 != 0 &&
+                         KG_P(top_window_candidates)(theta1, previous, prev6, &set, &doubt);
+#else
+    const int windowed = 0;
+#endif
+    status = windowed ? KG_U(OK) : KG_P(top_candidates)(theta1, &set, fail);
     if (status != KG_U(OK)) {
         return status;
     }
@@ -104,12 +70,12 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
         return KG_P(fail_with)(fail, KG_U(BAD_INPUT), 0, KG_U(LIMIT_NONE));
     }
 #ifdef KG_USE_FLOAT
-    if (previous != 0) {
+    if (previous != 0 && !windowed) {
         /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
          * one previous tracks is then found by Newton from previous's passive angles
          * (as the bottom's Newton run from previous joins its roots). */
-        kg_real th2[3], c2[3], s2[3], det, acc;
-        if (KG_P(top_seed_of)(previous, theta1, th2)) {
+        kg_real th2[3], c2[3], s2[3], det, acc, s_prev[2];
+        if (KG_P(top_seed_of)(previous, theta1, th2, s_prev)) {
             for (j = 0; j < 3; ++j) {
                 c2[j] = KG_COS(th2[j]);
                 s2[j] = KG_SIN(th2[j]);

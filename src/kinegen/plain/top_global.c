@@ -616,20 +616,37 @@ static void KG_TG(vertex)(kg_real x0, kg_real a, kg_real x1, kg_real m, kg_real 
     }
 }
 
-/* Starts theta_22 for the float build (see the file's comment) into st; st->overflow
- * is set when more than KG_TG_MAX_CANDIDATES were found. */
-static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
-                        KG_TG(starts) *st)
+/* cos, sin of point j of a span th0 + j step: the grid table (the whole circle, th0 = 0,
+ * step = 2 pi / KG_TG_SCAN) or start_trig (a window). */
+static void KG_TG(span_point)(int table, kg_real th0, kg_real step, int j, kg_real cs[2])
 {
-    const kg_real step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
+    if (table) {
+        cs[0] = KG_TG(grid)[j % KG_TG_SCAN][0];
+        cs[1] = KG_TG(grid)[j % KG_TG_SCAN][1];
+    } else {
+        KG_TG(start_trig)(th0 + step * (kg_real)j, &cs[0], &cs[1]);
+    }
+}
+
+/* Starts theta_22 for the float build (see the file's comment) into st over the span
+ * th0 + j step, j = 0..n (cells 1..n; point n + 1 only as a neighbour): the whole circle
+ * (KG_TG(scan)) or a window (top_window.c). st->overflow is set when more than
+ * KG_TG_MAX_CANDIDATES were found. */
+static void KG_TG(scan_span)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                             int table, kg_real th0, kg_real step, int n, KG_TG(starts) *st)
+{
     kg_real h[3][4] = {{KG_C(0.0)}}; /* h[2]: this point */
     int ok[3] = {0, 0, 0}, j, k;
     st->n = 0;
     st->overflow = 0;
-    for (j = 0; j <= KG_TG_SCAN + 1; ++j) { /* two more: the grid closes the circle */
-        const kg_real th = step * (kg_real)j, prev = th - step;
-        const kg_real *cs = KG_TG(grid)[j % KG_TG_SCAN], *cs_next = KG_TG(grid)[(j + 1) % KG_TG_SCAN];
-        const KG_TG(base) g = {th, cs[0], cs[1]}; /* the trig of every start near th */
+    for (j = 0; j <= n + 1; ++j) { /* one more: the grid closes the circle */
+        const kg_real th = th0 + step * (kg_real)j, prev = th - step;
+        kg_real cs[2], cs_next[2];
+        KG_TG(base) g; /* the trig of every start near th */
+        KG_TG(span_point)(table, th0, step, j, cs);
+        g.x = th;
+        g.c = cs[0];
+        g.s = cs[1];
         int ok1, ok3;
         for (k = 0; k < 4; ++k) {
             h[0][k] = h[1][k];
@@ -642,7 +659,7 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
         if (j == 0) {
             continue;
         }
-        if (ok[1] != ok[2] && j <= KG_TG_SCAN) {
+        if (ok[1] != ok[2] && j <= n) {
             /* A branch ends in between: start at its end, and treat [end, valid point]
              * as a cell (its sign changes are modes close to the fold). */
             const kg_real f = ok[1] ? KG_TG(fold)(prev, th, M12, M13, M23, &g)
@@ -671,6 +688,7 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
                 }
                 i1 = i3 = 1;
             } else if (ok[2]) {
+                KG_TG(span_point)(table, th0, step, j + 1, cs_next);
                 KG_TG(branches)(cs_next[0], cs_next[1], M12, M13, M23, hi, &i1, &i3); /* th + step */
             }
             for (k = 0; i1 && i3 && k < 4; ++k) {
@@ -681,7 +699,7 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
                 }
             }
         }
-        if (!(ok[1] && ok[2]) || j > KG_TG_SCAN) {
+        if (!(ok[1] && ok[2]) || j > n) {
             continue;
         }
         for (k = 0; k < 4; ++k) { /* sign changes: the zero inside */
@@ -701,6 +719,14 @@ static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_rea
             }
         }
     }
+}
+
+/* The whole circle: the 128-point grid. */
+static void KG_TG(scan)(const kg_real M12[9], const kg_real M13[9], const kg_real M23[9],
+                        KG_TG(starts) *st)
+{
+    KG_TG(scan_span)(M12, M13, M23, 1, KG_C(0.0), KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN,
+                     KG_TG_SCAN, st);
 }
 #endif /* KG_USE_FLOAT */
 

@@ -1,0 +1,157 @@
+/* The float top FK with a previous state where the tracking certificate declines: the
+ * modes that could be nearer previous than the tracked one, found by a theta_22 scan of
+ * a window instead of the whole circle (docs/top_fk.md, "The float fallback").
+ * The including file defines the derived kernel KG_P(k_top_ik_terms); the geometry
+ * constants active_zero, top_ff_l_1, top_ff_l_2, top_ff_zero_cos, top_ff_zero_sin,
+ * TOP_POSE_PER_RAD, L_2_MAX, TOP_POSE_ROUNDING, KG_TG_SCAN; the scalar math;
+ * results.c, top_newton.c, top_global.c (scan_span), top_modes.c, top_tracking.c
+ * (top_distance).
+ *
+ * C99, no heap, no static mutable state. Inlined by the renderer into the generated
+ * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
+ * (the library's prefix) and every status or limit code through KG_U(NAME).
+ */
+
+#ifdef KG_USE_FLOAT
+#define KG_TOP_WINDOW_MAX KG_C(0.5) /* rad: a wider theta_22 window scans the whole circle */
+#ifndef KG_TOP_WINDOW_CELLS
+#define KG_TOP_WINDOW_CELLS 24
+#endif
+#ifndef KG_TOP_WINDOW_GRID
+#define KG_TOP_WINDOW_GRID KG_C(0.125)
+#endif
+
+/* Passive angles of a top pose in whichever mode it lies (not only the working one, as
+ * top_ik_full): per leg the knee branch theta_i1 + o_i = +-acos(k1) - elev nearest the
+ * given theta1 (k1, elev are of the physical angle, theta1 the encoder reading), and its
+ * theta_i2 = -+acos(k2) - elev (Eq. 20). Also the S joint in leg 2's plane (radial from
+ * the base joint, height: n (cos elev, sin elev), n = l_1 k1 + l_2 k2) at s2_prev.
+ * Returns 0 where out of reach. */
+static int KG_P(top_seed_of)(const kg_real pose[3], const kg_real theta1[3], kg_real th2[3],
+                             kg_real s2_prev[2])
+{
+    kg_real k1[3], k2[3], elev[3], ce[3], se[3], n;
+    int i;
+    KG_P(k_top_ik_terms)(pose, k1, k2, elev, ce, se);
+    for (i = 0; i < 3; ++i) {
+        kg_real a1, a2, physical;
+        if (!(KG_FABS(k1[i]) <= KG_C(1.0) && KG_FABS(k2[i]) <= KG_C(1.0)) || !isfinite(elev[i])) {
+            return 0;
+        }
+        a1 = KG_ACOS(k1[i]);
+        a2 = KG_ACOS(k2[i]);
+        physical = theta1[i] + active_zero[i];
+        if (KG_FABS(KG_P(wrap)(a1 - elev[i] - physical)) <= KG_FABS(KG_P(wrap)(-a1 - elev[i] - physical))) {
+            th2[i] = -a2 - elev[i];
+        } else {
+            th2[i] = a2 - elev[i];
+        }
+    }
+    n = top_ff_l_1[1][0] * k1[1] + top_ff_l_2[1][0] * k2[1];
+    s2_prev[0] = n * ce[1];
+    s2_prev[1] = n * se[1];
+    return 1;
+}
+
+/* Whether an unaccepted polish ended near a root (max |D| within KG_TOP_PAIR_TOL of the
+ * scale, as the starts the scan keeps): it stalled there rather than wandered off. */
+static int KG_P(top_stalled)(const KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3])
+{
+    kg_real D[3], J[9], det[1];
+    KG_P(k_top_constraints_trig)(set->cos1, set->sin1, cos2, sin2, D, J, det);
+    return KG_FABS(D[0]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
+           KG_FABS(D[1]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE &&
+           KG_FABS(D[2]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE;
+}
+
+/* The mode set of the fallback, or 0 (the caller scans the whole circle).
+ *
+ * x = the mode Newton finds from previous's passive angles (as the global path adds it),
+ * at metric distance d from previous; every mode nearer previous than x's true root (its
+ * pose within e = TOP_POSE_PER_RAD l_2,max 4 accuracy + TOP_POSE_ROUNDING of x's) is
+ * within d + e, so each of its S joints within 2 (d + e) of previous's (an S joint moves
+ * by at most 2 x the metric distance between two poses, docs/top_fk.md "Tracking"), in
+ * the leg's plane. Leg 2's S joint lies on the circle of radius l_2 about its knee
+ * (fixed by theta_21): at theta_22 with |S - S_prev|^2 = A^2 + l_2^2 - 2 l_2 A cos(theta_22
+ * + psi), (A, psi) the polar form of S_prev - knee, so theta_22 lies within acos(kappa),
+ * kappa = (A^2 + l_2^2 - rho^2) / (2 l_2 A), of -psi for rho = 2 (d + e) (x 1.1: the
+ * rounding here, and a platform radius up to 1.1 x the metric's). That window (widened by
+ * two scan steps each side, spacing at most half the global grid's) is scanned as the
+ * whole circle is; its modes and x are the candidates. 0 where x is not found, the
+ * window is wider than KG_TOP_WINDOW_MAX (the whole scan costs no more) or x's own
+ * theta_22 is not inside it (a consistency check; never seen). */
+static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real previous[3],
+                                       const kg_real prev6[6], KG_P(top_set) *set, int *doubt)
+{
+    const kg_real l1 = top_ff_l_1[1][0], l2 = top_ff_l_2[1][0];
+    const kg_real grid_step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
+    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, out[6], s_prev[2];
+    kg_real d, e, rho, cp, sp, r, hh, a, kappa, half, center, width, step, x2;
+    KG_P(top_terms) limits;
+    KG_P(tg_starts) starts;
+    int i, k, cells;
+    set->n = 0;
+    set->overflow = 0;
+    if (KG_P(check_top_inputs)(theta1, 0, 0) != KG_U(OK)) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        set->cos1[i] = KG_COS(theta1[i]);
+        set->sin1[i] = KG_SIN(theta1[i]);
+    }
+    if (!KG_P(top_seed_of)(previous, theta1, th2, s_prev)) {
+        return 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        c2[i] = KG_COS(th2[i]);
+        s2[i] = KG_SIN(th2[i]);
+    }
+    if (!KG_P(top_polish)(set, th2, c2, s2, &det, &acc)) {
+        *doubt = KG_P(top_stalled)(set, c2, s2); /* as top_fk6_global's */
+        return 0;
+    }
+    KG_P(top_keep)(set, c2, s2, det, acc);
+    (void)KG_P(top_mode_pose)(set, 0, out, &limits);
+    if (!KG_P(finite)(out, 6)) {
+        return 0;
+    }
+    d = KG_SQRT(KG_P(top_distance)(out, prev6));
+    e = TOP_POSE_PER_RAD * L_2_MAX * KG_C(4.0) * acc + TOP_POSE_ROUNDING;
+    rho = KG_C(2.2) * (d + e);
+    /* leg 2's knee at theta_21 (its physical angle) and S_prev - knee */
+    cp = set->cos1[1] * top_ff_zero_cos[1][0] - set->sin1[1] * top_ff_zero_sin[1][0];
+    sp = set->sin1[1] * top_ff_zero_cos[1][0] + set->cos1[1] * top_ff_zero_sin[1][0];
+    r = s_prev[0] - l1 * cp;
+    hh = s_prev[1] + l1 * sp;
+    a = KG_SQRT(r * r + hh * hh);
+    kappa = (a * a + l2 * l2 - rho * rho) / (KG_C(2.0) * l2 * a);
+    if (!(kappa > KG_C(-1.0) && kappa < KG_C(1.0))) {
+        return 0; /* the whole circle (or S_prev on the knee) */
+    }
+    half = KG_ACOS(kappa);
+    if (!(half <= KG_TOP_WINDOW_MAX)) {
+        return 0;
+    }
+    center = -KG_ATAN2(hh, r);
+    center = center < KG_C(0.0) ? center + KG_C(6.2831853071795862) : center; /* the grid's range */
+    x2 = KG_ATAN2(set->sin2[0][1], set->cos2[0][1]);
+    if (!(KG_FABS(KG_P(wrap)(x2 - center)) <= half)) {
+        return 0;
+    }
+    width = KG_C(2.0) * half;
+    step = width / (kg_real)KG_TOP_WINDOW_CELLS;
+    step = step < KG_TOP_WINDOW_GRID * grid_step ? step : KG_TOP_WINDOW_GRID * grid_step;
+    cells = (int)(width / step) + 5; /* two more each side */
+    KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
+    KG_P(tg_scan_span)(m12, m13, m23, 0, center - half - KG_C(2.0) * step, step, cells, &starts);
+    if (starts.overflow) {
+        return 0;
+    }
+    for (k = 0; k < starts.n; ++k) {
+        kg_real c, s;
+        KG_P(tg_start_trig)(starts.phi[k], &c, &s);
+        KG_P(top_from_root)(set, starts.phi[k], c, s, m12, m13, m23);
+    }
+    return !set->overflow;
+}
+#endif
