@@ -3,9 +3,9 @@
  * a window instead of the whole circle (docs/top_fk.md, "The float fallback").
  * The including file defines the derived kernel KG_P(k_top_ik_terms); the geometry
  * constants active_zero, top_ff_l_1, top_ff_l_2, top_ff_zero_cos, top_ff_zero_sin,
- * TOP_POSE_PER_RAD, L_2_MAX, TOP_POSE_ROUNDING, KG_TG_SCAN; the scalar math;
+ * TOP_POSE_PER_RAD, L_2_MAX, TOP_POSE_ROUNDING, LENGTH_UNIT, KG_TG_SCAN; the scalar math;
  * results.c, top_newton.c, top_global.c (scan_span), top_modes.c, top_tracking.c
- * (top_distance).
+ * (top_distance); KG_TOP_PAIR_TOL, TOP_RESIDUAL_SCALE.
  *
  * C99, no heap, no static mutable state. Inlined by the renderer into the generated
  * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
@@ -20,6 +20,8 @@
 #ifndef KG_TOP_WINDOW_GRID
 #define KG_TOP_WINDOW_GRID KG_C(0.125)
 #endif
+#define KG_TOP_WINDOW_RHO0 KG_C(10.0) /* mm: the first window where Newton finds no mode */
+#define KG_TOP_WINDOW_PASSES 3
 
 /* Passive angles of a top pose in whichever mode it lies (not only the working one, as
  * top_ik_full): per leg the knee branch theta_i1 + o_i = +-acos(k1) - elev nearest the
@@ -64,32 +66,66 @@ static int KG_P(top_stalled)(const KG_P(top_set) *set, const kg_real cos2[3], co
            KG_FABS(D[2]) <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE;
 }
 
+/* Where the modes nearer previous than distance d (+ e) can be: the pose error of a mode
+ * of accuracy acc (e), and the S-joint radius rho = 2.2 (d + e) (see below). */
+static kg_real KG_P(top_window_rho)(kg_real d, kg_real acc)
+{
+    return KG_C(2.2) * (d + TOP_POSE_PER_RAD * L_2_MAX * KG_C(4.0) * acc + TOP_POSE_ROUNDING);
+}
+
+/* The set's mode nearest prev6 (its index, *rho the radius that holds every nearer one),
+ * or -1 for an empty set. */
+static int KG_P(top_window_nearest)(const KG_P(top_set) *set, const kg_real prev6[6], kg_real *rho)
+{
+    kg_real out[6], best = (kg_real)INFINITY;
+    KG_P(top_terms) limits;
+    int j, chosen = -1;
+    for (j = 0; j < set->n; ++j) {
+        kg_real d;
+        (void)KG_P(top_mode_pose)(set, j, out, &limits);
+        d = KG_SQRT(KG_P(top_distance)(out, prev6));
+        if (d < best) { /* NaN never */
+            best = d;
+            chosen = j;
+        }
+    }
+    if (chosen >= 0) {
+        *rho = KG_P(top_window_rho)(best, set->accuracy[chosen]);
+    }
+    return chosen;
+}
+
 /* The mode set of the fallback, or 0 (the caller scans the whole circle).
  *
- * x = the mode Newton finds from previous's passive angles (as the global path adds it),
- * at metric distance d from previous; every mode nearer previous than x's true root (its
- * pose within e = TOP_POSE_PER_RAD l_2,max 4 accuracy + TOP_POSE_ROUNDING of x's) is
- * within d + e, so each of its S joints within 2 (d + e) of previous's (an S joint moves
- * by at most 2 x the metric distance between two poses, docs/top_fk.md "Tracking"), in
- * the leg's plane. Leg 2's S joint lies on the circle of radius l_2 about its knee
- * (fixed by theta_21): at theta_22 with |S - S_prev|^2 = A^2 + l_2^2 - 2 l_2 A cos(theta_22
- * + psi), (A, psi) the polar form of S_prev - knee, so theta_22 lies within acos(kappa),
- * kappa = (A^2 + l_2^2 - rho^2) / (2 l_2 A), of -psi for rho = 2 (d + e) (x 1.1: the
- * rounding here, and a platform radius up to 1.1 x the metric's). That window (widened by
- * two scan steps each side, spacing at most half the global grid's) is scanned as the
- * whole circle is; its modes and x are the candidates. 0 where x is not found, the
- * window is wider than KG_TOP_WINDOW_MAX (the whole scan costs no more) or x's own
- * theta_22 is not inside it (a consistency check; never seen). */
+ * Every mode nearer previous than a mode x of distance d (its true root's; x's pose
+ * within e = TOP_POSE_PER_RAD l_2,max 4 accuracy + TOP_POSE_ROUNDING of it) is within
+ * d + e, so each of its S joints within 2 (d + e) of previous's (an S joint moves by at
+ * most 2 x the metric distance between two poses, docs/top_fk.md "Tracking"), in the
+ * leg's plane. Leg 2's S joint lies on the circle of radius l_2 about its knee (fixed by
+ * theta_21): |S - S_prev|^2 = A^2 + l_2^2 - 2 l_2 A cos(theta_22 + psi), (A, psi) the polar
+ * form of S_prev - knee, so theta_22 lies within acos(kappa), kappa = (A^2 + l_2^2 -
+ * rho^2) / (2 l_2 A), of -psi for rho = 2 (d + e) (x 1.1: the rounding here, and a
+ * platform radius up to 1.1 x the metric's). That window (widened by two scan steps each
+ * side, KG_TOP_WINDOW_CELLS across, spacing at most KG_TOP_WINDOW_GRID of the global
+ * grid's) is scanned as the whole circle is.
+ *
+ * x: the mode Newton finds from previous's passive angles (as the global path adds it);
+ * where there is none (near singularities), a window of rho = KG_TOP_WINDOW_RHO0. After
+ * a window's scan, if the nearest mode found needs a radius within the window's, the set
+ * is complete (every nearer mode was in it); else the next window takes that radius (or
+ * 4 x this one where nothing was found). *doubt: Newton from previous stalled near a
+ * root (top_fk6_global refuses then). 0 where a window is wider than
+ * KG_TOP_WINDOW_MAX (the whole scan costs no more) or x's own theta_22 is not inside the
+ * first (a consistency check; never seen). */
 static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real previous[3],
                                        const kg_real prev6[6], KG_P(top_set) *set, int *doubt)
 {
     const kg_real l1 = top_ff_l_1[1][0], l2 = top_ff_l_2[1][0];
     const kg_real grid_step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, out[6], s_prev[2];
-    kg_real d, e, rho, cp, sp, r, hh, a, kappa, half, center, width, step, x2;
-    KG_P(top_terms) limits;
+    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, s_prev[2];
+    kg_real rho = KG_TOP_WINDOW_RHO0 * LENGTH_UNIT, need, cp, sp, r, hh, a, center;
     KG_P(tg_starts) starts;
-    int i, k, cells;
+    int i, k, pass, have_x = 0;
     set->n = 0;
     set->overflow = 0;
     if (KG_P(check_top_inputs)(theta1, 0, 0) != KG_U(OK)) {
@@ -100,58 +136,70 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
         set->sin1[i] = KG_SIN(theta1[i]);
     }
     if (!KG_P(top_seed_of)(previous, theta1, th2, s_prev)) {
-        return 0;
+        return 0; /* previous out of reach: no S joint to center on */
     }
     for (i = 0; i < 3; ++i) {
         c2[i] = KG_COS(th2[i]);
         s2[i] = KG_SIN(th2[i]);
     }
-    if (!KG_P(top_polish)(set, th2, c2, s2, &det, &acc)) {
-        *doubt = KG_P(top_stalled)(set, c2, s2); /* as top_fk6_global's */
-        return 0;
+    if (KG_P(top_polish)(set, th2, c2, s2, &det, &acc)) {
+        KG_P(top_keep)(set, c2, s2, det, acc);
+        have_x = KG_P(top_window_nearest)(set, prev6, &rho) == 0;
+        if (!have_x) {
+            return 0; /* its pose is not finite */
+        }
+    } else {
+        /* stalled near a root: two modes meet there; the caller refuses (as the whole
+         * circle's path does) after the choice */
+        *doubt = KG_P(top_stalled)(set, c2, s2);
     }
-    KG_P(top_keep)(set, c2, s2, det, acc);
-    (void)KG_P(top_mode_pose)(set, 0, out, &limits);
-    if (!KG_P(finite)(out, 6)) {
-        return 0;
-    }
-    d = KG_SQRT(KG_P(top_distance)(out, prev6));
-    e = TOP_POSE_PER_RAD * L_2_MAX * KG_C(4.0) * acc + TOP_POSE_ROUNDING;
-    rho = KG_C(2.2) * (d + e);
     /* leg 2's knee at theta_21 (its physical angle) and S_prev - knee */
     cp = set->cos1[1] * top_ff_zero_cos[1][0] - set->sin1[1] * top_ff_zero_sin[1][0];
     sp = set->sin1[1] * top_ff_zero_cos[1][0] + set->cos1[1] * top_ff_zero_sin[1][0];
     r = s_prev[0] - l1 * cp;
     hh = s_prev[1] + l1 * sp;
     a = KG_SQRT(r * r + hh * hh);
-    kappa = (a * a + l2 * l2 - rho * rho) / (KG_C(2.0) * l2 * a);
-    if (!(kappa > KG_C(-1.0) && kappa < KG_C(1.0))) {
-        return 0; /* the whole circle (or S_prev on the knee) */
-    }
-    half = KG_ACOS(kappa);
-    if (!(half <= KG_TOP_WINDOW_MAX)) {
-        return 0;
-    }
     center = -KG_ATAN2(hh, r);
     center = center < KG_C(0.0) ? center + KG_C(6.2831853071795862) : center; /* the grid's range */
-    x2 = KG_ATAN2(set->sin2[0][1], set->cos2[0][1]);
-    if (!(KG_FABS(KG_P(wrap)(x2 - center)) <= half)) {
-        return 0;
-    }
-    width = KG_C(2.0) * half;
-    step = width / (kg_real)KG_TOP_WINDOW_CELLS;
-    step = step < KG_TOP_WINDOW_GRID * grid_step ? step : KG_TOP_WINDOW_GRID * grid_step;
-    cells = (int)(width / step) + 5; /* two more each side */
     KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
-    KG_P(tg_scan_span)(m12, m13, m23, 0, center - half - KG_C(2.0) * step, step, cells, &starts);
-    if (starts.overflow) {
-        return 0;
+    for (pass = 0; pass < KG_TOP_WINDOW_PASSES; ++pass) {
+        const kg_real kappa = (a * a + l2 * l2 - rho * rho) / (KG_C(2.0) * l2 * a);
+        kg_real half, step;
+        int cells;
+        if (!(kappa > KG_C(-1.0) && kappa < KG_C(1.0))) {
+            return 0; /* the whole circle (or S_prev on the knee) */
+        }
+        half = KG_ACOS(kappa);
+        if (!(half <= KG_TOP_WINDOW_MAX)) {
+            return 0;
+        }
+        if (pass == 0 && have_x &&
+            !(KG_FABS(KG_P(wrap)(KG_ATAN2(set->sin2[0][1], set->cos2[0][1]) - center)) <= half)) {
+            return 0;
+        }
+        step = KG_C(2.0) * half / (kg_real)KG_TOP_WINDOW_CELLS;
+        step = step < KG_TOP_WINDOW_GRID * grid_step ? step : KG_TOP_WINDOW_GRID * grid_step;
+        cells = (int)(KG_C(2.0) * half / step) + 5; /* two more each side */
+        KG_P(tg_scan_span)(m12, m13, m23, 0, center - half - KG_C(2.0) * step, step, cells, &starts);
+        if (starts.overflow) {
+            return 0;
+        }
+        for (k = 0; k < starts.n; ++k) {
+            kg_real c, s;
+            KG_P(tg_start_trig)(starts.phi[k], &c, &s);
+            KG_P(top_from_root)(set, starts.phi[k], c, s, m12, m13, m23);
+        }
+        if (set->overflow) {
+            return 0;
+        }
+        if (KG_P(top_window_nearest)(set, prev6, &need) < 0) {
+            rho *= KG_C(4.0); /* nothing here: a wider window */
+        } else if (need <= rho) {
+            return 1; /* every mode nearer than the nearest found was in this window */
+        } else {
+            rho = need;
+        }
     }
-    for (k = 0; k < starts.n; ++k) {
-        kg_real c, s;
-        KG_P(tg_start_trig)(starts.phi[k], &c, &s);
-        KG_P(top_from_root)(set, starts.phi[k], c, s, m12, m13, m23);
-    }
-    return !set->overflow;
+    return 0;
 }
 #endif
