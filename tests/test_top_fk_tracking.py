@@ -258,12 +258,12 @@ int main(int argc, char **argv)
     while (fread(row, sizeof(float), 6, in) == 6) {
         paper_table1_top_set set;
         float prev6[6], res[2 + 3 * PAPER_TABLE1_TOP_MODES];
-        int i, j, ok;
+        int i, j, ok, doubt = 0;
         for (i = 0; i < 2 + 3 * PAPER_TABLE1_TOP_MODES; ++i) {
             res[i] = NAN;
         }
         paper_table1_top_pose6_principal(row + 3, prev6);
-        ok = paper_table1_top_window_candidates(row, row + 3, prev6, &set);
+        ok = paper_table1_top_window_candidates(row, row + 3, prev6, &set, &doubt);
         res[0] = (float)ok;
         res[1] = ok ? (float)set.n : 0.0f;
         for (j = 0; ok && j < set.n; ++j) {
