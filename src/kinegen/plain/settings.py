@@ -69,9 +69,11 @@ class SolverSettings:
     singular_tol: float = 1e-12  # relative determinant
     top_residual_tol: float = 1e-10  # x TOP_RESIDUAL_SCALE mm^2 of D_ij after the polish
     top_dedupe_tol: float = 1e-7  # rad: two polished modes closer than this are one
-    # Near-real roots of P are kept generously: two modes sharing nearly one theta_22
-    # make a near-double root that rounding can turn complex; a spurious candidate costs
-    # a Newton solve and then fails the residual test or repeats a mode (deduplicated).
+    # C only (NumPy's Bernstein roots, plain/bernstein.py, need none): the derivative
+    # cascade keeps a critical point where P nearly touches zero as a start, generously:
+    # two modes sharing nearly one theta_22 make a near-double root that rounding can
+    # turn complex; a spurious start costs a Newton solve and then fails the residual
+    # test or repeats a mode (deduplicated).
     top_root_imag_tol: float = 1e-2
     # Newton from a real root converges in 3-6 steps; a start that has not converged
     # within this many is a spurious one (it would fail the residual test anyway).
