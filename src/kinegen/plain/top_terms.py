@@ -11,15 +11,21 @@ from .results import JOINT_LIMIT, LIMIT_CONE, LIMIT_TILT, flag, flag_legs, previ
 
 
 def top_pose6_principal(kin, pose):
-    """(q_x, q_y, q_z, psi_x, psi_y, psi_z) of top poses with psi_z = atan(...), the
-    principal branch of Eq. 15 (docs/conventions.md rule 3) whatever the sign of cos psi_x + cos
-    psi_y: the form top_fk_all returns every mode in. Where that sum is positive (the
-    working mode) psi_z is top_parasitic's."""
-    sx, cx, sy, cy = (f(pose[..., k]) for k in (1, 2) for f in (numpy.sin, numpy.cos))
-    with numpy.errstate(divide="ignore", invalid="ignore"):
-        psi_z = numpy.arctan(-sx * sy / (cx + cy))
-    psi_z = numpy.where(numpy.isfinite(psi_z), psi_z, math.pi / 2)
-    q = kin.top_parasitic_q(pose, psi_z[..., None]).q
+    """(q_x, q_y, q_z, psi_x, psi_y, psi_z) of top poses with psi_z on the principal
+    branch |psi_z| <= pi/2 of Eq. 15 (docs/conventions.md rule 3), whatever the sign of
+    the branch's denominator: the form top_fk_all returns every mode in.
+
+    psi_z solves A cos psi_z + B sin psi_z = 0 (derivation/top.py parasitic_motion, per
+    leg); top_parasitic gives the root atan2(-A, B), and the other root, psi_z -+ pi,
+    is the principal one where that lies beyond pi/2. Only the symmetric design reduces
+    this to tan psi_z = -s_x s_y / (c_x + c_y): with per-leg angles or radii that
+    shortcut puts the S joints up to 0.5 mm off their leg planes, enough for the
+    nearest-previous metric to choose another mode (tests/test_per_leg.py)."""
+    par = kin.top_parasitic(pose).parasitic
+    psi_z = par[..., 2]
+    fold = numpy.abs(psi_z) > math.pi / 2
+    psi_z = numpy.where(fold, psi_z - numpy.copysign(math.pi, psi_z), psi_z)
+    q = numpy.where(fold[..., None], kin.top_parasitic_q(pose, psi_z[..., None]).q, par[..., :2])
     return numpy.stack([q[..., 0], q[..., 1], pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
 
 

@@ -1,7 +1,7 @@
 /* The top FK's tracking fast path: Newton from the previous state's joints, accepted only
  * where a Kantorovich certificate proves the one solution near it is the previous
  * mode's (the C twin of plain/top_tracking.py; the metric of top_terms.py).
- * The including file defines the derived kernels KG_P(k_top_parasitic_q),
+ * The including file defines the derived kernels KG_P(k_top_parasitic), KG_P(k_top_parasitic_q),
  * KG_P(k_top_constraints_trig), KG_P(k_top_pair_forms), KG_P(k_top_fk_terms); the
  * geometry constants METRIC_R_C, L_2_MIN, L_2_MAX, TOP_NOISE, TOP_POSE_PER_RAD; the
  * settings KG_TRACK_STEPS, KG_TRACK_TOL, KG_EPS; KG_NOINLINE; the scalar math;
@@ -12,21 +12,23 @@
  * (the library's prefix) and every status or limit code through KG_U(NAME).
  */
 
-/* (q_x, q_y, q_z, psi_x, psi_y, psi_z) of a top pose with psi_z = atan(...), the
- * principal branch of Eq. 15 whatever the sign of cos psi_x + cos psi_y (NumPy:
- * _top_pose6_principal): a previous state in the form the modes are compared in. */
+/* (q_x, q_y, q_z, psi_x, psi_y, psi_z) of a top pose with psi_z on the principal branch
+ * |psi_z| <= pi/2 of Eq. 15 (NumPy: top_pose6_principal): a previous state in the form
+ * the modes are compared in. psi_z solves A cos psi_z + B sin psi_z = 0 (per leg);
+ * k_top_parasitic gives the root atan2(-A, B), the other root psi_z -+ pi is the
+ * principal one where that lies beyond pi/2 (then q_x, q_y of it). The symmetric
+ * design's tan psi_z = -s_x s_y / (c_x + c_y) does not hold for per-leg geometry. */
 static void KG_P(top_pose6_principal)(const kg_real pose[3], kg_real pose6[6])
 {
-    const kg_real sx = KG_SIN(pose[1]), cx = KG_COS(pose[1]);
-    const kg_real sy = KG_SIN(pose[2]), cy = KG_COS(pose[2]);
-    kg_real yaw[1], q[2];
-    yaw[0] = KG_ATAN(-sx * sy / (cx + cy));
-    if (!isfinite(yaw[0])) {
-        yaw[0] = KG_C(0.5) * KG_PI;
+    kg_real par[3], yaw[1];
+    KG_P(k_top_parasitic)(pose, par);
+    yaw[0] = par[2];
+    if (KG_FABS(yaw[0]) > KG_C(0.5) * KG_PI) {
+        yaw[0] -= yaw[0] > KG_C(0.0) ? KG_PI : -KG_PI;
+        KG_P(k_top_parasitic_q)(pose, yaw, par);
     }
-    KG_P(k_top_parasitic_q)(pose, yaw, q);
-    pose6[0] = q[0];
-    pose6[1] = q[1];
+    pose6[0] = par[0];
+    pose6[1] = par[1];
     pose6[2] = pose[0];
     pose6[3] = pose[1];
     pose6[4] = pose[2];
