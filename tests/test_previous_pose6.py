@@ -75,3 +75,15 @@ def test_nearest_previous_returns_the_true_mode_per_leg(per_leg_robot, per_leg_c
     c = per_leg_c_double.batch("top_fk_nearest", theta1, previous)
     assert (c.status == 0).all()
     np.testing.assert_allclose(c.values[0], x, atol=1e-7)
+
+
+def test_previous_pose6_where_every_psi_z_closes_the_planes(any_robot):
+    """psi_x = 0, psi_y = pi (upside down): A = B = 0, the derived psi_z is 0 / 0; the
+    answer is finite, pi / 2 as before, and still in the leg planes (the independent
+    model), without a RuntimeWarning (NumPy) and with C's status (test_c_sanitize)."""
+    kin, g = any_robot.kin, any_robot.geometry
+    pose = np.array([[250.0, 0.0, np.pi], [200.0, np.pi, 0.0]])
+    with np.errstate(all="raise"):
+        p6 = top_pose6_principal(kin, pose)
+    assert np.isfinite(p6).all()
+    assert _in_leg_planes(g, p6).max() < 1e-9

@@ -64,7 +64,7 @@ def top_ik_full(kin, pose):
     # One kernel for the closed form and every limit and mode term of its solution (as
     # the C backend); rows with |k| > 1 get NaN there and are flagged first, a finite
     # pose far out (q_z = 1e308 mm) overflows and is BAD_INPUT below, as in C.
-    with numpy.errstate(invalid="ignore", over="ignore"):
+    with numpy.errstate(invalid="ignore", over="ignore", divide="ignore"):
         k1, k2, theta, _, s_above, cos_tilt, link_c, det = kin.top_ik_solution(safe)
     reach = (numpy.abs(k1) > 1.0) | (numpy.abs(k2) > 1.0)
     flag_legs(status, leg, limit, reach, UNREACHABLE, LIMIT_LEG_REACH)

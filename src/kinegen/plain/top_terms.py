@@ -21,11 +21,15 @@ def top_pose6_principal(kin, pose):
     this to tan psi_z = -s_x s_y / (c_x + c_y): with per-leg angles or radii that
     shortcut puts the S joints up to 0.5 mm off their leg planes, enough for the
     nearest-previous metric to choose another mode (tests/test_per_leg.py)."""
-    par = kin.top_parasitic(pose).parasitic
-    psi_z = par[..., 2]
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        par = kin.top_parasitic(pose).parasitic
+    # A = B = 0 (e.g. psi_x = 0, psi_y = pi): every psi_z closes the planes; pi / 2 then.
+    degenerate = ~numpy.isfinite(par).all(-1)
+    psi_z = numpy.where(degenerate, math.pi / 2, par[..., 2])
     fold = numpy.abs(psi_z) > math.pi / 2
     psi_z = numpy.where(fold, psi_z - numpy.copysign(math.pi, psi_z), psi_z)
-    q = numpy.where(fold[..., None], kin.top_parasitic_q(pose, psi_z[..., None]).q, par[..., :2])
+    again = (fold | degenerate)[..., None]
+    q = numpy.where(again, kin.top_parasitic_q(pose, psi_z[..., None]).q, par[..., :2])
     return numpy.stack([q[..., 0], q[..., 1], pose[..., 0], pose[..., 1], pose[..., 2], psi_z], -1)
 
 

@@ -23,7 +23,11 @@ static void KG_P(top_pose6_principal)(const kg_real pose[3], kg_real pose6[6])
     kg_real par[3], yaw[1];
     KG_P(k_top_parasitic)(pose, par);
     yaw[0] = par[2];
-    if (KG_FABS(yaw[0]) > KG_C(0.5) * KG_PI) {
+    if (!(isfinite(par[0]) && isfinite(par[1]) && isfinite(par[2]))) {
+        /* A = B = 0 (e.g. psi_x = 0, psi_y = pi): every psi_z closes the planes */
+        yaw[0] = KG_C(0.5) * KG_PI;
+        KG_P(k_top_parasitic_q)(pose, yaw, par);
+    } else if (KG_FABS(yaw[0]) > KG_C(0.5) * KG_PI) {
         yaw[0] -= yaw[0] > KG_C(0.0) ? KG_PI : -KG_PI;
         KG_P(k_top_parasitic_q)(pose, yaw, par);
     }
