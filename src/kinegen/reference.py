@@ -4,6 +4,8 @@ Tests and `kinegen build` compare the derived, generated code with this: it shar
 with derivation/ or the templates, so a sign error in either shows up here.
 """
 
+import math
+
 import numpy as np
 
 ALPHA = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])  # the paper's design
@@ -213,6 +215,50 @@ def sample_top_workspace(robot, n, rng, region="uniform"):
             cond = np.linalg.cond(scaled)
             keep = np.zeros(len(pose_ok), bool)
             keep[np.argsort(-cond)[: max(1, len(pose_ok) // 20)]] = True
+            ok[ok] = keep
+        out.append(pose[ok])
+    return np.concatenate(out)[:n]
+
+
+def bottom_box(g):
+    """A box (lo, hi) holding every reachable bottom pose (p_x, p_y, phi): the sliders'
+    travel widened by each rod and platform joint, phi over a full turn."""
+    b = g.bottom
+    reach = max(r + math.hypot(*p) for r, p in zip(b.rod_lengths, b.platform_joints, strict=True))
+    ends = [
+        np.add(a, np.multiply(d, u))
+        for a, u, stroke in zip(b.slider_reference, b.directions, b.stroke, strict=True)
+        for d in stroke
+    ]
+    lo, hi = np.min(ends, 0) - reach, np.max(ends, 0) + reach
+    return np.r_[lo, -np.pi], np.r_[hi, np.pi]
+
+
+def sample_bottom_workspace(robot, n, rng, region="uniform"):
+    """n bottom poses (p_x, p_y, phi) the bottom IK accepts inside every limit (rejection).
+
+    region "uniform": uniform over bottom_box (the whole reachable set, not a box around
+    home); "stroke": some slider within 1 mm of a stroke end; "singular": the 5 % of a
+    uniform sample closest to the type-II singularity (largest condition number of the
+    bottom pose Jacobian, angular row scaled by |b|). No singularity margin.
+    """
+    kin = robot.kin
+    lo, hi = bottom_box(robot.geometry)
+    out = []
+    for _ in range(200):  # bounded: a region this geometry cannot reach returns short
+        if sum(len(x) for x in out) >= n:
+            break
+        pose = rng.uniform(lo, hi, (50 * n, 3))
+        r = kin.bottom_ik(pose)
+        ok = r.status == 0
+        if region == "stroke":
+            d = r.value[ok]
+            ok[ok] = (np.minimum(d - kin.STROKE_MIN, kin.STROKE_MAX - d) < 1.0).any(-1)
+        if region == "singular":
+            jac = kin.bottom_jacobian(r.value[ok], pose[ok])[0]
+            cond = np.linalg.cond(jac * np.r_[1.0, 1.0, kin.METRIC_B][:, None])
+            keep = np.zeros(ok.sum(), bool)
+            keep[np.argsort(-cond)[: max(1, ok.sum() // 20)]] = True
             ok[ok] = keep
         out.append(pose[ok])
     return np.concatenate(out)[:n]
