@@ -187,3 +187,38 @@ def test_a_mode_inside_a_root_cluster_is_found(robot):
     assert np.abs(ref.leg_plane_offsets(ref.platform_points(g, six))).max() < 1e-8
     r_near = kin.top_fk(th1, previous=true_pose + np.array([0.03, 0.0, 0.0]))
     assert int(r_near.status) == kin.OK and np.abs(r_near.value - true_pose).max() < 1e-8
+
+
+@pytest.fixture(scope="module")
+def calibrated_like(tmp_path_factory):
+    """A calibrated-like geometry (every leg its own radii, links and angles, 5 mm and
+    2 deg from the design: tests/calib_synth.perturb, seed 12), regenerated here."""
+    import dataclasses
+
+    from calib_synth import perturb
+
+    from kinegen import render
+    from kinegen.geometry import default_geometry
+    from kinegen.robot import Robot, load_numpy_module
+
+    g, _, _ = perturb(default_geometry(), np.random.default_rng(12), mm=5.0, deg=2.0)
+    g = dataclasses.replace(g, name="calibrated_like")
+    out = tmp_path_factory.mktemp("calibrated_like")
+    render.generate(g, out, backends=["python"])
+    return Robot(g, load_numpy_module(g, out))
+
+
+def test_four_modes_in_one_run_of_unresolved_pieces(calibrated_like):
+    """Four modes within 0.015 in x = tan(theta_22 / 2 - offset), P there at 1e-15 of its
+    size: the run's ends and middle alone found three, and the working mode was lost
+    (fk(ik(x)) WRONG_MODE); the run's sign changes (plain/bernstein._cluster_starts)
+    find the fourth. Compared against: scipy from a grid of starts, and x itself."""
+    kin, g = calibrated_like.kin, calibrated_like.geometry
+    x = np.array([[51.25995976, -0.07948523, 0.09985976]])  # low q_z: a whole-workspace row
+    th1 = kin.top_ik(x).value
+    modes = kin.top_fk_modes(th1[0])
+    theirs = ref.scipy_top_modes(g, th1[0], grid=4)
+    assert _gap(theirs, modes.theta2[modes.valid]) < 1e-7
+    got = kin.top_fk(th1)
+    assert got.status[0] == 0
+    np.testing.assert_allclose(got.value, x, atol=1e-9)

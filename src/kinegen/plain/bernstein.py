@@ -152,12 +152,12 @@ def unit_real_roots(a):
         width /= SPLIT
         row = numpy.repeat(row, SPLIT)
         lo = (lo[:, None] + width * numpy.arange(SPLIT)).ravel()
-    c_row, c_x = _cluster_starts(row[more], lo[more], width)
+    c_row, c_x, s_row, s_x = _cluster_starts(row[more], lo[more], width, b[0, more], b[-1, more])
     r_row, r_lo, r_w, r_tol, f_lo, f_hi = (numpy.concatenate(f) for f in zip(*found, strict=True))
     x = bracketed_newton(a[r_row], r_lo, r_lo + r_w, f_lo, f_hi, r_tol)
-    rows = numpy.concatenate([r_row, c_row, *(t[0] for t in touch)])
-    xs = numpy.concatenate([x, c_x, *(t[1] for t in touch)])
-    cluster = numpy.arange(rows.size) >= r_row.size
+    rows = numpy.concatenate([r_row, s_row, c_row, *(t[0] for t in touch)])
+    xs = numpy.concatenate([x, s_x, c_x, *(t[1] for t in touch)])
+    cluster = numpy.arange(rows.size) >= r_row.size + s_row.size
     order = numpy.argsort(rows, kind="stable")
     return rows[order], xs[order], cluster[order]
 
@@ -182,21 +182,31 @@ def _touches(parent_e, kids, b, row, lo, width):
     return row[pick], lo[pick] + 0.5 * width
 
 
-def _cluster_starts(row, lo, width):
-    """Starts (row, x) for runs of adjacent unresolved pieces: each run's ends and middle.
+def _cluster_starts(row, lo, width, p_lo, p_hi):
+    """Starts for runs of adjacent unresolved pieces: (row, x) of each run's ends and
+    middle, and (row, x) of each of its pieces where P changes sign (p_lo, p_hi: P at
+    the piece's ends).
 
     The pieces come in (row, lo) order. A run is where P is within its rounding of zero
     (two or three close roots, as where the three legs are alike) or its roots lie
     closer than the last width; its roots are within half the run's width of the middle.
+    Four roots can share a run 0.015 wide (a per-leg geometry at low q_z): three starts
+    then found three of them. Where P is that small its values still carry the roots'
+    signs (measured: the sign changes lay within 5e-4 of the four roots), so each sign
+    change is a start too, at the secant's root in its piece: a root's start, as a V = 1
+    piece's (the caller keeps its one pair of least |D_13|), not a cluster start.
     """
     if row.size == 0:
-        return row, lo
+        return row, lo, row, lo
     cont = (row[1:] == row[:-1]) & (numpy.abs(lo[1:] - lo[:-1] - width) < 0.5 * width)
     first = numpy.flatnonzero(numpy.r_[True, ~cont])
     last = numpy.r_[first[1:] - 1, row.size - 1]
     a, b = lo[first], lo[last] + width
     x = numpy.stack([a, 0.5 * (a + b), b], -1).ravel()
-    return numpy.repeat(row[first], 3), x
+    flip = p_lo * p_hi < 0.0
+    with numpy.errstate(divide="ignore", invalid="ignore"):
+        t = numpy.clip(p_lo[flip] / (p_lo[flip] - p_hi[flip]), 0.0, 1.0)
+    return numpy.repeat(row[first], 3), x, row[flip], lo[flip] + width * t
 
 
 def _horner2(a, x):
