@@ -52,12 +52,26 @@ def _compiler():
 @lru_cache(maxsize=4)
 def kernels(module):
     """({name: Function}, reason): the compiled kernels, or the SX ones and why."""
+    lib, reason = _library(module)
+    if lib is None:
+        return sx_kernels(module), reason
+    return {name: casadi.external(name, str(lib)) for name in NAMES}, ""
+
+
+def library(module):
+    """The compiled kernels' library (its name carries its C source's digest), or None."""
+    return _library(module)[0]
+
+
+@lru_cache(maxsize=4)
+def _library(module):
+    """(path of the compiled library, "") or (None, why not), compiled if not cached."""
     from ..cache import cache_root
 
-    sx = sx_kernels(module)
     cc = _compiler()
     if cc is None or os.environ.get("KINEGEN_PLAN_NO_COMPILE"):
-        return sx, "no C compiler (or KINEGEN_PLAN_NO_COMPILE): the SX kernels"
+        return None, "no C compiler (or KINEGEN_PLAN_NO_COMPILE): the SX kernels"
+    sx = sx_kernels(module)
     gen = casadi.CodeGenerator("kg_knot", {"with_header": False})
     for name in NAMES:
         gen.add(sx[name])
@@ -77,8 +91,8 @@ def kernels(module):
         try:
             _build(cc, source, folder, lib)
         except (OSError, subprocess.CalledProcessError) as err:
-            return sx, f"the knot kernels did not compile ({err}): the SX kernels"
-    return {name: casadi.external(name, str(lib)) for name in NAMES}, ""
+            return None, f"the knot kernels did not compile ({err}): the SX kernels"
+    return lib, ""
 
 
 def _build(cc, source, folder, lib):

@@ -371,8 +371,8 @@ class Staged:
     def _build(self):
         """f, g and the custom derivatives (grad_f, jac_g, hess_lag) as MX Functions of
         mapped stage Functions and the mapped compiled knot kernels. The derivatives
-        given to a solver are these Functions (the ``fatrop`` entries keep FATROP's
-        signatures, unused while its interface takes no custom derivatives)."""
+        given to a solver are these Functions: IPOPT's through its options, FATROP's
+        (its signatures and names) through the solver's function cache."""
         w, p = casadi.MX.sym("w", self.nw), casadi.MX.sym("p", NP)
         lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", self.lbg.size)
         values = self._values(w, p, self.kernels)
@@ -400,11 +400,16 @@ class Staged:
             hesses.append(_mapped(kind.hess, count)(x, u, pp, kout[:, cols], lam, sigma, hk_cols))
         self.nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.derivatives = {
+            # named as the functions FATROP's interface would derive (``fatrop_cache``)
             "fatrop": {
-                "grad_f": casadi.Function("grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]),
-                "jac_g": casadi.Function("jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
+                "grad_f": casadi.Function(
+                    "nlp_grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]
+                ),
+                "jac_g": casadi.Function(
+                    "nlp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]
+                ),
                 "hess_lag": casadi.Function(
-                    "hess_lag",
+                    "nlp_hess_l",
                     [w, p, lam_f, lam_g],
                     [lam_f * grad_f + casadi.mtimes(J.T, lam_g), self._hessian(hesses, False)],
                     ["x", "p", "lam_f", "lam_g"],
@@ -425,6 +430,35 @@ class Staged:
                 ),
             },
         }
+
+    def _fatrop_compiled(self, plugin):
+        """FATROP over the compiled derivatives. Its interface has no options for
+        them, but it derives each of its functions (nlp_grad_f, nlp_jac_g, nlp_hess_l)
+        only when the solver's function cache does not hold one of that name, so they
+        go in through the ``cache`` option. Per iteration at 100 knots (minimum jerk,
+        the demo): 20 ms instead of 40 (the expanded SX NLP in CasADi's virtual machine
+        took 21 of them), the same iterations; set-up 1.4 s instead of 17-30 s (no SX
+        expansion and differentiation), and that set-up, the interface's block layout,
+        is saved to the cache folder (``saved``)."""
+        from . import saved
+
+        def build():
+            cache = {f.name(): f for f in self.derivatives["fatrop"].values()}
+            opts = {**plugin, "cache": cache}
+            return casadi.nlpsol("staged", "fatrop", self.nlp, opts)
+
+        opts = self.options
+        parts = (
+            str(compiled.library(self.module)),
+            self.n,
+            self.fixed_time,
+            opts.singularity_margin,
+            opts.max_duration,
+            sorted((k, repr(v)) for k, v in plugin.items()),
+            self.lbg.tolist(),
+            self.ubg.tolist(),
+        )
+        return saved.solver(parts, build)
 
     def _ad_nlp(self):
         """The same NLP over the SX knot Function, for a solver that takes only CasADi's
@@ -548,8 +582,11 @@ class Staged:
                 inner["constr_viol_tol"] = 1e-6
             inner.update(extra)
             plugin["fatrop"] = inner
-            plugin["expand"] = expand
-            self.solver = casadi.nlpsol("staged", "fatrop", self._ad_nlp(), plugin)
+            if self.kernel_note:  # no compiled kernels: CasADi's AD of the SX NLP
+                plugin["expand"] = expand
+                self.solver = casadi.nlpsol("staged", "fatrop", self._ad_nlp(), plugin)
+            else:
+                self.solver = self._fatrop_compiled(plugin)
         else:
             inner = {
                 "print_level": 5 if verbose else 0,
