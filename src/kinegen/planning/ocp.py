@@ -402,12 +402,8 @@ class Staged:
         self.derivatives = {
             # named as the functions FATROP's interface would derive (``fatrop_cache``)
             "fatrop": {
-                "grad_f": casadi.Function(
-                    "nlp_grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]
-                ),
-                "jac_g": casadi.Function(
-                    "nlp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]
-                ),
+                "grad_f": casadi.Function("nlp_grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]),
+                "jac_g": casadi.Function("nlp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
                 "hess_lag": casadi.Function(
                     "nlp_hess_l",
                     [w, p, lam_f, lam_g],
