@@ -330,3 +330,57 @@ def test_vertical_insertion_replays_without_ambiguous_samples(robot):
     assert np.sum(np.ptp(q[:, 3:], axis=1) <= 1e-12) > 1000  # the symmetric top
     check = between_knots(p, robot)
     assert check["limit_violations_1kHz"] == 0, check["first_violation"]
+
+
+def test_saved_solver_is_loaded_and_a_broken_file_rebuilt(tmp_path):
+    """``planning.saved``: the second request loads the saved solver (build not called)
+    and it solves as the built one; a truncated file is rebuilt, not trusted; other
+    parts name another file."""
+    import casadi
+
+    from kinegen.planning import saved
+
+    builds = []
+
+    def build():
+        builds.append(1)
+        x, p = casadi.MX.sym("x", 2), casadi.MX.sym("p")
+        nlp = {"x": x, "p": p, "f": casadi.sumsqr(x - p), "g": x[0] + x[1]}
+        return casadi.nlpsol(
+            "toy", "ipopt", nlp, {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0}
+        )
+
+    args = {"x0": [0, 0], "p": 3.0, "lbg": 1.0, "ubg": 1.0}
+    first = saved.solver(("toy", 1), build, tmp_path)
+    again = saved.solver(("toy", 1), build, tmp_path)
+    assert len(builds) == 1
+    # the constrained minimum of |x - (3, 3)|^2 on x0 + x1 = 1, by hand: (0.5, 0.5)
+    for s in (first, again):
+        assert np.allclose(np.asarray(s(**args)["x"]).ravel(), [0.5, 0.5], atol=1e-7)
+    (path,) = tmp_path.glob("fatrop-*.casadi")
+    path.write_bytes(path.read_bytes()[:100])
+    rebuilt = saved.solver(("toy", 1), build, tmp_path)
+    assert len(builds) == 2
+    assert np.allclose(np.asarray(rebuilt(**args)["x"]).ravel(), [0.5, 0.5], atol=1e-7)
+    saved.solver(("toy", 2), build, tmp_path)
+    assert len(builds) == 3 and len(list(tmp_path.glob("fatrop-*.casadi"))) == 2
+
+
+def test_heap_thresholds_after_nested_solves(monkeypatch):
+    """``planning.heap``: raised while a solve runs, left at the after-values (or the
+    caller's own, ``set_after``) when the outermost solve ends, not by an inner one."""
+    from kinegen.planning import heap
+
+    calls = []
+    monkeypatch.setattr(heap, "_MALLOPT", lambda what, value: calls.append((what, value)))
+    monkeypatch.setattr(heap, "_AFTER", dict(heap._AFTER))
+    mm, tr = heap.M_MMAP_THRESHOLD, heap.M_TRIM_THRESHOLD
+    with heap.kept():
+        with heap.kept():
+            pass
+        assert calls == [(mm, heap.DURING), (tr, heap.DURING)]
+    assert calls[2:] == [(mm, heap.AFTER_MMAP), (tr, heap.AFTER_TRIM)]
+    heap.set_after(2**20, 2**21)
+    with heap.kept():
+        pass
+    assert calls[-2:] == [(mm, 2**20), (tr, 2**21)]

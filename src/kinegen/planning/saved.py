@@ -28,12 +28,13 @@ def _digest(parts):
     return hashlib.sha256("\0".join(text).encode()).hexdigest()[:24]
 
 
-def solver(parts, build):
-    """The solver ``build()`` makes, loaded from the cache when one of these ``parts``
-    (and sources, see the module docstring) was saved before; saved after building."""
+def solver(parts, build, folder=None):
+    """The solver ``build()`` makes, loaded from ``folder`` (default: the kinegen cache's
+    planning folder) when one of these ``parts`` (and sources, see the module docstring)
+    was saved before; saved after building."""
     from ..cache import cache_root
 
-    folder = cache_root() / "planning"
+    folder = Path(folder) if folder is not None else cache_root() / "planning"
     path = folder / f"fatrop-{_digest(parts)}.casadi"
     if path.is_file():
         try:
