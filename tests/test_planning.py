@@ -181,12 +181,15 @@ def test_cli_plan_writes_outputs(tmp_path, capsys):
 
 def test_fatrop_and_ipopt_agree(robot):
     """The same staged problem solved by FATROP and by IPOPT (two independent
-    interior-point codes, Riccati against MUMPS): the same optimum."""
+    interior-point codes, Riccati against MUMPS): the same optimum. At 30 knots, with
+    no fallback: at the tests' 8 knots FATROP does not converge (before the compiled
+    derivatives too), and this test passed comparing IPOPT's fallback with IPOPT."""
     task = default_task(robot)
+    opts = {**FAST, "knots": 30, "refine": 0, "fallback": False}
     plans = [
-        plan(task, options=PlanOptions(**FAST, solver=s, refine=0), robot=robot)
-        for s in ("fatrop", "ipopt")
+        plan(task, options=PlanOptions(**opts, solver=s), robot=robot) for s in ("fatrop", "ipopt")
     ]
+    assert [p.stats["solvers_all"] for p in plans] == [["fatrop"], ["ipopt"]]
     costs = [_jerk_cost(p) for p in plans]
     # Both stop at a KKT tolerance of 1e-6 on a flat optimum, which leaves the costs
     # about 1e-4 apart (1.7e-4 measured after a 1e-13 change of the start pose).
