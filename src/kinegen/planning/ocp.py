@@ -537,8 +537,8 @@ class Staged:
         and re-plans, ``warm``, do not rebuild each other's). ``rough``: IPOPT solves
         to ROUGH_IPOPT (a start point for minimum time, not a plan)."""
         if solver == "fatrop":
-            # both are IPOPT options only: one FATROP solver (and one expanded set-up,
-            # 10-20 s at 50-100 knots) serves cold plans and re-plans alike
+            # both are IPOPT options only: one FATROP solver (and one set-up, or one
+            # load of the saved solver) serves cold plans and re-plans alike
             warm = rough = False
         key = (
             solver,

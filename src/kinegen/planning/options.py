@@ -34,13 +34,15 @@ class PlanOptions:
     max_duration: upper bound of each phase (s); a plan needing longer is refused.
     jerk_weight: weight of the normalized jerk in the minimum-time objective.
     solver: "ipopt" (MUMPS, the compiled knot derivatives; the default: it converges
-      on every task and knot count measured, and its set-up is 0.1-2 s) or "fatrop"
-      (structure-exploiting; its expanded set-up takes 5-60 s per knot count).
+      on every task and knot count measured, re-plans in 3-4 iterations and its set-up
+      is 0.1-2 s) or "fatrop" (structure-exploiting, the same compiled derivatives; its
+      set-up, 0.3 s at 50 knots to 2 min at 500, is saved to the cache folder once per
+      geometry and knot count, and it gains little from a previous plan).
     fallback: when FATROP fails, retry the same solve with IPOPT (``stats["fallbacks"]``).
     tolerance, max_iter: the solver's convergence tolerance and iteration bound.
     verbose: print the solver's iterations (and CasADi's warnings).
-    expand: expand the NLP to SX before solving (faster iterations, slower set-up; the
-      set-up is paid once per geometry and knot count, see docs/planning.md).
+    expand: FATROP without the compiled kernels (no C compiler): expand the NLP to SX
+      before solving (faster iterations, slower set-up, see docs/planning.md).
     refine: how many times a plan whose 1 kHz replay crosses a limit between knots is
       re-planned with twice the knots (0: no check; the plan is then not replayed).
     solver_options: extra options passed to the solver (IPOPT's or FATROP's names).

@@ -244,7 +244,7 @@ def _trajectory_with(
     )
     # normalized for IPOPT only: FATROP's first step, normalized, crept on its
     # constraint violation (1e-6 -> 8e-8 in 500 full steps at 50 knots; its tolerance
-    # is fixed when its expanded solver is built), in seconds 16-20 iterations
+    # is fixed when its solver is built), in seconds 16-20 iterations
     normalized = start_point and options.solver == "ipopt"
     problem.set_task(task, start_pose, start_q, durations, options, normalized)
     if warm is not None:
