@@ -335,10 +335,12 @@ def test_vertical_insertion_replays_without_ambiguous_samples(robot):
     assert check["limit_violations_1kHz"] == 0, check["first_violation"]
 
 
-def test_saved_solver_is_loaded_and_a_broken_file_rebuilt(tmp_path):
+def test_saved_solver_is_loaded_and_a_broken_file_rebuilt(tmp_path, monkeypatch):
     """``planning.saved``: the second request loads the saved solver (build not called)
     and it solves as the built one; a truncated file is rebuilt, not trusted; other
-    parts name another file."""
+    parts name another file; only the KEEP most recently used files stay."""
+    import os
+
     import casadi
 
     from kinegen.planning import saved
@@ -367,6 +369,15 @@ def test_saved_solver_is_loaded_and_a_broken_file_rebuilt(tmp_path):
     assert np.allclose(np.asarray(rebuilt(**args)["x"]).ravel(), [0.5, 0.5], atol=1e-7)
     saved.solver(("toy", 2), build, tmp_path)
     assert len(builds) == 3 and len(list(tmp_path.glob("fatrop-*.casadi"))) == 2
+    monkeypatch.setattr(saved, "KEEP", 2)
+    two = tmp_path / f"fatrop-{saved._digest(('toy', 2))}.casadi"
+    os.utime(two, (two.stat().st_atime, two.stat().st_mtime - 100))  # the oldest
+    saved.solver(("toy", 1), build, tmp_path)  # loaded: now the most recently used
+    saved.solver(("toy", 3), build, tmp_path)  # the third: ("toy", 2) goes
+    assert len(builds) == 4 and len(list(tmp_path.glob("fatrop-*.casadi"))) == 2
+    assert not two.exists()
+    saved.solver(("toy", 1), build, tmp_path)
+    assert len(builds) == 4
 
 
 def test_heap_thresholds_after_nested_solves(monkeypatch):

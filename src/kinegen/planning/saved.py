@@ -19,6 +19,9 @@ from pathlib import Path
 import casadi
 
 SOURCES = ("ocp.py", "compiled.py", "limits.py", "saved.py")
+# Saved solvers kept (the most recently used): 10-100 MB each, one per knot count,
+# fixed or free durations and option set, and a new set whenever the sources change.
+KEEP = 12
 
 
 def _digest(parts):
@@ -38,8 +41,10 @@ def solver(parts, build, folder=None):
     path = folder / f"fatrop-{_digest(parts)}.casadi"
     if path.is_file():
         try:
-            return casadi.Function.load(str(path))
-        except RuntimeError:
+            loaded = casadi.Function.load(str(path))
+            os.utime(path)  # recently used: kept by _prune
+            return loaded
+        except (RuntimeError, OSError):
             pass  # rebuilt and saved again below
     made = build()
     try:
@@ -53,6 +58,14 @@ def solver(parts, build, folder=None):
         finally:
             if os.path.exists(tmp):
                 os.remove(tmp)
+        _prune(folder)
     except (OSError, RuntimeError):
         pass  # an unwritable cache costs the set-up again next time, nothing else
     return made
+
+
+def _prune(folder):
+    """Remove all but the KEEP most recently used saved solvers."""
+    files = sorted(folder.glob("fatrop-*.casadi"), key=lambda f: f.stat().st_mtime)
+    for old in files[:-KEEP]:
+        old.unlink(missing_ok=True)
