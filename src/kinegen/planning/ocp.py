@@ -86,6 +86,18 @@ FIRST_MAX_ITER = 100
 # 125 / 144 / 187 iterations in all at 50 / 100 / 200 knots instead of 147 / 164 / 207
 # (the first step 8-15 instead of 10-18, the second the same within 1-4).
 ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6, "mu_target": 1e-3}
+# A cold minimum-jerk solve over fixed durations (not a re-plan, not minimum time's
+# first step) from this many knots per phase starts IPOPT's monotone barrier at
+# COLD_MU_INIT instead of its default 0.1. Iterations of that solve, default / 1e-5:
+# the demo over (1.5 s, 9 s) at 40, 50, 100, 200, 500 knots 128 / 13, 19 / 12, 19 /
+# 14, 23 / 15, 64 / 60; the demo and the five bench tasks over 1.5 x their minimum
+# times at 40 knots 24, 18, 19, 19, 20, 14 / 14, 11, 11, 17, 13, 10,
+# at 50 knots 20, 16, 20, 19, 20, 15 / 15, 12, 11, 17, 13, 10, at 100 21, 19, 18, 22,
+# 21, 17 / 16, 14, 14, 17, 13, 13, at 200 22, 20, 19, 25, 23, 24 / 16, 15, 15, 19, 16,
+# 12. Below 40 knots it was worse on the demo (8 knots 46 / 299, 30 knots 18 / 48;
+# 10-20 knots erratic either way: 36 / 34, 192 / 28, 57 / 57, 74 / 74 at 10, 12, 16, 20).
+COLD_MU_INIT = 1e-5
+COLD_MU_MIN_KNOTS = 40
 # Simple bounds instead of rows (``_simple``) from this many knots per phase: below,
 # the intervals are long and the minimum-jerk solve over fixed durations is erratic
 # either way (demo, (1.5 s, 9 s), iterations rows / bounds: 10 knots 36 / 48, 12 119 /
@@ -613,6 +625,9 @@ class Staged:
             }
             if warm:  # a re-plan: from the previous solution and its multipliers
                 inner.update(WARM_IPOPT[self.fixed_time])
+            elif self.fixed_time and not rough and self.n >= COLD_MU_MIN_KNOTS:
+                if "mu_strategy" not in extra:  # not the retry with the other barrier
+                    inner["mu_init"] = COLD_MU_INIT
             elif not self.fixed_time:
                 inner.update(TIME_IPOPT)
             if rough:
