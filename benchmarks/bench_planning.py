@@ -14,8 +14,10 @@ durations, then the warm-started minimum-time one), the solver that finished (wi
 fallback: a failure is a failure), the phase durations, the needle tip's deviation
 from the line replayed through the NumPy FK at the knots and at 1 kHz, the largest
 velocity over its limit at 1 kHz and the samples whose FK status is not OK (a limit
-crossed between knots). "first" is the first call in the process, "again" the
-repeated one, "replan" a warm start after the target moved 2 mm. The minimum-jerk
+crossed between knots). "first" is the first call in the process (FATROP's set-up is
+saved to the cache folder, so a first call pays it only on a machine and cache folder
+that has not run that knot count: set KINEGEN_CACHE to an empty folder to measure it),
+"again" the repeated one, "replan" a warm start after the target moved 2 mm. The minimum-jerk
 rows use fixed durations (1.5 s, 9 s) so they time one solve. Both solvers run in the
 same process, so their rows share the load of the machine.
 
