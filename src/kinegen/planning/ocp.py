@@ -27,6 +27,9 @@ and the jerk weight are parameters: one problem per (geometry, knots, objective)
 solved again for every task and option set.
 """
 
+import hashlib
+from pathlib import Path
+
 import casadi
 import numpy as np
 
@@ -412,7 +415,7 @@ class Staged:
             hesses.append(_mapped(kind.hess, count)(x, u, pp, kout[:, cols], lam, sigma, hk_cols))
         self.nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.derivatives = {
-            # named as the functions FATROP's interface would derive (``fatrop_cache``)
+            # named as the functions FATROP's interface would derive (``_fatrop_compiled``)
             "fatrop": {
                 "grad_f": casadi.Function("nlp_grad_f", [w, p], [grad_f], ["x", "p"], ["grad_f_x"]),
                 "jac_g": casadi.Function("nlp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
@@ -457,6 +460,9 @@ class Staged:
 
         opts = self.options
         parts = (
+            # the geometry: its generated module (every constant, the home pose whose
+            # determinants scale the margins) and the knot library compiled from it
+            hashlib.sha256(Path(self.module.__file__).read_bytes()).hexdigest(),
             str(compiled.library(self.module)),
             self.n,
             self.fixed_time,
