@@ -3,7 +3,7 @@
 CasADi's FATROP interface spends its set-up laying out the stage blocks of the
 Jacobian and the Hessian (sparsity assignments whose cost grows with the square of the
 knots: 0.3 s at 50 knots, 1.4 s at 100, 9-15 s at 200), and a serialized solver skips
-that: ``casadi.Function.load`` reads the blocks back (0.4 s at 200 knots). The file is
+that: ``casadi.Function.load`` reads the blocks back (0.4-1.5 s at 200 knots). The file is
 named by the sha256 of everything the solver is made of: CasADi's version, the
 compiled knot library (named by its own C source's digest, so by the geometry), this
 package's planning sources (the stage rows and their order) and the problem's key
