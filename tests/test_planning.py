@@ -201,6 +201,26 @@ def test_fatrop_and_ipopt_agree(robot):
         assert replay(p, robot, use_c=False)["numpy_max_line_deviation_knots_mm"] <= 1e-6
 
 
+def test_cold_minimum_jerk_barrier_start_reaches_the_same_optimum(robot):
+    """From 40 knots IPOPT's cold minimum-jerk solve starts its barrier at
+    ``ocp.COLD_MU_INIT`` (fewer iterations): the same optimum as from IPOPT's default
+    start (mu 0.1), and every rate within its limit at the knots."""
+    from kinegen.planning import ocp
+
+    task = default_task(robot)
+    opts = {"objective": "jerk", "knots": 50, "durations": (1.5, 9.0), "refine": 0}
+    assert opts["knots"] >= ocp.COLD_MU_MIN_KNOTS
+    cold, default = (
+        plan(task, options=PlanOptions(**opts, solver_options=extra), robot=robot)
+        for extra in ({}, {"mu_init": 0.1})
+    )
+    assert cold.stats["iterations"] < default.stats["iterations"]  # 12 against 19
+    assert _jerk_cost(cold) == pytest.approx(_jerk_cost(default), rel=1e-4)
+    for phase in cold.phases:
+        assert np.all(np.abs(phase.qd) <= cold.options.velocity_limits() * (1 + 1e-6))
+        assert np.all(np.abs(phase.qdd) <= cold.options.acceleration_limits() * (1 + 1e-6))
+
+
 def _jerk_cost(p):
     """Integral of the squared jerk over the acceleration limits, from the plan's own
     knots (each interval's constant jerk times its length)."""
