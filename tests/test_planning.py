@@ -202,14 +202,14 @@ def test_fatrop_and_ipopt_agree(robot):
 
 
 def test_cold_minimum_jerk_barrier_start_reaches_the_same_optimum(robot):
-    """From 40 knots IPOPT's cold minimum-jerk solve starts its barrier at
+    """At 40-200 knots IPOPT's cold minimum-jerk solve starts its barrier at
     ``ocp.COLD_MU_INIT`` (fewer iterations): the same optimum as from IPOPT's default
     start (mu 0.1), and every rate within its limit at the knots."""
     from kinegen.planning import ocp
 
     task = default_task(robot)
     opts = {"objective": "jerk", "knots": 50, "durations": (1.5, 9.0), "refine": 0}
-    assert opts["knots"] >= ocp.COLD_MU_MIN_KNOTS
+    assert ocp.COLD_MU_KNOTS[0] <= opts["knots"] <= ocp.COLD_MU_KNOTS[1]
     cold, default = (
         plan(task, options=PlanOptions(**opts, solver_options=extra), robot=robot)
         for extra in ({}, {"mu_init": 0.1})

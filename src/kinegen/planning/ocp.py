@@ -90,7 +90,7 @@ FIRST_MAX_ITER = 100
 # (the first step 8-15 instead of 10-18, the second the same within 1-4).
 ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6, "mu_target": 1e-3}
 # A cold minimum-jerk solve over fixed durations (not a re-plan, not minimum time's
-# first step) from this many knots per phase starts IPOPT's monotone barrier at
+# first step) at COLD_MU_KNOTS knots per phase starts IPOPT's monotone barrier at
 # COLD_MU_INIT instead of its default 0.1. Iterations of that solve, default / 1e-5:
 # the demo over (1.5 s, 9 s) at 40, 50, 100, 200, 500 knots 128 / 13, 19 / 12, 19 /
 # 14, 23 / 15, 64 / 60; the demo and the five bench tasks over 1.5 x their minimum
@@ -99,8 +99,12 @@ ROUGH_IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-6, "mu_target": 1e-3}
 # 21, 17 / 16, 14, 14, 17, 13, 13, at 200 22, 20, 19, 25, 23, 24 / 16, 15, 15, 19, 16,
 # 12. Below 40 knots it was worse on the demo (8 knots 46 / 299, 30 knots 18 / 48;
 # 10-20 knots erratic either way: 36 / 34, 192 / 28, 57 / 57, 74 / 74 at 10, 12, 16, 20).
+# A re-plan after a 2 mm move from the cold plan, fixed durations 1.5 x the minimum
+# times, the six tasks: at 100 knots 3, 3, 4, 8, 4, 9 either way, at 200 3, 3, 4, 79, 4,
+# 9 / 3, 3, 4, 9, 4, 10; but the demo over (1.5 s, 9 s) at 500 knots 4 / 22, against a
+# cold solve of 64 / 60: not above 200 knots.
 COLD_MU_INIT = 1e-5
-COLD_MU_MIN_KNOTS = 40
+COLD_MU_KNOTS = (40, 200)
 # Simple bounds instead of rows (``_simple``) from this many knots per phase: below,
 # the intervals are long and the minimum-jerk solve over fixed durations is erratic
 # either way (demo, (1.5 s, 9 s), iterations rows / bounds: 10 knots 36 / 48, 12 119 /
@@ -631,7 +635,7 @@ class Staged:
             }
             if warm:  # a re-plan: from the previous solution and its multipliers
                 inner.update(WARM_IPOPT[self.fixed_time])
-            elif self.fixed_time and not rough and self.n >= COLD_MU_MIN_KNOTS:
+            elif self.fixed_time and not rough and self._cold_mu():
                 if "mu_strategy" not in extra:  # not the retry with the other barrier
                     inner["mu_init"] = COLD_MU_INIT
             elif not self.fixed_time:
@@ -644,6 +648,9 @@ class Staged:
             self.solver = casadi.nlpsol("staged", "ipopt", self.nlp, plugin)
         self.solver_key = key
         self.solvers[key] = self.solver
+
+    def _cold_mu(self):
+        return COLD_MU_KNOTS[0] <= self.n <= COLD_MU_KNOTS[1]
 
     def set_task(self, task, start_pose, start_q, durations, options, normalized=False):
         """The parameters of a task. ``normalized``: minimum jerk weighs each phase's
