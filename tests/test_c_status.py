@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from kinegen import cbuild, paths
+from kinegen.arrays import ArrayInputError
 from kinegen.robot import Robot
 from kinegen.status import CODE, LIMIT
 
@@ -244,11 +245,12 @@ def test_extreme_finite_rows_warn_nowhere_and_c_equals_numpy(c, kin):
         ok = got.status == CODE["OK"]
         assert 0 < ok.sum() < len(ok), name  # the sample mixes answers and refusals
         np.testing.assert_allclose(got.values[0][ok], ref.value[ok], atol=1e-9, err_msg=name)
-    # The pose maps have no status: an overflow is their ArithmeticError, never a warning.
+    # The pose maps have no status: an overflow is their ArithmeticError, an angle beyond
+    # POSE_ANGLE_MAX their ArrayInputError (tests/test_c_pose_angles.py), never a warning.
     with np.errstate(over="raise", divide="raise", invalid="raise"):
         for row_q, row_x in zip(qs[:200], poses[:200], strict=True):
             try:
                 kin.jacobian(row_q, row_x)
                 kin.needle_tip(row_x)
-            except ArithmeticError as e:
+            except (ArithmeticError, ArrayInputError) as e:
                 assert not isinstance(e, FloatingPointError), e

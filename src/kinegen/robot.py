@@ -202,7 +202,8 @@ class Robot:
         r = self.kin.fk(q, previous)
         return _raise_on_failure("FK", r) if check else r
 
-    # No status for these: NaN/Inf input raises kinegen.arrays.ArrayInputError, unless
+    # No status for these: NaN/Inf input, or an angle beyond POSE_ANGLE_MAX (64 rad, the
+    # C backend's BAD_INPUT), raises kinegen.arrays.ArrayInputError, unless
     # nan_rows=True (a batch's failed rows then come out as NaN rows).
     def parasitic(self, pose: ArrayLike, nan_rows: bool = False) -> NDArray[np.float64]:
         """(q_x, q_y, psi_z) following from the pose."""

@@ -6,7 +6,10 @@ what a JOINT_LIMIT or UNREACHABLE status refers to.
 
 STATUS = [
     ("OK", "success"),
-    ("BAD_INPUT", "an input is NaN or Inf (or, in the IK, a pose angle beyond 64 rad)"),
+    (
+        "BAD_INPUT",
+        "an input is NaN or Inf (or, in the IK and the pose maps, an angle beyond 64 rad)",
+    ),
     ("UNREACHABLE", "a leg cannot close its loop (the pose or actuator set is out of reach)"),
     ("JOINT_LIMIT", "a stroke, active-angle, S-joint cone or tilt limit is exceeded"),
     ("SINGULAR", "a Jacobian is singular (or an elimination degenerates)"),

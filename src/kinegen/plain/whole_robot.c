@@ -3,18 +3,32 @@
  * derived kernels (the C twin of plain/whole_robot.py).
  * The including file defines the derived kernels KG_P(k_top_parasitic),
  * KG_P(k_robot_transform), KG_P(k_bottom_jacobian), KG_P(k_top_jacobian),
- * KG_P(k_robot_twist_map); kg_real, KG_C; results.c, bottom_ik.c, bottom_fk.c,
- * top_ik.c, top_fk.c.
+ * KG_P(k_robot_twist_map); kg_real, KG_C, KG_FABS, POSE_ANGLE_MAX; results.c,
+ * bottom_ik.c, bottom_fk.c, top_ik.c, top_fk.c.
  *
  * C99, no heap, no static mutable state. Inlined by the renderer into the generated
  * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
  * (the library's prefix) and every status or limit code through KG_U(NAME).
  */
 
+/* The pose maps' input test: x (n) finite and its angles x[a], x[b], x[c] within
+ * POSE_ANGLE_MAX (as the IK's): beyond ~200 rad libm's exact argument reduction costs
+ * some 4,000 instructions per sin/cos on a Cortex-M4F (issue 14), and no pose or joint
+ * state needs such an angle. a < 0: no third angle. NaN fails too. */
+static int KG_P(map_input_ok)(const kg_real *x, int n, int a, int b, int c)
+{
+    return KG_P(finite)(x, n) && KG_FABS(x[a]) <= POSE_ANGLE_MAX &&
+           KG_FABS(x[b]) <= POSE_ANGLE_MAX && (c < 0 || KG_FABS(x[c]) <= POSE_ANGLE_MAX);
+}
+
+/* A pose (6): phi, psi_x, psi_y; actuators q (6): theta_11..theta_31. */
+#define KG_POSE_OK(pose) KG_P(map_input_ok)(pose, 6, 2, 4, 5)
+#define KG_Q_OK(q) KG_P(map_input_ok)(q, 6, 3, 4, 5)
+
 int KG_P(parasitic)(const kg_real top_pose[3], kg_real out[3])
 {
     kg_real par[3];
-    if (!KG_P(finite)(top_pose, 3)) {
+    if (!KG_P(map_input_ok)(top_pose, 3, 1, 2, -1)) {
         return KG_U(BAD_INPUT);
     }
     KG_P(k_top_parasitic)(top_pose, par);
@@ -81,7 +95,7 @@ int KG_P(fk_nearest)(const kg_real q[6], const kg_real previous[6], kg_real pose
 int KG_P(transform)(const kg_real pose[6], kg_real T_sc[16])
 {
     kg_real T[16], tip[3];
-    if (!KG_P(finite)(pose, 6)) {
+    if (!KG_POSE_OK(pose)) {
         return KG_U(BAD_INPUT);
     }
     KG_P(k_robot_transform)(pose, T, tip);
@@ -95,7 +109,7 @@ int KG_P(transform)(const kg_real pose[6], kg_real T_sc[16])
 int KG_P(needle_tip)(const kg_real pose[6], kg_real tip[3])
 {
     kg_real T[16], out[3];
-    if (!KG_P(finite)(pose, 6)) {
+    if (!KG_POSE_OK(pose)) {
         return KG_U(BAD_INPUT);
     }
     KG_P(k_robot_transform)(pose, T, out);
@@ -109,7 +123,7 @@ int KG_P(needle_tip)(const kg_real pose[6], kg_real tip[3])
 int KG_P(singularity)(const kg_real q[6], const kg_real pose[6], kg_real dets[4])
 {
     kg_real jb[9], jt[9], out[4];
-    if (!KG_P(finite)(q, 6) || !KG_P(finite)(pose, 6)) {
+    if (!KG_Q_OK(q) || !KG_POSE_OK(pose)) {
         return KG_U(BAD_INPUT);
     }
     KG_P(k_bottom_jacobian)(q, pose, jb, out, out + 1);
@@ -126,7 +140,7 @@ int KG_P(jacobian)(const kg_real q[6], const kg_real pose[6], kg_real J_pose[36]
 {
     kg_real jb[9], jt[9], d4[4], M[36], jw[36];
     int r, c, k;
-    if (!KG_P(finite)(q, 6) || !KG_P(finite)(pose, 6)) {
+    if (!KG_Q_OK(q) || !KG_POSE_OK(pose)) {
         return KG_P(fail_with)(fail, KG_U(BAD_INPUT), 0, KG_U(LIMIT_NONE));
     }
     KG_P(k_bottom_jacobian)(q, pose, jb, d4, d4 + 1);
