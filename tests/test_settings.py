@@ -23,6 +23,8 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_SINGULAR_TOL": "singular_tol",
     "KG_POLISH_STEPS": "polish_steps",
     "KG_TRACK_STEPS": "track_steps",
+    "KG_BOTTOM_TRACK_STEPS": "bottom_track_steps",
+    "KG_BOTTOM_STEP_DONE": "bottom_step_done",
     "KG_TRACK_TOL": "track_tol",
     "KG_TOP_PAIR_TOL": "top_pair_tol",
     "KG_TOP_RESIDUAL_TOL": "top_residual_tol",

@@ -34,7 +34,10 @@ class Function(NamedTuple):
 _BOTTOM_FK = (
     ("bottom_poly", "1"),
     ("bottom_from_t", "per root"),
-    ("bottom_residual_trig", "2 per root, 6 in float (+5, 8 in float, from previous)"),
+    (
+        "bottom_residual_trig",
+        "<= 2 per root, 6 in float (+<= 5, 6 in float, from previous; fewer once converged)",
+    ),
 )
 _TOP_FK = (
     ("top_biquadratic", "1"),

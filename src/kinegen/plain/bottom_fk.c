@@ -6,9 +6,9 @@
  * KG_P(k_real_roots_cascade) (roots.c, degree POLY_DEGREE); the geometry constants
  * stroke_min, stroke_max, home_pose, LENGTH_UNIT, METRIC_B, BOTTOM_GAMMA, BOTTOM_NOISE,
  * BOTTOM_STEP_CAP, BOTTOM_RADIUS_CAP, POLY_DEGREE; the settings KG_POLISH_STEPS,
- * KG_TRACK_STEPS, KG_RESIDUAL_TOL, KG_DEDUPE_TOL, KG_SINGULAR_TOL, KG_LEAD_TOL, KG_EPS,
- * PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX; the scalar math; results.c, linalg3.c,
- * step_trig.c, bottom_ik.c.
+ * KG_BOTTOM_TRACK_STEPS, KG_BOTTOM_STEP_DONE, KG_RESIDUAL_TOL, KG_DEDUPE_TOL,
+ * KG_SINGULAR_TOL, KG_LEAD_TOL, KG_EPS, PREVIOUS_LENGTH_MAX, PREVIOUS_ANGLE_MAX,
+ * POSE_ANGLE_MAX; the scalar math; results.c, linalg3.c, step_trig.c, bottom_ik.c.
  *
  * C99, no heap, no static mutable state. Inlined by the renderer into the generated
  * kinematics.c (the drop-in stays self-contained); every symbol through KG_P(name)
@@ -41,14 +41,19 @@ static int KG_P(check_sliders)(const kg_real d[3], KG_P(fail) *fail)
  * ||J^-1||, eta = ||step|| + beta * (F's rounding error), and gamma the Lipschitz
  * constant of J, h = beta gamma eta <= 1/4 proves a root within eta of the returned
  * pose and no other within 1 / (beta gamma) of it (and J, so det A, keeps its sign
- * between). cert receives eta and R = min(1 / (beta gamma), the radius where gamma
- * holds) [mm]: no other solution lies within R of the iterate. Float needs no other
- * tolerance than its eps. */
+ * between). cert receives eta and beta gamma [1/mm] (the tracking fast path takes its
+ * own radius from them). Float needs no other tolerance than its eps.
+ * The run stops early once converged: every residual within its rounding bound (eps
+ * BOTTOM_NOISE), or a step below KG_BOTTOM_STEP_DONE with every residual within the
+ * tolerance (the next step would move the pose by ~beta gamma step^2 / 2). The verdict
+ * is then taken at that step, as at the last of `steps` (issue 14: a converged float
+ * run took all 6 or 8 steps, ~250 instructions each on the M4F). */
 static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, kg_real cert[2])
 {
     kg_real F[3], J[9], step[3], pose_cs[4];
     kg_real beta, eta, smax = (kg_real)INFINITY;
-    int it, i;
+    const kg_real residual_tol = KG_RESIDUAL_TOL * LENGTH_UNIT * LENGTH_UNIT;
+    int it, i, small, noise;
     for (it = 0; it < steps; ++it) {
         pose_cs[0] = cand[0];
         pose_cs[1] = cand[1];
@@ -61,10 +66,24 @@ static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, k
         cand[0] -= step[0];
         cand[1] -= step[1];
         KG_P(step_trig)(&cand[2], step[2], &cand[3], &cand[4]);
+        /* Converged: F within its own rounding bound (further steps are noise: in float
+         * they oscillate at beta eps BOTTOM_NOISE, ~2e-4 mm), or a tiny step with F
+         * within the tolerance. */
+        noise = 1;
+        small = KG_FABS(step[0]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                KG_FABS(step[1]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                METRIC_B * KG_FABS(step[2]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT;
+        for (i = 0; i < 3; ++i) {
+            noise = noise && KG_FABS(F[i]) <= KG_EPS * BOTTOM_NOISE;
+            small = small && KG_FABS(F[i]) <= residual_tol;
+        }
+        if (noise || small) {
+            break;
+        }
     }
     cand[2] = KG_P(wrap)(cand[2]);
     for (i = 0; i < 3; ++i) {
-        if (!(KG_FABS(F[i]) <= KG_RESIDUAL_TOL * LENGTH_UNIT * LENGTH_UNIT)) {
+        if (!(KG_FABS(F[i]) <= residual_tol)) {
             return KG_NOT_A_SOLUTION;
         }
     }
@@ -78,12 +97,36 @@ static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, k
     beta = KG_P(inv_norm3)(J);
     eta = smax + beta * KG_EPS * BOTTOM_NOISE;
     cert[0] = eta;
-    cert[1] = KG_C(1.0) / (beta * BOTTOM_GAMMA);
-    cert[1] = cert[1] < BOTTOM_RADIUS_CAP ? cert[1] : BOTTOM_RADIUS_CAP;
+    cert[1] = beta * BOTTOM_GAMMA;
     if (eta <= BOTTOM_STEP_CAP && beta * BOTTOM_GAMMA * eta <= KG_C(0.25)) {
         return KG_CERTIFIED;
     }
     return KG_UNCERTAIN;
+}
+
+/* The tracking fast path's test (NumPy: bottom_fk's `near`): the tracked solution x*
+ * is provably the one nearest ref. Kantorovich (Ortega and Rheinboldt 12.6.2, inf-norm
+ * in x = (p_x, p_y, B phi), gamma within BOTTOM_RADIUS_CAP of x0 where |F(x0)| is
+ * small): h = beta gamma eta <= 1/2 puts x* within t* = (1 - sqrt(1 - 2h)) / (beta gamma)
+ * <= 2 eta of x0 (the iterate before the last step), so within eta of the answer x1,
+ * and no other solution within t** = (1 + sqrt(1 - 2h)) / (beta gamma) of x0 (R =
+ * min(t**, cap)). Another solution y is then >= R - t* from x* (inf-norm, so also in
+ * the metric's 2-norm, whose balls of radius < pi B see the wrapped phi as unwrapped),
+ * and |x* - ref| <= dist + sqrt(3) eta (dist: the answer's distance from ref, 2-norm):
+ * 2 dist + (2 sqrt(3) + 2) eta < R leaves y farther from ref than x*; 6 eta is used.
+ * (Until issue 14 this took h <= 1/4 and R = min(1 / (beta gamma), cap): the same proof
+ * with R up to half as large; the fast path declined on 14 % of the target sample's
+ * tracking rows, each then paying the global solve.) */
+static int KG_P(bottom_nearest_proved)(kg_real dist, const kg_real cert[2])
+{
+    const kg_real eta = cert[0], bg = cert[1], h = bg * eta;
+    kg_real radius;
+    if (!(h <= KG_C(0.5)) || !(eta <= BOTTOM_STEP_CAP) || !(bg > KG_C(0.0))) {
+        return 0;
+    }
+    radius = (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h)) / bg;
+    radius = radius < BOTTOM_RADIUS_CAP ? radius : BOTTOM_RADIUS_CAP;
+    return KG_C(2.0) * dist + KG_C(6.0) * eta < radius;
 }
 
 /* The bottom FK's candidates: every polished root with its verdict. One slot more
@@ -263,14 +306,16 @@ static int KG_P(bottom_pick)(const kg_real d[3], const kg_real ref[3], int mode_
         }
         tracked[0] = ref[0];
         tracked[1] = ref[1];
-        tracked[2] = ref[2];
-        tracked[3] = KG_COS(ref[2]);
-        tracked[4] = KG_SIN(ref[2]);
-        tracked_verdict = KG_P(polish_bottom)(d, tracked, KG_TRACK_STEPS, cert);
-        /* Fast path, provably the global answer: no other solution lies within R of
-         * the iterate, so one within (R - 3 eta) / 2 of ref is the nearest of all. */
-        if (tracked_verdict == KG_CERTIFIED && KG_P(finite)(tracked, 5) &&
-            KG_C(2.0) * KG_SQRT(KG_P(bottom_distance)(tracked, ref)) + KG_C(3.0) * cert[0] < cert[1]) {
+        /* previous's phi may be up to PREVIOUS_ANGLE_MAX (1e4 rad): beyond POSE_ANGLE_MAX
+         * Newton starts from it wrapped (libm's exact reduction of a larger angle costs
+         * ~4,000 instructions per sin/cos on a Cortex-M4F; the distances wrap anyway). */
+        tracked[2] = KG_FABS(ref[2]) > POSE_ANGLE_MAX ? KG_P(wrap)(ref[2]) : ref[2];
+        tracked[3] = KG_COS(tracked[2]);
+        tracked[4] = KG_SIN(tracked[2]);
+        tracked_verdict = KG_P(polish_bottom)(d, tracked, KG_BOTTOM_TRACK_STEPS, cert);
+        /* Fast path, provably the global answer (bottom_nearest_proved). */
+        if (tracked_verdict != KG_NOT_A_SOLUTION && KG_P(finite)(tracked, 5) &&
+            KG_P(bottom_nearest_proved)(KG_SQRT(KG_P(bottom_distance)(tracked, ref)), cert)) {
             KG_P(copy)(pose, tracked, 3);
             return KG_P(fail_with)(fail, KG_U(OK), 0, KG_U(LIMIT_NONE));
         }

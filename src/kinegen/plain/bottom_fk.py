@@ -48,34 +48,70 @@ def check_sliders(kin, d):
 def polish_bottom(kin, d, pose, steps=None):
     """Newton steps on the three loop closures from each candidate pose, and a verdict.
 
-    Returns (pose, verdict, eta, radius). The verdict is a Kantorovich test on the last
-    step, in the variables x = (p_x, p_y, B phi): with J, F at the iterate before it,
-    beta = ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the Lipschitz
-    constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root within eta
-    (mm) of the returned pose and no other within radius = min(1 / (beta gamma), the
-    radius where gamma holds) of the iterate.
+    Returns (pose, verdict, eta, beta_gamma). The verdict is a Kantorovich test on the
+    last step, in the variables x = (p_x, p_y, B phi): with J, F at the iterate before
+    it, beta = ||J^-1||, eta = ||step|| + beta * (F's rounding error) and gamma the
+    Lipschitz constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root
+    within eta (mm) of the returned pose and no other within 1 / (beta gamma) of the
+    iterate (bottom_fk's fast path takes its own radius from eta and beta gamma).
+    A row stops early (frozen: pose, F, J and step kept) once converged, as the C's
+    polish does: every |F| within its rounding bound EPS BOTTOM_NOISE, or a step below
+    BOTTOM_STEP_DONE (in p and B phi) with every |F| within RESIDUAL_TOL.
     """
     steps = kin.POLISH_STEPS if steps is None else steps
     solvable = numpy.ones(pose.shape[:-1], dtype=bool)
+    active = numpy.ones(pose.shape[:-1], dtype=bool)
+    scale = numpy.array([1.0, 1.0, kin.METRIC_B])
+    F = J = step = None
     for _ in range(steps):
         # A start far out (a previous state 9e3 mm away) may diverge until F overflows:
         # its step is then not finite and the candidate not solvable.
         with numpy.errstate(over="ignore", invalid="ignore"):
-            F, J = kin.bottom_residual(d, pose)
-        step = solve3(J, F)
-        solvable &= numpy.isfinite(step).all(-1)
-        pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
+            F_k, J_k = kin.bottom_residual(d, pose)
+        step_k = solve3(J_k, F_k)
+        if F is None:
+            F, J, step = F_k, J_k, step_k
+        else:
+            F = numpy.where(active[..., None], F_k, F)
+            J = numpy.where(active[..., None, None], J_k, J)
+            step = numpy.where(active[..., None], step_k, step)
+        finite = numpy.isfinite(step_k).all(-1)
+        solvable &= finite | ~active
+        pose = pose - numpy.where((active & finite)[..., None], step_k, 0.0)
+        with numpy.errstate(invalid="ignore", over="ignore"):
+            done = (numpy.abs(step_k) * scale <= kin.BOTTOM_STEP_DONE).all(-1)
+            done &= (numpy.abs(F_k) <= kin.RESIDUAL_TOL).all(-1)
+            done |= (numpy.abs(F_k) <= EPS * kin.BOTTOM_NOISE).all(-1)
+        active &= ~done
+        if not active.any():
+            break
     pose[..., 2] = wrap(pose[..., 2])
     solution = solvable & (numpy.abs(F) <= kin.RESIDUAL_TOL).all(-1) & numpy.isfinite(pose).all(-1)
     scaled_J = J * numpy.array([1.0, 1.0, 1.0 / kin.METRIC_B])
-    scaled_step = numpy.abs(step * numpy.array([1.0, 1.0, kin.METRIC_B]))
+    scaled_step = numpy.abs(step * scale)
     beta = inv_norm3(scaled_J)
     with numpy.errstate(invalid="ignore", over="ignore"):
         eta = scaled_step.max(-1) + beta * EPS * kin.BOTTOM_NOISE
         certified = (eta <= kin.BOTTOM_STEP_CAP) & (beta * kin.BOTTOM_GAMMA * eta <= 0.25)
-        radius = numpy.minimum(1.0 / (beta * kin.BOTTOM_GAMMA), kin.BOTTOM_RADIUS_CAP)
     verdict = numpy.where(solution, numpy.where(certified, CERTIFIED, UNCERTAIN), NOT_A_SOLUTION)
-    return pose, verdict, eta, radius
+    return pose, verdict, eta, beta * kin.BOTTOM_GAMMA
+
+
+def nearest_proved(kin, dist, eta, beta_gamma):
+    """The tracking fast path's test (C: bottom_nearest_proved): the tracked solution x*
+    is provably the one nearest previous. Kantorovich (Ortega and Rheinboldt 12.6.2,
+    inf-norm in x = (p_x, p_y, B phi)): h = beta gamma eta <= 1/2 puts x* within
+    t* <= 2 eta of x0 (the iterate before the last step), so within eta of the answer,
+    and no other solution within t** = (1 + sqrt(1 - 2h)) / (beta gamma) of x0 (R =
+    min(t**, BOTTOM_RADIUS_CAP), where gamma holds). Another solution is then >= R - t*
+    from x* and |x* - previous| <= dist + sqrt(3) eta: 2 dist + 6 eta < R proves x* the
+    nearest. (Until issue 14: h <= 1/4 and R = 1 / (beta gamma), up to half as large.)"""
+    with numpy.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        h = beta_gamma * eta
+        radius = (1.0 + numpy.sqrt(numpy.maximum(1.0 - 2.0 * h, 0.0))) / beta_gamma
+        radius = numpy.minimum(radius, kin.BOTTOM_RADIUS_CAP)
+        ok = (h <= 0.5) & (eta <= kin.BOTTOM_STEP_CAP) & (beta_gamma > 0.0)
+        return ok & (2.0 * dist + 6.0 * eta < radius)
 
 
 def dedupe(kin, pose, verdict):
@@ -179,12 +215,12 @@ def bottom_fk(kin, d, previous=None):
     )
     flag(status, leg, limit, bad, BAD_INPUT)
     ref = numpy.where(bad[..., None], 0.0, previous)  # its rows failed: no overflow below
-    tracked, verdict, eta, radius = bottom_tracked(kin, d, ref, status)
-    # Fast path, provably the global answer: no other solution lies within radius of
-    # the iterate, so one within (radius - 3 eta) / 2 of previous is the nearest of all.
+    tracked, verdict, eta, beta_gamma = bottom_tracked(kin, d, ref, status)
+    # Fast path, provably the global answer (nearest_proved).
     with numpy.errstate(invalid="ignore", over="ignore"):  # a diverged iterate: not near
-        near = 2.0 * numpy.sqrt(bottom_distance(kin, tracked, ref)) + 3.0 * eta < radius
-    fast = (verdict == CERTIFIED) & near & (status == OK)
+        dist = numpy.sqrt(bottom_distance(kin, tracked, ref))
+    near = nearest_proved(kin, dist, eta, beta_gamma)
+    fast = (verdict != NOT_A_SOLUTION) & near & (status == OK)
     if fast.all():
         return finish(tracked, status, leg, limit)
     slow = bottom_global(kin, d, ref[..., None, :], (tracked, verdict))
@@ -196,20 +232,24 @@ def bottom_fk(kin, d, previous=None):
 
 
 def bottom_tracked(kin, d, ref, status):
-    """Newton from previous on the loop closures: (pose, verdict, eta, radius)."""
+    """Newton from previous on the loop closures: (pose, verdict, eta, beta_gamma)."""
     failed = (status != OK)[..., None]  # NaN, or beyond a stroke (1e308 would overflow)
     safe_d = numpy.where(failed | ~numpy.isfinite(d), 0.0, d)
     start = numpy.where(numpy.isfinite(ref), ref, 0.0)
+    # Beyond POSE_ANGLE_MAX Newton starts from phi wrapped, as the C does (libm's exact
+    # argument reduction is slow on a Cortex-M4F; the distances wrap anyway).
+    phi = start[..., 2]
+    start[..., 2] = numpy.where(numpy.abs(phi) > kin.POSE_ANGLE_MAX, wrap(phi), phi)
     shape = numpy.broadcast_shapes(safe_d.shape, start.shape)
-    pose, verdict, eta, radius = polish_bottom(
+    pose, verdict, eta, beta_gamma = polish_bottom(
         kin,
         numpy.broadcast_to(safe_d, shape).reshape(-1, 3),
         numpy.broadcast_to(start, shape).reshape(-1, 3).copy(),
-        kin.TRACK_STEPS,
+        kin.BOTTOM_TRACK_STEPS,
     )
     verdict = numpy.where((status == OK).ravel(), verdict, NOT_A_SOLUTION)
     rows = shape[:-1]
-    return pose.reshape(shape), verdict.reshape(rows), eta.reshape(rows), radius.reshape(rows)
+    return pose.reshape(shape), verdict.reshape(rows), eta.reshape(rows), beta_gamma.reshape(rows)
 
 
 def bottom_global(kin, d, ref, tracked):

@@ -22,6 +22,10 @@ FLOAT_OVERRIDES = MappingProxyType(
         "singular_tol": 1e-6,
         "polish_steps": 6,  # float roots of the polynomial are rough: Newton finishes
         "track_steps": 8,  # Newton from a previous state (fk_nearest)
+        # bottom: a 1 kHz tick converges in 3 float steps; rows needing more lie near the
+        # type-II singularity (8 -> 6 changed no status on the target sample, issue 14)
+        "bottom_track_steps": 6,
+        "bottom_step_done": 1e-4,  # x LENGTH_UNIT mm: float's noise floor (~1e-5)
         "track_tol": 1e-6,  # rad: a top tracking step this small is the last
         "top_root_imag_tol": 5e-2,  # rad: a D_13 minimum this near a double root
         "top_residual_tol": 1e-5,  # max|D| / scale after the polish
@@ -54,7 +58,13 @@ class SolverSettings:
     newton_step_tol: float = 1e-12  # rad; the predicted next step at convergence
     newton_near: float = 1e-2  # rad; the ratio test is trusted after a step this small
     polish_steps: int = 2  # Newton steps on each bottom root
-    track_steps: int = 5  # Newton steps from a previous state (bottom_fk with previous)
+    track_steps: int = 5  # top Newton steps from a previous state (top_fk with previous)
+    bottom_track_steps: int = 5  # the bottom's (bottom_fk with previous)
+    # x LENGTH_UNIT mm: a bottom Newton step this small (in p and |b| phi) with every
+    # residual within residual_tol is the last (the polish and the tracking run stop
+    # there; the certificate is taken at it): Newton has converged, one more step would
+    # move the pose by ~beta gamma step^2 / 2, below the noise (issue 14: the M4F's cost).
+    bottom_step_done: float = 1e-10
     # A previous state beyond these bounds (x LENGTH_UNIT mm, rad) is BAD_INPUT: it
     # carries no information about the mode and its distance would overflow.
     previous_length_max: float = 1e4
