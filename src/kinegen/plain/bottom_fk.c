@@ -43,11 +43,12 @@ static int KG_P(check_sliders)(const kg_real d[3], KG_P(fail) *fail)
  * pose and no other within 1 / (beta gamma) of it (and J, so det A, keeps its sign
  * between). cert receives eta and beta gamma [1/mm] (the tracking fast path takes its
  * own radius from them). Float needs no other tolerance than its eps.
- * The run stops early once converged: every residual within its rounding bound (eps
- * BOTTOM_NOISE), or a step below KG_BOTTOM_STEP_DONE with every residual within the
- * tolerance (the next step would move the pose by ~beta gamma step^2 / 2). The verdict
- * is then taken at that step, as at the last of `steps` (issue 14: a converged float
- * run took all 6 or 8 steps, ~250 instructions each on the M4F). */
+ * In float the run stops early once converged: every residual within its rounding
+ * bound (eps BOTTOM_NOISE), or a step below KG_BOTTOM_STEP_DONE with every residual
+ * within the tolerance (the next step would move the pose by ~beta gamma step^2 / 2).
+ * The verdict is then taken at that step, as at the last of `steps` (issue 14: a
+ * converged float run took all 6 or 8 steps, ~250 instructions each on the M4F). The
+ * double build runs NumPy's fixed steps, its twin step for step. */
 static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, kg_real cert[2])
 {
     kg_real F[3], J[9], step[3], pose_cs[4];
@@ -66,19 +67,22 @@ static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, k
         cand[0] -= step[0];
         cand[1] -= step[1];
         KG_P(step_trig)(&cand[2], step[2], &cand[3], &cand[4]);
-        /* Converged: F within its own rounding bound (further steps are noise: in float
-         * they oscillate at beta eps BOTTOM_NOISE, ~2e-4 mm), or a tiny step with F
-         * within the tolerance. */
-        noise = 1;
-        small = KG_FABS(step[0]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
-                KG_FABS(step[1]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
-                METRIC_B * KG_FABS(step[2]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT;
-        for (i = 0; i < 3; ++i) {
-            noise = noise && KG_FABS(F[i]) <= KG_EPS * BOTTOM_NOISE;
-            small = small && KG_FABS(F[i]) <= residual_tol;
-        }
-        if (noise || small) {
-            break;
+        /* Converged (float only: KG_BOTTOM_STEP_DONE is 0 in double, which runs NumPy's
+         * fixed steps): F within its own rounding bound (further steps are noise: in
+         * float they oscillate at beta eps BOTTOM_NOISE, ~2e-4 mm), or a tiny step with
+         * F within the tolerance. */
+        if (KG_BOTTOM_STEP_DONE > KG_C(0.0)) {
+            noise = 1;
+            small = KG_FABS(step[0]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                    KG_FABS(step[1]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                    METRIC_B * KG_FABS(step[2]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT;
+            for (i = 0; i < 3; ++i) {
+                noise = noise && KG_FABS(F[i]) <= KG_EPS * BOTTOM_NOISE;
+                small = small && KG_FABS(F[i]) <= residual_tol;
+            }
+            if (noise || small) {
+                break;
+            }
         }
     }
     cand[2] = KG_P(wrap)(cand[2]);

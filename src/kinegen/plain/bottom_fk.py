@@ -54,41 +54,23 @@ def polish_bottom(kin, d, pose, steps=None):
     Lipschitz constant of J (constants.py), h = beta gamma eta <= 1/4 proves a root
     within eta (mm) of the returned pose and no other within 1 / (beta gamma) of the
     iterate (bottom_fk's fast path takes its own radius from eta and beta gamma).
-    A row stops early (frozen: pose, F, J and step kept) once converged, as the C's
-    polish does: every |F| within its rounding bound EPS BOTTOM_NOISE, or a step below
-    BOTTOM_STEP_DONE (in p and B phi) with every |F| within RESIDUAL_TOL.
+    The double C runs these same fixed steps; the float C stops a run early once
+    converged (bottom_step_done, C only: float's 6 and 8 steps were its cost on the M4F).
     """
     steps = kin.POLISH_STEPS if steps is None else steps
     solvable = numpy.ones(pose.shape[:-1], dtype=bool)
-    active = numpy.ones(pose.shape[:-1], dtype=bool)
-    scale = numpy.array([1.0, 1.0, kin.METRIC_B])
-    F = J = step = None
     for _ in range(steps):
         # A start far out (a previous state 9e3 mm away) may diverge until F overflows:
         # its step is then not finite and the candidate not solvable.
         with numpy.errstate(over="ignore", invalid="ignore"):
-            F_k, J_k = kin.bottom_residual(d, pose)
-        step_k = solve3(J_k, F_k)
-        if F is None:
-            F, J, step = F_k, J_k, step_k
-        else:
-            F = numpy.where(active[..., None], F_k, F)
-            J = numpy.where(active[..., None, None], J_k, J)
-            step = numpy.where(active[..., None], step_k, step)
-        finite = numpy.isfinite(step_k).all(-1)
-        solvable &= finite | ~active
-        pose = pose - numpy.where((active & finite)[..., None], step_k, 0.0)
-        with numpy.errstate(invalid="ignore", over="ignore"):
-            done = (numpy.abs(step_k) * scale <= kin.BOTTOM_STEP_DONE).all(-1)
-            done &= (numpy.abs(F_k) <= kin.RESIDUAL_TOL).all(-1)
-            done |= (numpy.abs(F_k) <= EPS * kin.BOTTOM_NOISE).all(-1)
-        active &= ~done
-        if not active.any():
-            break
+            F, J = kin.bottom_residual(d, pose)
+        step = solve3(J, F)
+        solvable &= numpy.isfinite(step).all(-1)
+        pose = pose - numpy.where(numpy.isfinite(step), step, 0.0)
     pose[..., 2] = wrap(pose[..., 2])
     solution = solvable & (numpy.abs(F) <= kin.RESIDUAL_TOL).all(-1) & numpy.isfinite(pose).all(-1)
     scaled_J = J * numpy.array([1.0, 1.0, 1.0 / kin.METRIC_B])
-    scaled_step = numpy.abs(step * scale)
+    scaled_step = numpy.abs(step * numpy.array([1.0, 1.0, kin.METRIC_B]))
     beta = inv_norm3(scaled_J)
     with numpy.errstate(invalid="ignore", over="ignore"):
         eta = scaled_step.max(-1) + beta * EPS * kin.BOTTOM_NOISE
