@@ -24,7 +24,6 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
     "KG_POLISH_STEPS": "polish_steps",
     "KG_TRACK_STEPS": "track_steps",
     "KG_BOTTOM_TRACK_STEPS": "bottom_track_steps",
-    "KG_BOTTOM_STEP_DONE": "bottom_step_done",
     "KG_TRACK_TOL": "track_tol",
     "KG_TOP_PAIR_TOL": "top_pair_tol",
     "KG_TOP_RESIDUAL_TOL": "top_residual_tol",
@@ -39,6 +38,7 @@ C_DOUBLE = {  # C macro of the double build -> SolverSettings field
 C_FLOAT = {  # float block: the same macros, and the float polish cap
     **C_DOUBLE,
     "KG_TOP_POLISH_FLOAT_ITER": "top_polish_max_iter",
+    "KG_BOTTOM_STEP_DONE": "bottom_step_done",  # float only (0 in double: off)
 }
 C_BOTH = {  # macros outside the precision branches
     "PREVIOUS_LENGTH_MAX": "previous_length_max",

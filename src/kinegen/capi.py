@@ -36,7 +36,7 @@ _BOTTOM_FK = (
     ("bottom_from_t", "per root"),
     (
         "bottom_residual_trig",
-        "<= 2 per root, 6 in float (+<= 5, 6 in float, from previous; fewer once converged)",
+        "2 per root, <= 6 in float (+5, <= 6 in float, from previous; float stops once converged)",
     ),
 )
 _TOP_FK = (

@@ -54,7 +54,10 @@ static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, k
     kg_real F[3], J[9], step[3], pose_cs[4];
     kg_real beta, eta, smax = (kg_real)INFINITY;
     const kg_real residual_tol = KG_RESIDUAL_TOL * LENGTH_UNIT * LENGTH_UNIT;
-    int it, i, small, noise;
+    int it, i;
+#ifdef KG_USE_FLOAT
+    int small, noise;
+#endif
     for (it = 0; it < steps; ++it) {
         pose_cs[0] = cand[0];
         pose_cs[1] = cand[1];
@@ -67,23 +70,22 @@ static int KG_P(polish_bottom)(const kg_real d[3], kg_real cand[5], int steps, k
         cand[0] -= step[0];
         cand[1] -= step[1];
         KG_P(step_trig)(&cand[2], step[2], &cand[3], &cand[4]);
-        /* Converged (float only: KG_BOTTOM_STEP_DONE is 0 in double, which runs NumPy's
-         * fixed steps): F within its own rounding bound (further steps are noise: in
-         * float they oscillate at beta eps BOTTOM_NOISE, ~2e-4 mm), or a tiny step with
-         * F within the tolerance. */
-        if (KG_BOTTOM_STEP_DONE > KG_C(0.0)) {
-            noise = 1;
-            small = KG_FABS(step[0]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
-                    KG_FABS(step[1]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
-                    METRIC_B * KG_FABS(step[2]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT;
-            for (i = 0; i < 3; ++i) {
-                noise = noise && KG_FABS(F[i]) <= KG_EPS * BOTTOM_NOISE;
-                small = small && KG_FABS(F[i]) <= residual_tol;
-            }
-            if (noise || small) {
-                break;
-            }
+#ifdef KG_USE_FLOAT
+        /* Converged (float only; the double build runs NumPy's fixed steps): F within
+         * its own rounding bound (further steps are noise: in float they oscillate at
+         * beta eps BOTTOM_NOISE, ~2e-4 mm), or a tiny step with F within the tolerance. */
+        noise = 1;
+        small = KG_FABS(step[0]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                KG_FABS(step[1]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT &&
+                METRIC_B * KG_FABS(step[2]) <= KG_BOTTOM_STEP_DONE * LENGTH_UNIT;
+        for (i = 0; i < 3; ++i) {
+            noise = noise && KG_FABS(F[i]) <= KG_EPS * BOTTOM_NOISE;
+            small = small && KG_FABS(F[i]) <= residual_tol;
         }
+        if (noise || small) {
+            break;
+        }
+#endif
     }
     cand[2] = KG_P(wrap)(cand[2]);
     for (i = 0; i < 3; ++i) {

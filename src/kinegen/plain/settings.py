@@ -60,11 +60,12 @@ class SolverSettings:
     polish_steps: int = 2  # Newton steps on each bottom root
     track_steps: int = 5  # top Newton steps from a previous state (top_fk with previous)
     bottom_track_steps: int = 5  # the bottom's (bottom_fk with previous)
-    # C float only (0: off): a bottom Newton run (polish, tracking) stops once converged,
-    # at a step below this (x LENGTH_UNIT mm, in p and |b| phi) with every residual within
-    # residual_tol, or with every residual within its rounding bound; the certificate is
-    # taken at that step (issue 14: float's 6 and 8 steps were its cost on the M4F). The
-    # double C runs NumPy's fixed steps (2 per root, 5 from previous), as its twin.
+    # C float only (0 here, the double block has no macro): a bottom Newton run (polish,
+    # tracking) stops once converged, at a step below this (x LENGTH_UNIT mm, in p and
+    # |b| phi) with every residual within residual_tol, or with every residual within
+    # its rounding bound; the certificate is taken at that step (issue 14: float's 6 and
+    # 8 steps were its cost on the M4F). The double C runs NumPy's fixed steps (2 per
+    # root, 5 from previous), as its twin.
     bottom_step_done: float = 0.0
     # A previous state beyond these bounds (x LENGTH_UNIT mm, rad) is BAD_INPUT: it
     # carries no information about the mode and its distance would overflow.
