@@ -27,6 +27,13 @@ MANY_MODES = [
     [-1.69036328, -1.45188034, -1.12432253],
     [-1.51550151, -1.31966116, -1.15092633],
 ]
+# theta_i1 (default geometry) with two of their 8 modes 3.2e-5 and 1.0e-5 rad apart in
+# theta_22 (found among 25,000 whole-workspace rows): P's two near-double real roots
+# there round to a complex pair, and the one start at its touch point found one twin.
+TWINS = [
+    [-0.23843257558474118, -0.23013686576750847, -0.3135543384464534],
+    [-0.514390739793102, -0.4486516141677186, -0.5061822988563227],
+]
 # Float: a mode is the same as NumPy's within this (rad, wrapped max-norm), and the
 # measured fraction of rows where float misses a mode (two modes within ~0.05 rad in
 # theta_22 on one branch, closer than the scan resolves; 36 of 3650 rows measured) or
@@ -94,6 +101,29 @@ def test_top_fk_all_equals_scipy_from_many_starts(lib, sample):
         assert counts == [16, 16, 14, 12]
     else:
         assert min(counts) >= 10, counts
+
+
+def test_top_fk_all_finds_both_twins(lib, sample):
+    """Both modes of a near-double root of P (3e-5 rad apart) in double, against NumPy's
+    Bernstein roots and scipy from many starts; float merges modes within ~1e-3 rad (its
+    resolution): there every C mode is a NumPy mode and at most the twin is lost."""
+    robot = sample[0]
+    for th1 in TWINS:
+        _, theta2, _, count, status, _, _ = lib.call("top_fk_all", th1)
+        assert status == 0
+        mine = theta2.reshape(-1, 3)[: int(count[0])]
+        m = robot.kin.top_fk_modes(np.array(th1))
+        theirs = m.theta2[m.valid]
+        if lib.real == "float":
+            assert cbuild._wrapped_gap(mine, theirs).max() < FLOAT_GAP
+            assert len(mine) >= len(theirs) - 1
+            continue
+        scipy = ref.scipy_top_modes(robot.geometry, np.array(th1), grid=5)
+        assert len(mine) == len(theirs) == 8, (len(mine), len(theirs))
+        assert cbuild._wrapped_gap(theirs, mine).max() < 1e-7, "a NumPy mode is missing"
+        assert cbuild._wrapped_gap(scipy, mine).max() < 1e-7, "a scipy mode is missing"
+        gaps = np.abs(np.diff(np.sort(mine[:, 1])))
+        assert gaps.min() < 1e-4  # the twins are there, and apart
 
 
 def test_fk_of_ik_over_the_whole_workspace(lib, sample):

@@ -466,3 +466,53 @@ def test_bad_input_and_touch(solver_d: Solver) -> None:
     # (t - 1)^2 + 1e-2 is not.
     st, n, r = solver_d(2, np.array([[1.0, -2.0, 1.0 + 1e-14], [1.0, -2.0, 1.01]]))
     assert n.tolist() == [1, 0] and abs(r[0, 0] - 1.0) <= 1e-12
+
+
+WIDTHS_DRIVER = """\
+int kg_rr_widths(const double *c, double *r, double *w, int *n);
+int kg_rr_widths(const double *c, double *r, double *w, int *n)
+{
+    return kgt_w_real_roots_cascade(c, r, n, w);
+}
+"""
+
+
+def test_touch_widths(tmp_path: Path) -> None:
+    """KG_RR_WIDTHS (the top resultant's instance: degree 16, roots in [-1, 1], touch
+    tolerance 1e-2): a touch point reports its quadratic model's half-width where p(c)
+    is at rounding level (there the pair may be two real roots rounding turned complex,
+    so the caller starts on both sides), 0 for a bracketed root and for a pair clearly
+    complex. Against the known pair c +- i b of ((t - c)^2 + b^2) (t^2 + 4)."""
+    head = (
+        "#define KG_RR(name) kgt_w_##name\n#define KG_RR_DEGREE 4\n#define KG_RR_UNIT 1\n"
+        "#define KG_RR_TOUCH_TOL 1e-2\n#define KG_RR_WIDTHS 1\n"
+    )
+    src = tmp_path / "widths.c"
+    src.write_text(PRELUDE + head + PLAIN_ROOTS.read_text() + WIDTHS_DRIVER)
+    out = tmp_path / "libw.so"
+    cmd = [CC, *WARN, "-shared", "-fPIC", str(src), "-o", str(out), "-lm"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, f"{' '.join(cmd)}\n{res.stderr}"
+    fn = ctypes.CDLL(str(out)).kg_rr_widths
+    ptr = np.ctypeslib.ndpointer
+    fn.argtypes = [ptr(np.float64, flags="C")] * 3 + [ptr(np.intc, flags="C")]
+
+    def solve(coeffs):
+        r, w, n = np.zeros(4), np.full(4, -1.0), np.zeros(1, dtype=np.intc)
+        assert fn(np.ascontiguousarray(coeffs, dtype=np.float64), r, w, n) == KG_OK
+        return r[: n[0]], w[: n[0]]
+
+    c = 0.3
+    for b, width in ((3e-8, 3e-8), (1e-3, 0.0)):  # p(c) ~ 4 b^2: at rounding level, not
+        p = np.polymul(np.poly1d([1.0, -2 * c, c * c + b * b]), np.poly1d([1.0, 0.0, 4.0]))
+        r, w = solve(p.coeffs)
+        # the critical point to the cascade's split tolerance (1e-8 relative), off by d:
+        # the model's pair lies at hypot(b, d) from it
+        assert r.size == 1 and abs(r[0] - c) <= 1e-7, r
+        d = abs(r[0] - c)
+        if width:
+            assert 0.95 * b <= w[0] <= 1.05 * math.hypot(b, d), (b, w)
+        else:
+            assert w[0] == 0.0, (b, w)
+    r, w = solve(np.poly([0.5, -0.25, 3.0, 4.0]))  # simple roots: bracketed, width 0
+    assert np.allclose(r, [-0.25, 0.5]) and (w == 0).all()

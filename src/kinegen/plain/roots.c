@@ -19,7 +19,12 @@
  *                     those of its reverse; 0 (default): all real roots;
  *   KG_RR_TOUCH_TOL   optional: the relative imaginary part up to which a near-double
  *                     root is still reported (default KG_RR_IMAG_TOL);
- * these four are #undef'd at the end, ready for the next instance. Once, before the
+ *   KG_RR_WIDTHS      optional, 1: real_roots_cascade takes a fifth argument, the
+ *                     half-width of each reported root's cluster (0 for a root bracketed
+ *                     by a sign change; for a touch point c, sqrt(2 |p(c) / p''(c)|), where
+ *                     the quadratic model's pair of roots, real or complex, lies), so
+ *                     that the caller can start on both sides of a near-double root;
+ * these five are #undef'd at the end, ready for the next instance. Once, before the
  * first: kg_real, KG_C, KG_FABS, KG_SQRT, <math.h>, the status codes KG_OK,
  * KG_ERR_BAD_INPUT, KG_ERR_NO_CONVERGENCE and optionally KG_RR_LEAD_TOL (each falls
  * back below, for a standalone build). C99, no heap, no static mutable state, no
@@ -28,6 +33,12 @@
  */
 #ifndef KG_RR_UNIT
 #define KG_RR_UNIT 0
+#endif
+#ifndef KG_RR_WIDTHS
+#define KG_RR_WIDTHS 0
+#endif
+#ifndef KG_RR_WIDTH_NOISE
+#define KG_RR_WIDTH_NOISE KG_C(1e-13)
 #endif
 
 #include <float.h>
@@ -324,13 +335,18 @@ static void KG_RR(rr_derivative)(const kg_real *p, int d, int k, kg_real *out)
  *   would keep it. Callers that need exact roots check them (the kinematics polishes
  *   and tests each one on the loop closures). */
 static int KG_RR(real_roots_cascade)(const kg_real coeffs[KG_RR_DEGREE + 1], kg_real roots[KG_RR_DEGREE],
-                                      int *n_roots)
+                                      int *n_roots
+#if KG_RR_WIDTHS
+                                      , kg_real widths[KG_RR_DEGREE]
+#endif
+                                      )
 {
     kg_real p[KG_RR_DEGREE + 1];   /* p itself, degree d */
     kg_real der[KG_RR_DEGREE + 1]; /* the derivative being worked on, degree d - k */
     kg_real pts[KG_RR_DEGREE + 2]; /* -1, roots of the next derivative in (-1, 1), +1 */
     kg_real found[KG_RR_DEGREE + 1];
-    kg_real tscale = KG_C(1.0);
+    kg_real wid[KG_RR_DEGREE + 1]; /* level 0: each found root's cluster half-width */
+    kg_real tscale = KG_C(1.0), fnext;
     int d, k, i, j, np, nf, status;
     if (n_roots == 0 || coeffs == 0 || roots == 0) {
         return KG_ERR_BAD_INPUT;
@@ -385,12 +401,15 @@ static int KG_RR(real_roots_cascade)(const kg_real coeffs[KG_RR_DEGREE + 1], kg_
         }
         pts[np++] = KG_C(1.0);
         nf = 0;
+        fnext = KG_RR(rr_eval)(a, dk, pts[0]);
         for (j = 0; j + 1 < np; ++j) {
             const kg_real lo = pts[j], hi = pts[j + 1];
-            const kg_real flo = KG_RR(rr_eval)(a, dk, lo), fhi = KG_RR(rr_eval)(a, dk, hi);
+            const kg_real flo = fnext, fhi = KG_RR(rr_eval)(a, dk, hi);
             kg_real x;
+            fnext = fhi; /* the next piece's lower end */
             if (flo == KG_C(0.0)) {
                 if (nf == 0 || found[nf - 1] < lo) {
+                    wid[nf] = KG_C(0.0);
                     found[nf++] = lo; /* an exact root on a split point */
                 }
                 continue;
@@ -402,6 +421,7 @@ static int KG_RR(real_roots_cascade)(const kg_real coeffs[KG_RR_DEGREE + 1], kg_
             if (KG_RR(rr_bracket_newton)(a, dk, lo, hi, flo, fhi, tol, &x) != 0) {
                 status = KG_ERR_NO_CONVERGENCE;
             }
+            wid[nf] = KG_C(0.0);
             found[nf++] = x;
         }
         if (k == 0) {
@@ -422,27 +442,38 @@ static int KG_RR(real_roots_cascade)(const kg_real coeffs[KG_RR_DEGREE + 1], kg_
                     dup = dup || KG_FABS(found[i] - c) <= y_dup;
                 }
                 if (!dup && nf < KG_RR_DEGREE && KG_FABS(f) <= KG_C(0.5) * KG_FABS(f2) * y * y) {
+                    /* sides only where p(c) is at its rounding level: elsewhere the sign
+                     * of p(c) is right and a real pair would have been bracketed */
+                    wid[nf] = f2 != KG_C(0.0) && KG_FABS(f) <= KG_RR_WIDTH_NOISE
+                                  ? KG_SQRT(KG_FABS(KG_C(2.0) * f / f2)) * tscale
+                                  : KG_C(0.0);
                     found[nf++] = c;
                 }
             }
         }
         /* Ascending order for the next level (a touch point may be out of place). */
         for (i = 1; i < nf; ++i) {
-            kg_real v = found[i];
+            kg_real v = found[i], w = wid[i];
             int m = i - 1;
             while (m >= 0 && found[m] > v) {
                 found[m + 1] = found[m];
+                wid[m + 1] = wid[m];
                 --m;
             }
             found[m + 1] = v;
+            wid[m + 1] = w;
         }
     }
     if (d >= 2 && KG_RR(rr_eval)(p, d, KG_C(1.0)) == KG_C(0.0) && nf < KG_RR_DEGREE &&
         (nf == 0 || found[nf - 1] < KG_C(1.0))) {
+        wid[nf] = KG_C(0.0);
         found[nf++] = KG_C(1.0); /* an exact root on the bound itself */
     }
     for (i = 0; i < nf; ++i) {
         roots[i] = found[i] * tscale;
+#if KG_RR_WIDTHS
+        widths[i] = wid[i];
+#endif
     }
     *n_roots = nf;
     return status;
@@ -452,3 +483,4 @@ static int KG_RR(real_roots_cascade)(const kg_real coeffs[KG_RR_DEGREE + 1], kg_
 #undef KG_RR_DEGREE
 #undef KG_RR_UNIT
 #undef KG_RR_TOUCH_TOL
+#undef KG_RR_WIDTHS

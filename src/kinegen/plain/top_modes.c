@@ -15,23 +15,104 @@
  */
 
 #define KG_TOP_SLOTS KG_U(TOP_MODES)
+#define KG_TOP_KNOWN_STEPS 4 /* polish steps after which a copy is looked for */
+#ifndef KG_USE_FLOAT
+/* The least half-width between a touch point's side starts (in u, |u| <= 1): two
+ * modes closer are one after the dedupe anyway (KG_TOP_DEDUPE_TOL, 1e-7 rad). */
+#define TOP_TWIN_MIN KG_C(1e-8)
+/* |P| >= this x max|coefficient| on [-1, 1] proves no root there (tg_unit_root_free):
+ * a thousand times P's own error */
+#define TOP_ROOT_FREE_TOL KG_C(1e-10)
+#endif
+
+/* gamma: a Lipschitz constant of J = dD/dtheta_i2 in the inf-norm, from the pair forms
+ * D_ij = v_i^T M v_j (v = (1, cos, sin), v' and v'' unit vectors in the last two
+ * entries): a row's second derivatives are v_i''^T M v_j, v_i'^T M v_j' and
+ * v_i^T M v_j'', bounded by |M[1:, 0]| + s, s and |M[0, 1:]| + s (s: the spectral norm of
+ * M[1:, 1:]), and ||J(x) - J(y)||_inf <= max over rows of (|H_ii| + 2 |H_ij| + |H_jj|)
+ * ||x - y||_inf. */
+static kg_real KG_P(top_gamma)(const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
+{
+    const kg_real *ms[3] = {m12, m13, m23};
+    kg_real worst = KG_C(0.0);
+    int p;
+    for (p = 0; p < 3; ++p) {
+        const kg_real *M = ms[p];
+        const kg_real f2 = M[4] * M[4] + M[5] * M[5] + M[7] * M[7] + M[8] * M[8];
+        const kg_real dt = M[4] * M[8] - M[5] * M[7];
+        const kg_real disc = f2 * f2 - KG_C(4.0) * dt * dt;
+        const kg_real sigma = KG_SQRT(KG_C(0.5) * (f2 + KG_SQRT(disc > KG_C(0.0) ? disc : KG_C(0.0))));
+        const kg_real col = KG_SQRT(M[3] * M[3] + M[6] * M[6]);
+        const kg_real row = KG_SQRT(M[1] * M[1] + M[2] * M[2]);
+        /* 1e-6 + 32 eps relative: sigma's and (float) the pair forms' own rounding, on the
+         * safe side (about 1.2e-6 in float) */
+        const kg_real g = (col + row + KG_C(4.0) * sigma) * (KG_C(1.0) + KG_C(1e-6) + KG_C(32.0) * KG_EPS);
+        worst = g > worst ? g : worst;
+    }
+    return worst;
+}
 
 /* The top FK's modes: every polished, accepted, distinct solution. cos/sin of theta_i2
  * are kept (the pose kernels take them; the angles only for output), det of
- * dD/dtheta_i2 at the solution (rule 4) and accuracy = |J^-1 D|_inf there [rad]. */
+ * dD/dtheta_i2 at the solution (rule 4), accuracy = |J^-1 D|_inf there [rad] and reach,
+ * the radius about it from which Newton provably converges to it (top_reach; 0: none
+ * proven; reach_max the largest), gamma = top_gamma of the row (set with cos1, sin1). */
 typedef struct KG_P(top_set) {
-    kg_real cos1[3], sin1[3];
+    kg_real cos1[3], sin1[3], gamma;
     kg_real cos2[KG_TOP_SLOTS][3], sin2[KG_TOP_SLOTS][3];
-    kg_real det[KG_TOP_SLOTS], accuracy[KG_TOP_SLOTS];
+    kg_real det[KG_TOP_SLOTS], accuracy[KG_TOP_SLOTS], reach[KG_TOP_SLOTS], reach_max;
     int n, overflow;
 } KG_P(top_set);
+
+/* The radius [rad, inf-norm] about an accepted iterate x_f (J its Jacobian, acc its next
+ * Newton step) within which every start converges under Newton to the same root x*:
+ * with eta = acc + beta eps TOP_NOISE (D's rounding) and h = beta gamma eta <= 1/4
+ * (beta = ||J^-1||), Kantorovich puts x* within 2 eta of x_f and ||J(x*)^-1|| <= beta* =
+ * beta / (1 - 2 h); Newton converges to x* from within 1 / (2 beta* gamma) of x*
+ * (Dennis and Schnabel, Theorem 5.2.1; gamma bounds J's Lipschitz constant everywhere).
+ * So a start within reach = (1 - 2h) / (2 beta gamma) - 2 eta of x_f would only find x*
+ * again: top_from_root skips it (the polish's result is then a copy the dedupe drops).
+ * 0 where not proven. */
+static kg_real KG_P(top_reach)(const kg_real J[9], kg_real acc, kg_real gamma)
+{
+    const kg_real beta = KG_P(inv_norm3)(J);
+    const kg_real eta = acc + beta * KG_EPS * TOP_NOISE;
+    const kg_real bg = beta * gamma, h = bg * eta;
+    const kg_real reach = (KG_C(1.0) - KG_C(2.0) * h) / (KG_C(2.0) * bg) - KG_C(2.0) * eta;
+    return h <= KG_C(0.25) && reach > KG_C(0.0) ? reach : KG_C(0.0);
+}
+
+/* Whether a start (cos2, sin2) lies within the reach of a mode of the set: Newton from
+ * it would find that mode again. |d theta| <= (pi / 2) |chord| <= (pi / 2) (|d cos| +
+ * |d sin|) for wrapped differences up to pi. */
+static int KG_P(top_known)(const KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3])
+{
+    int j, i;
+    for (j = 0; j < set->n; ++j) {
+        /* (pi / 2) d < reach, leg by leg: most modes differ in the first leg tried */
+        const kg_real r = set->reach[j] * KG_C(0.63661977236758134);
+        for (i = 0; i < 3; ++i) {
+            const kg_real di = KG_FABS(cos2[i] - set->cos2[j][i]) + KG_FABS(sin2[i] - set->sin2[j][i]);
+            if (!(di < r)) {
+                break; /* (also where reach is 0: none proven) */
+            }
+        }
+        if (i == 3) {
+            return 1;
+        }
+    }
+    return 0;
+}
 
 /* Newton on Eq. 25 from a back-substituted start (cos2/sin2 given), then the test of
  * the final iterate: residual max|D| <= KG_TOP_RESIDUAL_TOL x the D scale and the next
  * Newton step |J^-1 D| <= KG_TOP_ACCURACY_TOL (converged; NumPy: _top_candidates).
- * Returns 1 (accepted; det, accuracy filled) or 0. */
+ * Returns 1 (accepted; det, accuracy, reach filled) or 0; with known_stop, -1 as soon as
+ * an iterate enters a mode's reach (top_known): Newton would end in that mode, a copy
+ * (on the float build's worst rows most polishes were such copies, 3-6 steps each). */
 static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real cos2[3],
-                              kg_real sin2[3], kg_real *det_out, kg_real *accuracy)
+                              kg_real sin2[3], kg_real *det_out, kg_real *accuracy,
+                              kg_real *reach, int known_stop)
 {
     kg_real D[3], J[9], det[1], step[3], res = KG_C(0.0), acc = KG_C(0.0);
     kg_real last = KG_NEWTON_STEP_TOL;
@@ -52,6 +133,13 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
         if (last <= KG_NEWTON_NEAR && smax * smax <= KG_NEWTON_STEP_TOL * last) {
             break;
         }
+        /* (only in the first steps, where the copies end (3 of 4 within 3 steps), and while
+         * the step is as small as a reach: near a root the step is about the distance to
+         * it; checking every mode at every step cost more than it saved) */
+        if (known_stop && it <= KG_TOP_KNOWN_STEPS && smax <= KG_C(2.0) * set->reach_max &&
+            KG_P(top_known)(set, cos2, sin2)) {
+            return -1;
+        }
         last = smax;
     }
     KG_P(k_top_constraints_trig)(set->cos1, set->sin1, cos2, sin2, D, J, det);
@@ -64,6 +152,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
     }
     *det_out = det[0];
     *accuracy = acc;
+    *reach = KG_P(top_reach)(J, acc, set->gamma);
     return res <= KG_TOP_RESIDUAL_TOL * TOP_RESIDUAL_SCALE && acc <= KG_TOP_ACCURACY_TOL &&
            KG_P(finite)(cos2, 3) && KG_P(finite)(sin2, 3);
 }
@@ -72,7 +161,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
  * KG_TOP_DEDUPE_TOL and their accuracies, compared through cos and sin). More distinct modes than slots:
  * overflow (the elimination has degenerated; never seen). */
 static void KG_P(top_keep)(KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3],
-                             kg_real det, kg_real accuracy)
+                             kg_real det, kg_real accuracy, kg_real reach)
 {
     int j, i;
     for (j = 0; j < set->n; ++j) {
@@ -96,6 +185,8 @@ static void KG_P(top_keep)(KG_P(top_set) *set, const kg_real cos2[3], const kg_r
     KG_P(copy)(set->sin2[set->n], sin2, 3);
     set->det[set->n] = det;
     set->accuracy[set->n] = accuracy;
+    set->reach[set->n] = reach;
+    set->reach_max = reach > set->reach_max ? reach : set->reach_max;
     set->n += 1;
 }
 
@@ -115,7 +206,7 @@ static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real t2, kg_real c2, kg_r
     }
     for (k = 0; k < 4; ++k) {
         const int a = k / 2, b = k % 2;
-        kg_real th2[3], cos2[3], sin2[3], det, acc;
+        kg_real th2[3], cos2[3], sin2[3], det, acc, reach;
         if (!(d13[k] <= dmin || d13[k] <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)) {
             continue;
         }
@@ -128,8 +219,11 @@ static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real t2, kg_real c2, kg_r
         sin2[1] = s2;
         cos2[2] = cs3[b][0];
         sin2[2] = cs3[b][1];
-        if (KG_P(finite)(th2, 3) && KG_P(top_polish)(set, th2, cos2, sin2, &det, &acc)) {
-            KG_P(top_keep)(set, cos2, sin2, det, acc);
+        /* a start in a known mode's reach finds it again: no polish (5 of 6 starts on
+         * bench_c.py's rows, where the modes crowd together) */
+        if (KG_P(finite)(th2, 3) && !KG_P(top_known)(set, cos2, sin2) &&
+            KG_P(top_polish)(set, th2, cos2, sin2, &det, &acc, &reach, 1) == 1) {
+            KG_P(top_keep)(set, cos2, sin2, det, acc, reach);
         }
     }
 }
@@ -146,6 +240,7 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
     KG_P(tg_starts) starts;
 #else
     kg_real e12[9], e13[9], e23[9], R[25], coeffs[TOP_POLY_DEGREE + 1], roots[TOP_POLY_DEGREE];
+    kg_real widths[TOP_POLY_DEGREE];
     kg_real scale = KG_C(0.0);
     int pass;
 #endif
@@ -155,6 +250,7 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
 #endif
     set->n = 0;
     set->overflow = 0;
+    set->reach_max = KG_C(0.0);
     status = KG_P(check_top_inputs)(theta1, 0, fail);
     if (status != KG_U(OK)) {
         return status;
@@ -164,6 +260,7 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
         set->sin1[i] = KG_SIN(theta1[i]);
     }
     KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
+    set->gamma = KG_P(top_gamma)(m12, m13, m23);
 #ifdef KG_USE_FLOAT
     /* Float: starts from the theta_22 scan of the back-substituted branches (the file
      * top_global.c says why not P's roots). */
@@ -191,6 +288,10 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
      * best on the unit circle (its values there give it). Roots the finder could not
      * certify are still candidates: the polish decides. */
     for (pass = 0; pass < 2; ++pass) {
+        if (pass == 0 && KG_P(tg_unit_root_free)(coeffs, TOP_ROOT_FREE_TOL)) {
+            continue; /* no mode with |theta_22| <= pi / 2 (the workspace's rule: 2 % of
+                       * tests/test_c_top_fk_all.py's rows have one): half the roots' cost */
+        }
         if (pass == 1) {
             for (i = 0; i < (TOP_POLY_DEGREE + 1) / 2; ++i) {
                 const kg_real t = coeffs[i];
@@ -199,13 +300,21 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
             }
         }
         n_roots = 0;
-        (void)KG_P(t_real_roots_cascade)(coeffs, roots, &n_roots);
-        for (k = 0; k < n_roots; ++k) {
+        (void)KG_P(t_real_roots_cascade)(coeffs, roots, &n_roots, widths);
+        for (k = 0; k < 3 * n_roots; ++k) {
+            /* A touch point (a critical point where P nearly vanishes: two modes sharing
+             * nearly one theta_22, whose pair rounding may have turned complex) starts
+             * on both sides too, at its quadratic model's half-width: from the one point
+             * between them Newton finds one twin only (2 of 25,000 default-geometry rows
+             * lost one twin 3e-5 rad away; NumPy's cluster starts find both). */
+            const kg_real side = (kg_real)(k % 3 - 1), wk = widths[k / 3];
+            const kg_real half = wk > TOP_TWIN_MIN ? wk : TOP_TWIN_MIN;
             /* theta_22 = 2 atan(u): cos/sin rational in u (pass 0) or y = 1/u. */
-            const kg_real u = roots[k], w = KG_C(1.0) / (KG_C(1.0) + u * u);
+            const kg_real u = roots[k / 3] + side * half, w = KG_C(1.0) / (KG_C(1.0) + u * u);
             const kg_real c2 = (pass == 0 ? KG_C(1.0) - u * u : u * u - KG_C(1.0)) * w;
             const kg_real s2 = KG_C(2.0) * u * w;
-            if (isfinite(u) && (pass == 0 || KG_FABS(u) < KG_C(1.0))) {
+            if ((side == KG_C(0.0) || wk > KG_C(0.0)) && isfinite(u) &&
+                (pass == 0 || KG_FABS(u) < KG_C(1.0))) {
                 KG_P(top_from_root)(set, KG_ATAN2(s2, c2), c2, s2, m12, m13, m23);
             }
         }

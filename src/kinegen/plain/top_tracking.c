@@ -51,33 +51,6 @@ static kg_real KG_P(top_distance)(const kg_real a[6], const kg_real b[6])
     return s;
 }
 
-/* gamma: a Lipschitz constant of J = dD/dtheta_i2 in the inf-norm, from the pair forms
- * D_ij = v_i^T M v_j (v = (1, cos, sin), v' and v'' unit vectors in the last two
- * entries): a row's second derivatives are v_i''^T M v_j, v_i'^T M v_j' and
- * v_i^T M v_j'', bounded by |M[1:, 0]| + s, s and |M[0, 1:]| + s (s: the spectral norm of
- * M[1:, 1:]), and ||J(x) - J(y)||_inf <= max over rows of (|H_ii| + 2 |H_ij| + |H_jj|)
- * ||x - y||_inf. */
-static kg_real KG_P(top_gamma)(const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
-{
-    const kg_real *ms[3] = {m12, m13, m23};
-    kg_real worst = KG_C(0.0);
-    int p;
-    for (p = 0; p < 3; ++p) {
-        const kg_real *M = ms[p];
-        const kg_real f2 = M[4] * M[4] + M[5] * M[5] + M[7] * M[7] + M[8] * M[8];
-        const kg_real dt = M[4] * M[8] - M[5] * M[7];
-        const kg_real disc = f2 * f2 - KG_C(4.0) * dt * dt;
-        const kg_real sigma = KG_SQRT(KG_C(0.5) * (f2 + KG_SQRT(disc > KG_C(0.0) ? disc : KG_C(0.0))));
-        const kg_real col = KG_SQRT(M[3] * M[3] + M[6] * M[6]);
-        const kg_real row = KG_SQRT(M[1] * M[1] + M[2] * M[2]);
-        /* 1e-6 + 32 eps relative: sigma's and (float) the pair forms' own rounding, on the
-         * safe side (about 1.2e-6 in float) */
-        const kg_real g = (col + row + KG_C(4.0) * sigma) * (KG_C(1.0) + KG_C(1e-6) + KG_C(32.0) * KG_EPS);
-        worst = g > worst ? g : worst;
-    }
-    return worst;
-}
-
 #if KG_FF_EXACT
 /* The float certificate's beta and eta at x0 = (cos2, sin2) normalized (top_ff.c), both
  * upper bounds of the exact ||J^-1|| and ||J^-1 D|| there, whatever the float

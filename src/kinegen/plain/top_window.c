@@ -122,12 +122,13 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
 {
     const kg_real l1 = top_ff_l_1[1][0], l2 = top_ff_l_2[1][0];
     const kg_real grid_step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, s_prev[2];
+    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, reach, s_prev[2];
     kg_real rho = KG_TOP_WINDOW_RHO0 * LENGTH_UNIT, need, cp, sp, r, hh, a, center;
     KG_P(tg_starts) starts;
     int i, k, pass, have_x = 0;
     set->n = 0;
     set->overflow = 0;
+    set->reach_max = KG_C(0.0);
     if (KG_P(check_top_inputs)(theta1, 0, 0) != KG_U(OK)) {
         return 0;
     }
@@ -135,6 +136,8 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
         set->cos1[i] = KG_COS(theta1[i]);
         set->sin1[i] = KG_SIN(theta1[i]);
     }
+    KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
+    set->gamma = KG_P(top_gamma)(m12, m13, m23);
     if (!KG_P(top_seed_of)(previous, theta1, th2, s_prev)) {
         return 0; /* previous out of reach: no S joint to center on */
     }
@@ -142,8 +145,8 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
         c2[i] = KG_COS(th2[i]);
         s2[i] = KG_SIN(th2[i]);
     }
-    if (KG_P(top_polish)(set, th2, c2, s2, &det, &acc)) {
-        KG_P(top_keep)(set, c2, s2, det, acc);
+    if (KG_P(top_polish)(set, th2, c2, s2, &det, &acc, &reach, 0)) {
+        KG_P(top_keep)(set, c2, s2, det, acc, reach);
         have_x = KG_P(top_window_nearest)(set, prev6, &rho) == 0;
         if (!have_x) {
             return 0; /* its pose is not finite */
@@ -161,7 +164,6 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
     a = KG_SQRT(r * r + hh * hh);
     center = -KG_ATAN2(hh, r);
     center = center < KG_C(0.0) ? center + KG_C(6.2831853071795862) : center; /* the grid's range */
-    KG_P(k_top_pair_forms)(set->cos1, set->sin1, m12, m13, m23);
     for (pass = 0; pass < KG_TOP_WINDOW_PASSES; ++pass) {
         const kg_real kappa = (a * a + l2 * l2 - rho * rho) / (KG_C(2.0) * l2 * a);
         kg_real half, step;
