@@ -74,14 +74,14 @@ static KG_NOINLINE int KG_P(top_fk6_global)(const kg_real theta1[3], const kg_re
         /* The float scan can miss a mode lying close to another (docs/top_fk.md); the
          * one previous tracks is then found by Newton from previous's passive angles
          * (as the bottom's Newton run from previous joins its roots). */
-        kg_real th2[3], c2[3], s2[3], det, acc, reach, s_prev[2];
+        kg_real th2[3], c2[3], s2[3], det, acc, radii[2], s_prev[2];
         if (KG_P(top_seed_of)(previous, theta1, th2, s_prev)) {
             for (j = 0; j < 3; ++j) {
                 c2[j] = KG_COS(th2[j]);
                 s2[j] = KG_SIN(th2[j]);
             }
-            if (KG_P(top_polish)(&set, th2, c2, s2, &det, &acc, &reach, 0)) {
-                KG_P(top_keep)(&set, c2, s2, det, acc, reach);
+            if (KG_P(top_polish)(&set, c2, s2, &det, &acc, radii, 0)) {
+                KG_P(top_keep)(&set, c2, s2, det, acc, radii);
             } else {
                 /* Newton from previous's own joints came near a root and stalled: two
                  * modes meet there (a near-double root), where the scan misses both

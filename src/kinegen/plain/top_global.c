@@ -310,29 +310,26 @@ static int KG_TG(unit_root_free)(const kg_real coeffs[KG_TG_POINTS], kg_real tol
 
 #endif /* !KG_USE_FLOAT */
 
-/* Both angles theta with a cos(theta) + b sin(theta) + c = 0, with their cos and sin:
+/* cos and sin of both angles theta with a cos(theta) + b sin(theta) + c = 0,
  * atan2(b, a) -/+ acos(-c / hypot(a, b)), the argument clipped to [-1, 1] (a real root
- * of P makes it so up to rounding; a tangency gives the double angle twice). cos/sin
- * by the angle sum from a / h, b / h and the argument: no sin or cos call. */
-static void KG_TG(linear_roots)(kg_real a, kg_real b, kg_real c, kg_real theta[2],
-                                kg_real cs[2][2])
+ * of P makes it so up to rounding; a tangency gives the double angle twice): by the
+ * angle sum from a / h, b / h and the argument, no trig call (the polish needs the
+ * angle itself only for a long step, top_polish). NaN in, NaN out. */
+static void KG_TG(linear_roots)(kg_real a, kg_real b, kg_real c, kg_real cs[2][2])
 {
     const kg_real h = KG_SQRT(a * a + b * b);
-    const kg_real base = KG_ATAN2(b, a);
     kg_real arg = h > KG_C(0.0) ? -c / h : KG_C(1.0);
-    kg_real half, sh, cb, sb;
+    kg_real sh, cb, sb;
     int k;
     if (!(arg >= KG_C(-1.0))) {
         arg = arg < KG_C(-1.0) ? KG_C(-1.0) : KG_C(1.0); /* NaN: 1, as NumPy */
     }
     arg = arg > KG_C(1.0) ? KG_C(1.0) : arg;
-    half = KG_ACOS(arg);
     sh = KG_SQRT(KG_C(1.0) - arg * arg);
     cb = h > KG_C(0.0) ? a / h : KG_C(1.0);
     sb = h > KG_C(0.0) ? b / h : KG_C(0.0);
     for (k = 0; k < 2; ++k) {
         const kg_real sgn = k == 0 ? KG_C(-1.0) : KG_C(1.0); /* base - half, base + half */
-        theta[k] = base + sgn * half;
         cs[k][0] = cb * arg - sgn * sb * sh;
         cs[k][1] = sb * arg + sgn * cb * sh;
     }
@@ -345,8 +342,7 @@ static void KG_TG(linear_roots)(kg_real a, kg_real b, kg_real c, kg_real theta[2
  * do, so the caller keeps every pair whose |D_13| is small. */
 static void KG_TG(back_substitute)(kg_real c2, kg_real s2, const kg_real M12[9],
                                    const kg_real M13[9], const kg_real M23[9],
-                                   kg_real th1[2], kg_real cs1[2][2], kg_real th3[2],
-                                   kg_real cs3[2][2], kg_real d13[4])
+                                   kg_real cs1[2][2], kg_real cs3[2][2], kg_real d13[4])
 {
     const kg_real v2[3] = {KG_C(1.0), c2, s2};
     kg_real row[3], col[3];
@@ -355,8 +351,8 @@ static void KG_TG(back_substitute)(kg_real c2, kg_real s2, const kg_real M12[9],
         row[i] = v2[0] * M23[i] + v2[1] * M23[3 + i] + v2[2] * M23[6 + i];
         col[i] = M12[3 * i] * v2[0] + M12[3 * i + 1] * v2[1] + M12[3 * i + 2] * v2[2];
     }
-    KG_TG(linear_roots)(row[1], row[2], row[0], th3, cs3);
-    KG_TG(linear_roots)(col[1], col[2], col[0], th1, cs1);
+    KG_TG(linear_roots)(row[1], row[2], row[0], cs3);
+    KG_TG(linear_roots)(col[1], col[2], col[0], cs1);
     for (a = 0; a < 2; ++a) {
         const kg_real v1[3] = {KG_C(1.0), cs1[a][0], cs1[a][1]};
         for (b = 0; b < 2; ++b) {

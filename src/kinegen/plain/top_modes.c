@@ -61,36 +61,43 @@ typedef struct KG_P(top_set) {
     kg_real cos1[3], sin1[3], gamma;
     kg_real cos2[KG_TOP_SLOTS][3], sin2[KG_TOP_SLOTS][3];
     kg_real det[KG_TOP_SLOTS], accuracy[KG_TOP_SLOTS], reach[KG_TOP_SLOTS], reach_max;
+#ifndef KG_USE_FLOAT
+    kg_real alone[KG_TOP_SLOTS]; /* no other root within this of it (the side starts') */
+#endif
     int n, overflow;
 } KG_P(top_set);
 
-/* The radius [rad, inf-norm] about an accepted iterate x_f (J its Jacobian, acc its next
- * Newton step) within which every start converges under Newton to the same root x*:
- * with eta = acc + beta eps TOP_NOISE (D's rounding) and h = beta gamma eta <= 1/4
- * (beta = ||J^-1||), Kantorovich puts x* within 2 eta of x_f and ||J(x*)^-1|| <= beta* =
- * beta / (1 - 2 h); Newton converges to x* from within 1 / (2 beta* gamma) of x*
- * (Dennis and Schnabel, Theorem 5.2.1; gamma bounds J's Lipschitz constant everywhere).
- * So a start within reach = (1 - 2h) / (2 beta gamma) - 2 eta of x_f would only find x*
- * again: top_from_root skips it (the polish's result is then a copy the dedupe drops).
- * 0 where not proven. */
-static kg_real KG_P(top_reach)(const kg_real J[9], kg_real acc, kg_real gamma)
+/* radii[0], reach: the radius [rad, inf-norm] about an accepted iterate x_f (J its
+ * Jacobian, acc its next Newton step) within which every start converges under Newton
+ * to the same root x*: with eta = acc + beta eps TOP_NOISE (D's rounding) and h = beta
+ * gamma eta <= 1/4 (beta = ||J^-1||), Kantorovich puts x* within 2 eta of x_f and
+ * ||J(x*)^-1|| <= beta* = beta / (1 - 2 h); Newton converges to x* from within
+ * 1 / (2 beta* gamma) of x* (Dennis and Schnabel, Theorem 5.2.1; gamma bounds J's
+ * Lipschitz constant everywhere). So a start within reach = (1 - 2h) / (2 beta gamma) -
+ * 2 eta of x_f would only find x* again: top_from_root skips it (the polish's result is
+ * then a copy the dedupe drops). radii[1], alone: Kantorovich's uniqueness radius about
+ * x_f, t** = (1 + sqrt(1 - 2h)) / (beta gamma) (h <= 1/2): no other root within it. 0
+ * where not proven. */
+static void KG_P(top_reach)(const kg_real J[9], kg_real acc, kg_real gamma, kg_real radii[2])
 {
     const kg_real beta = KG_P(inv_norm3)(J);
     const kg_real eta = acc + beta * KG_EPS * TOP_NOISE;
     const kg_real bg = beta * gamma, h = bg * eta;
     const kg_real reach = (KG_C(1.0) - KG_C(2.0) * h) / (KG_C(2.0) * bg) - KG_C(2.0) * eta;
-    return h <= KG_C(0.25) && reach > KG_C(0.0) ? reach : KG_C(0.0);
+    radii[0] = h <= KG_C(0.25) && reach > KG_C(0.0) ? reach : KG_C(0.0);
+    radii[1] = h <= KG_C(0.5) ? (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h)) / bg : KG_C(0.0);
 }
 
-/* Whether a start (cos2, sin2) lies within the reach of a mode of the set: Newton from
- * it would find that mode again. |d theta| <= (pi / 2) |chord| <= (pi / 2) (|d cos| +
+/* Whether a start (cos2, sin2) lies within radius[j] of some mode j of the set (the
+ * reach: Newton from it would find that mode again; or alone). |d theta| <= (pi / 2) |chord| <= (pi / 2) (|d cos| +
  * |d sin|) for wrapped differences up to pi. */
-static int KG_P(top_known)(const KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3])
+static int KG_P(top_within)(const KG_P(top_set) *set, const kg_real *radius,
+                             const kg_real cos2[3], const kg_real sin2[3])
 {
     int j, i;
     for (j = 0; j < set->n; ++j) {
-        /* (pi / 2) d < reach, leg by leg: most modes differ in the first leg tried */
-        const kg_real r = set->reach[j] * KG_C(0.63661977236758134);
+        /* (pi / 2) d < radius, leg by leg: most modes differ in the first leg tried */
+        const kg_real r = radius[j] * KG_C(0.63661977236758134);
         for (i = 0; i < 3; ++i) {
             const kg_real di = KG_FABS(cos2[i] - set->cos2[j][i]) + KG_FABS(sin2[i] - set->sin2[j][i]);
             if (!(di < r)) {
@@ -104,15 +111,33 @@ static int KG_P(top_known)(const KG_P(top_set) *set, const kg_real cos2[3], cons
     return 0;
 }
 
+/* (c, s) = cos/sin(x) becomes cos/sin(x - h), x itself unknown (the polish carries cos
+ * and sin only: a start's angles would cost an atan2 and an acos each): step_trig's
+ * Taylor rotation for a short step, else the rotation by libm's cos/sin of h (of h
+ * wrapped beyond 64 rad, of 0 beyond 2^20 rad, as step_trig bounds a wild step's cost). */
+static void KG_P(top_rotate)(kg_real h, kg_real *c, kg_real *s)
+{
+    if (KG_FABS(h) <= KG_SMALL_STEP) {
+        kg_real x = KG_C(0.0);
+        KG_P(step_trig)(&x, h, c, s);
+    } else {
+        const kg_real ah = KG_FABS(h);
+        const kg_real r = ah > KG_C(64.0) ? (ah <= KG_C(1048576.0) ? KG_P(wrap)(h) : KG_C(0.0)) : h;
+        const kg_real ch = KG_COS(r), sh = KG_SIN(r), cn = *c * ch + *s * sh;
+        *s = *s * ch - *c * sh;
+        *c = cn;
+    }
+}
+
 /* Newton on Eq. 25 from a back-substituted start (cos2/sin2 given), then the test of
  * the final iterate: residual max|D| <= KG_TOP_RESIDUAL_TOL x the D scale and the next
  * Newton step |J^-1 D| <= KG_TOP_ACCURACY_TOL (converged; NumPy: _top_candidates).
  * Returns 1 (accepted; det, accuracy, reach filled) or 0; with known_stop, -1 as soon as
  * an iterate enters a mode's reach (top_known): Newton would end in that mode, a copy
  * (on the float build's worst rows most polishes were such copies, 3-6 steps each). */
-static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real cos2[3],
+static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real cos2[3],
                               kg_real sin2[3], kg_real *det_out, kg_real *accuracy,
-                              kg_real *reach, int known_stop)
+                              kg_real radii[2], int known_stop)
 {
     kg_real D[3], J[9], det[1], step[3], res = KG_C(0.0), acc = KG_C(0.0);
     kg_real last = KG_NEWTON_STEP_TOL;
@@ -127,7 +152,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
             break; /* singular here: the final test decides (as NumPy) */
         }
         for (i = 0; i < 3; ++i) {
-            KG_P(step_trig)(&th2[i], step[i], &cos2[i], &sin2[i]);
+            KG_P(top_rotate)(step[i], &cos2[i], &sin2[i]);
             smax = KG_FABS(step[i]) > smax ? KG_FABS(step[i]) : smax;
         }
         if (last <= KG_NEWTON_NEAR && smax * smax <= KG_NEWTON_STEP_TOL * last) {
@@ -137,7 +162,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
          * the step is as small as a reach: near a root the step is about the distance to
          * it; checking every mode at every step cost more than it saved) */
         if (known_stop && it <= KG_TOP_KNOWN_STEPS && smax <= KG_C(2.0) * set->reach_max &&
-            KG_P(top_known)(set, cos2, sin2)) {
+            KG_P(top_within)(set, set->reach, cos2, sin2)) {
             return -1;
         }
         last = smax;
@@ -152,7 +177,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
     }
     *det_out = det[0];
     *accuracy = acc;
-    *reach = KG_P(top_reach)(J, acc, set->gamma);
+    KG_P(top_reach)(J, acc, set->gamma, radii);
     return res <= KG_TOP_RESIDUAL_TOL * TOP_RESIDUAL_SCALE && acc <= KG_TOP_ACCURACY_TOL &&
            KG_P(finite)(cos2, 3) && KG_P(finite)(sin2, 3);
 }
@@ -161,7 +186,7 @@ static int KG_P(top_polish)(const KG_P(top_set) *set, kg_real th2[3], kg_real co
  * KG_TOP_DEDUPE_TOL and their accuracies, compared through cos and sin). More distinct modes than slots:
  * overflow (the elimination has degenerated; never seen). */
 static void KG_P(top_keep)(KG_P(top_set) *set, const kg_real cos2[3], const kg_real sin2[3],
-                             kg_real det, kg_real accuracy, kg_real reach)
+                             kg_real det, kg_real accuracy, const kg_real radii[2])
 {
     int j, i;
     for (j = 0; j < set->n; ++j) {
@@ -185,8 +210,11 @@ static void KG_P(top_keep)(KG_P(top_set) *set, const kg_real cos2[3], const kg_r
     KG_P(copy)(set->sin2[set->n], sin2, 3);
     set->det[set->n] = det;
     set->accuracy[set->n] = accuracy;
-    set->reach[set->n] = reach;
-    set->reach_max = reach > set->reach_max ? reach : set->reach_max;
+    set->reach[set->n] = radii[0];
+    set->reach_max = radii[0] > set->reach_max ? radii[0] : set->reach_max;
+#ifndef KG_USE_FLOAT
+    set->alone[set->n] = radii[1];
+#endif
     set->n += 1;
 }
 
@@ -194,25 +222,23 @@ static void KG_P(top_keep)(KG_P(top_set) *set, const kg_real cos2[3], const kg_r
  * close D_13 (the smallest, and every one below KG_TOP_PAIR_TOL x the scale: polishing
  * only the pair whose D_13 the float scan saw vanish loses modes, 219 against 11 of
  * tests/test_c_top_fk_all.py's 3,254 rows; Newton from the others finds them). */
-static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real t2, kg_real c2, kg_real s2,
-                                  const kg_real m12[9], const kg_real m13[9], const kg_real m23[9])
+static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real c2, kg_real s2,
+                                  const kg_real m12[9], const kg_real m13[9], const kg_real m23[9],
+                                  int side)
 {
-    kg_real th1[2], cs1[2][2], th3[2], cs3[2][2], d13[4], dmin;
+    kg_real cs1[2][2], cs3[2][2], d13[4], dmin;
     int k;
-    KG_P(tg_back_substitute)(c2, s2, m12, m13, m23, th1, cs1, th3, cs3, d13);
+    KG_P(tg_back_substitute)(c2, s2, m12, m13, m23, cs1, cs3, d13);
     dmin = d13[0];
     for (k = 1; k < 4; ++k) {
         dmin = d13[k] < dmin ? d13[k] : dmin;
     }
     for (k = 0; k < 4; ++k) {
         const int a = k / 2, b = k % 2;
-        kg_real th2[3], cos2[3], sin2[3], det, acc, reach;
+        kg_real cos2[3], sin2[3], det, acc, radii[2];
         if (!(d13[k] <= dmin || d13[k] <= KG_TOP_PAIR_TOL * TOP_RESIDUAL_SCALE)) {
             continue;
         }
-        th2[0] = th1[a];
-        th2[1] = t2;
-        th2[2] = th3[b];
         cos2[0] = cs1[a][0];
         sin2[0] = cs1[a][1];
         cos2[1] = c2;
@@ -221,9 +247,23 @@ static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real t2, kg_real c2, kg_r
         sin2[2] = cs3[b][1];
         /* a start in a known mode's reach finds it again: no polish (5 of 6 starts on
          * bench_c.py's rows, where the modes crowd together) */
-        if (KG_P(finite)(th2, 3) && !KG_P(top_known)(set, cos2, sin2) &&
-            KG_P(top_polish)(set, th2, cos2, sin2, &det, &acc, &reach, 1) == 1) {
-            KG_P(top_keep)(set, cos2, sin2, det, acc, reach);
+        if (!(KG_P(finite)(cos2, 3) && KG_P(finite)(sin2, 3)) ||
+            KG_P(top_within)(set, set->reach, cos2, sin2)) {
+            continue;
+        }
+#ifndef KG_USE_FLOAT
+        /* a side start of a touch point is there for a twin: none lies within a known
+         * mode's uniqueness radius. (Near type-II singularities the side starts are
+         * dear, 24 slow steps each, but they find modes: on the target benchmark's
+         * 8,749 rows 27 of the 40 NumPy modes C missed; with 10-16 steps 7-15 of them.) */
+        if (side && KG_P(top_within)(set, set->alone, cos2, sin2)) {
+            continue;
+        }
+#else
+        (void)side;
+#endif
+        if (KG_P(top_polish)(set, cos2, sin2, &det, &acc, radii, 1) == 1) {
+            KG_P(top_keep)(set, cos2, sin2, det, acc, radii);
         }
     }
 }
@@ -269,7 +309,7 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
     for (k = 0; k < starts.n; ++k) {
         kg_real c2, s2;
         KG_P(tg_start_trig)(starts.phi[k], &c2, &s2);
-        KG_P(top_from_root)(set, starts.phi[k], c2, s2, m12, m13, m23);
+        KG_P(top_from_root)(set, c2, s2, m12, m13, m23, 0);
     }
 #else
     KG_P(k_top_biquadratic)(set->cos1, set->sin1, e12, e13, e23);
@@ -306,16 +346,18 @@ static int KG_P(top_candidates)(const kg_real theta1[3], KG_P(top_set) *set, KG_
              * nearly one theta_22, whose pair rounding may have turned complex) starts
              * on both sides too, at its quadratic model's half-width: from the one point
              * between them Newton finds one twin only (2 of 25,000 default-geometry rows
-             * lost one twin 3e-5 rad away; NumPy's cluster starts find both). */
-            const kg_real side = (kg_real)(k % 3 - 1), wk = widths[k / 3];
-            const kg_real half = wk > TOP_TWIN_MIN ? wk : TOP_TWIN_MIN;
+             * lost one twin 3e-5 rad away; NumPy's cluster starts find both). The sides
+             * come after every root of the pass (k >= n_roots), so that the modes found
+             * from those can rule most of them out (top_from_root). */
+            const int r = k % n_roots, sk = k / n_roots;
+            const kg_real side = sk == 0 ? KG_C(0.0) : (sk == 1 ? KG_C(-1.0) : KG_C(1.0));
+            const kg_real wk = widths[r], half = wk > TOP_TWIN_MIN ? wk : TOP_TWIN_MIN;
             /* theta_22 = 2 atan(u): cos/sin rational in u (pass 0) or y = 1/u. */
-            const kg_real u = roots[k / 3] + side * half, w = KG_C(1.0) / (KG_C(1.0) + u * u);
+            const kg_real u = roots[r] + side * half, w = KG_C(1.0) / (KG_C(1.0) + u * u);
             const kg_real c2 = (pass == 0 ? KG_C(1.0) - u * u : u * u - KG_C(1.0)) * w;
             const kg_real s2 = KG_C(2.0) * u * w;
-            if ((side == KG_C(0.0) || wk > KG_C(0.0)) && isfinite(u) &&
-                (pass == 0 || KG_FABS(u) < KG_C(1.0))) {
-                KG_P(top_from_root)(set, KG_ATAN2(s2, c2), c2, s2, m12, m13, m23);
+            if ((sk == 0 || wk > KG_C(0.0)) && isfinite(u) && (pass == 0 || KG_FABS(u) < KG_C(1.0))) {
+                KG_P(top_from_root)(set, c2, s2, m12, m13, m23, sk != 0);
             }
         }
     }

@@ -122,7 +122,7 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
 {
     const kg_real l1 = top_ff_l_1[1][0], l2 = top_ff_l_2[1][0];
     const kg_real grid_step = KG_C(6.2831853071795862) / (kg_real)KG_TG_SCAN;
-    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, reach, s_prev[2];
+    kg_real m12[9], m13[9], m23[9], th2[3], c2[3], s2[3], det, acc, radii[2], s_prev[2];
     kg_real rho = KG_TOP_WINDOW_RHO0 * LENGTH_UNIT, need, cp, sp, r, hh, a, center;
     KG_P(tg_starts) starts;
     int i, k, pass, have_x = 0;
@@ -145,8 +145,8 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
         c2[i] = KG_COS(th2[i]);
         s2[i] = KG_SIN(th2[i]);
     }
-    if (KG_P(top_polish)(set, th2, c2, s2, &det, &acc, &reach, 0)) {
-        KG_P(top_keep)(set, c2, s2, det, acc, reach);
+    if (KG_P(top_polish)(set, c2, s2, &det, &acc, radii, 0)) {
+        KG_P(top_keep)(set, c2, s2, det, acc, radii);
         have_x = KG_P(top_window_nearest)(set, prev6, &rho) == 0;
         if (!have_x) {
             return 0; /* its pose is not finite */
@@ -189,7 +189,7 @@ static int KG_P(top_window_candidates)(const kg_real theta1[3], const kg_real pr
         for (k = 0; k < starts.n; ++k) {
             kg_real c, s;
             KG_P(tg_start_trig)(starts.phi[k], &c, &s);
-            KG_P(top_from_root)(set, starts.phi[k], c, s, m12, m13, m23);
+            KG_P(top_from_root)(set, c, s, m12, m13, m23, 0);
         }
         if (set->overflow) {
             return 0;
