@@ -99,6 +99,9 @@ static void KG_TG(det6)(kg_real re[36], kg_real im[36], kg_real *det_re, kg_real
         for (r = c + 1; r < 6; ++r) {
             const kg_real ar = re[6 * r + c], ai = im[6 * r + c];
             const kg_real fr = ar * ir - ai * ii, fi = ar * ii + ai * ir;
+            if (ar == KG_C(0.0) && ai == KG_C(0.0)) {
+                continue; /* the Sylvester matrix is banded: most rows need no update */
+            }
             for (k = c + 1; k < 6; ++k) {
                 const kg_real br = re[6 * c + k], bi = im[6 * c + k];
                 re[6 * r + k] -= fr * br - fi * bi;
@@ -125,7 +128,7 @@ static int KG_TG(coefficients)(const kg_real R[25], const kg_real E[9], kg_real 
                                kg_real coeffs[17])
 {
     kg_real vr[KG_TG_HALF], vi[KG_TG_HALF];
-    kg_real rmax = KG_C(0.0), emax = KG_C(0.0), rs, es;
+    kg_real rmax = KG_C(0.0), emax = KG_C(0.0), rs, es, Rs[25], Es[9];
     int h, m, k, i;
     for (i = 0; i < 25; ++i) {
         rmax = KG_FABS(R[i]) > rmax ? KG_FABS(R[i]) : rmax;
@@ -138,6 +141,12 @@ static int KG_TG(coefficients)(const kg_real R[25], const kg_real E[9], kg_real 
     }
     rs = KG_C(1.0) / rmax;
     es = KG_C(1.0) / emax;
+    for (i = 0; i < 25; ++i) {
+        Rs[i] = R[i] * rs;
+    }
+    for (i = 0; i < 9; ++i) {
+        Es[i] = E[i] * es;
+    }
     for (h = 0; h < KG_TG_HALF; ++h) {
         kg_real sr[36], si[36], rr[5], ri[5], qr[3], qi[3];
         kg_real nr[5], ni[5], dr[5], di[5], wr[5], wi[5], w2r[3], w2i[3];
@@ -163,16 +172,16 @@ static int KG_TG(coefficients)(const kg_real R[25], const kg_real E[9], kg_real 
             rr[k] = KG_C(0.0);
             ri[k] = KG_C(0.0);
             for (m = 0; m < 5; ++m) {
-                rr[k] += R[5 * m + k] * rs * wr[m];
-                ri[k] += R[5 * m + k] * rs * wi[m];
+                rr[k] += Rs[5 * m + k] * wr[m];
+                ri[k] += Rs[5 * m + k] * wi[m];
             }
         }
         for (k = 0; k < 3; ++k) {
             qr[k] = KG_C(0.0);
             qi[k] = KG_C(0.0);
             for (m = 0; m < 3; ++m) {
-                qr[k] += E[3 * m + k] * es * w2r[m];
-                qi[k] += E[3 * m + k] * es * w2i[m];
+                qr[k] += Es[3 * m + k] * w2r[m];
+                qi[k] += Es[3 * m + k] * w2i[m];
             }
         }
         for (i = 0; i < 36; ++i) {
@@ -196,8 +205,12 @@ static int KG_TG(coefficients)(const kg_real R[25], const kg_real E[9], kg_real 
     /* c_m = (v_0 + 2 sum_h Re(v_h conj(z_h)^m)) / 17: the inverse DFT of the 17 values. */
     for (m = 0; m < KG_TG_POINTS; ++m) {
         kg_real c = vr[0];
+        int j = 0; /* h m mod 17, stepped (j, m < 17) */
         for (h = 1; h < KG_TG_HALF; ++h) {
-            const kg_real *u = KG_TG(unit)[(h * m) % KG_TG_POINTS];
+            const kg_real *u;
+            j += m;
+            j = j >= KG_TG_POINTS ? j - KG_TG_POINTS : j;
+            u = KG_TG(unit)[j];
             c += KG_C(2.0) * (vr[h] * u[0] + vi[h] * u[1]);
         }
         coeffs[KG_TG_POINTS - 1 - m] = c / (kg_real)KG_TG_POINTS;
