@@ -88,9 +88,10 @@ static void KG_P(top_reach)(const kg_real J[9], kg_real acc, kg_real gamma, kg_r
     radii[1] = h <= KG_C(0.5) ? (KG_C(1.0) + KG_SQRT(KG_C(1.0) - KG_C(2.0) * h)) / bg : KG_C(0.0);
 }
 
-/* Whether a start (cos2, sin2) lies within radius[j] of some mode j of the set (the
- * reach: Newton from it would find that mode again; or alone). |d theta| <= (pi / 2) |chord| <= (pi / 2) (|d cos| +
- * |d sin|) for wrapped differences up to pi. */
+/* Whether a start (cos2, sin2) lies within radius[j] of some mode j of the set (radius
+ * the reach: Newton from it would find that mode again; or alone: no other root that
+ * near). |d theta| <= (pi / 2) |chord| <= (pi / 2) (|d cos| + |d sin|) for wrapped
+ * differences up to pi. */
 static int KG_P(top_within)(const KG_P(top_set) *set, const kg_real *radius,
                              const kg_real cos2[3], const kg_real sin2[3])
 {
@@ -255,7 +256,7 @@ static void KG_P(top_from_root)(KG_P(top_set) *set, kg_real c2, kg_real s2,
         /* a side start of a touch point is there for a twin: none lies within a known
          * mode's uniqueness radius. (Near type-II singularities the side starts are
          * dear, 24 slow steps each, but they find modes: on the target benchmark's
-         * 8,749 rows 27 of the 40 NumPy modes C missed; with 10-16 steps 7-15 of them.) */
+         * 8,749 rows 27 of the 41 NumPy modes C missed; with 10-16 steps 7-15 of them.) */
         if (side && KG_P(top_within)(set, set->alone, cos2, sin2)) {
             continue;
         }
