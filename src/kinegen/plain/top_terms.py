@@ -20,7 +20,7 @@ def top_pose6_principal(kin, pose):
     is the principal one where that lies beyond pi/2. Only the symmetric design reduces
     this to tan psi_z = -s_x s_y / (c_x + c_y): with per-leg angles or radii that
     shortcut puts the S joints up to 0.5 mm off their leg planes, enough for the
-    nearest-previous metric to choose another mode (tests/test_per_leg.py)."""
+    nearest-previous metric to choose another mode (tests/test_previous_pose6.py)."""
     with numpy.errstate(divide="ignore", invalid="ignore"):
         par = kin.top_parasitic(pose).parasitic
     # A = B = 0 (e.g. psi_x = 0, psi_y = pi): every psi_z closes the planes; pi / 2 then.
